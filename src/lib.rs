@@ -1,0 +1,1 @@
+//! yadefoam: coupled CFD–DEM for saturated granular media.
