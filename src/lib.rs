@@ -1,1 +1,3 @@
 //! yadefoam: coupled CFD–DEM for saturated granular media.
+
+pub mod case;
