@@ -1,3 +1,5 @@
 //! yadefoam: coupled CFD–DEM for saturated granular media.
 
 pub mod case;
+pub mod backends;
+pub mod dem;

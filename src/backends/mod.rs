@@ -1,0 +1,163 @@
+//! Backends: the engines behind the coupled loop.
+//!
+//! The orchestrator talks to a DEM engine through [`DemBackend`] and to a fluid engine
+//! through [`CfdBackend`]. The coupling physics (porosity, drag, forces) is *not* here: it
+//! lives once in `crate::coupling` and every backend combination uses it. A backend only
+//! integrates its own equations. To add an engine, implement the trait in a new folder
+//! and add its name to [`DemKind`] / [`CfdKind`].
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Which DEM engine to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum DemKind {
+    Native,
+    Yade,
+}
+
+/// Which fluid engine to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum CfdKind {
+    Native,
+    Openfoam,
+}
+
+/// Failure of an engine. External engines report their last output lines.
+#[derive(Debug, Error)]
+pub enum BackendError {
+    #[error("{program} is not available: {reason}")]
+    Unavailable { program: String, reason: String },
+    #[error("{program} failed: {reason}\n--- last output of {program} ---\n{last_lines}")]
+    ChildFailed {
+        program: String,
+        reason: String,
+        last_lines: String,
+    },
+    #[error("protocol error with {program}: {reason}")]
+    Protocol { program: String, reason: String },
+    #[error("the fluid solution diverged at fluid step {step}: {detail}")]
+    Diverged { step: u64, detail: String },
+    #[error("I/O error: {0}")]
+    Io(#[from] std::io::Error),
+    #[error("{0}")]
+    Other(String),
+}
+
+/// Contact-force statistics of the current DEM state (SPEC §3.8).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct DemStats {
+    /// max over contacts of |F_contact| [N].
+    pub max_contact_force: f64,
+    /// max over free particles of |F_unbalanced| (all forces but damping) [N].
+    pub max_unbalanced_force: f64,
+    /// Number of particle–particle and particle–wall contacts.
+    pub contacts: usize,
+    /// Translational kinetic energy [J].
+    pub kinetic_energy: f64,
+}
+
+impl DemStats {
+    /// Convergence ratio R = max |F_unbal| / max |F_contact| (SPEC §3.8); infinite without contacts.
+    pub fn ratio(&self) -> f64 {
+        if self.max_contact_force > 0.0 {
+            self.max_unbalanced_force / self.max_contact_force
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// Normal force of one contact, for contact-force outputs (two-particle F1w, F12, F2w).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContactForce {
+    /// First particle.
+    pub a: usize,
+    /// Second body: a particle index, or `particles + wall index` for a wall.
+    pub b: usize,
+    /// Normal force magnitude (spring + dashpot) [N], positive in compression.
+    pub normal_force: f64,
+}
+
+/// A DEM engine.
+pub trait DemBackend {
+    /// Short name for reports ("native", "yade").
+    fn name(&self) -> &'static str;
+    /// Current DEM time [s].
+    fn time(&self) -> f64;
+    /// DEM steps done so far.
+    fn steps_done(&self) -> u64;
+    /// Advance `steps` DEM steps with `external_forces` (one per particle, N) held
+    /// constant over them; gravity is applied by the engine every step.
+    fn advance(&mut self, steps: u64, external_forces: &[Vector3<f64>]) -> Result<(), BackendError>;
+    /// Particle centres [m] after the last advance.
+    fn positions(&self) -> &[Vector3<f64>];
+    /// Particle velocities [m/s] (the engine's current, half-step-lagged value).
+    fn velocities(&self) -> &[Vector3<f64>];
+    /// Particle radii [m].
+    fn radii(&self) -> &[f64];
+    /// Contact statistics after the last advance.
+    fn stats(&self) -> DemStats;
+    /// Normal forces of the current contacts.
+    fn contact_forces(&self) -> Vec<ContactForce>;
+    /// Stop the engine (ends and reaps external processes).
+    fn finish(&mut self) -> Result<(), BackendError>;
+}
+
+/// Structured Cartesian cell layout shared by every fluid backend
+/// (index = i + nx*(j + ny*k)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellLayout {
+    pub origin: Vector3<f64>,
+    pub spacing: Vector3<f64>,
+    pub dims: [usize; 3],
+}
+
+/// Per-cell input of one fluid step (SPEC §2.2 step 1).
+#[derive(Debug, Clone, Copy)]
+pub struct FluidInput<'a> {
+    /// Fluid step number (1-based).
+    pub step: u64,
+    /// Time at the end of this step [s].
+    pub time: f64,
+    /// Fluid step length [s].
+    pub dt: f64,
+    /// Porosity from the current particles n [-].
+    pub porosity: &'a [f64],
+    /// Porosity at the previous fluid step nᵒ [-].
+    pub porosity_old: &'a [f64],
+    /// Momentum exchange coefficient per unit fluid mass Ksl = β/ρ_f [1/s].
+    pub ksl: &'a [f64],
+    /// Cell mean particle velocity Ū_p [m/s].
+    pub particle_velocity: &'a [Vector3<f64>],
+}
+
+/// Per-cell output of one fluid step.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct FluidOutput {
+    /// Interstitial velocity U [m/s].
+    pub velocity: Vec<Vector3<f64>>,
+    /// Excess pore pressure p [Pa].
+    pub pressure: Vec<f64>,
+    /// Cell-centred ∇p [Pa/m].
+    pub pressure_gradient: Vec<Vector3<f64>>,
+    /// Continuity error of the step (OpenFOAM "sum local").
+    pub continuity_error: f64,
+    /// Largest Courant number of the step.
+    pub max_courant: f64,
+}
+
+/// A fluid engine.
+pub trait CfdBackend {
+    /// Short name for reports ("native", "openfoam").
+    fn name(&self) -> &'static str;
+    /// The cell layout.
+    fn layout(&self) -> &CellLayout;
+    /// Run one fluid step; the output is valid until the next call.
+    fn step(&mut self, input: &FluidInput<'_>) -> Result<&FluidOutput, BackendError>;
+    /// Stop the engine (ends and reaps external processes, writes final fields).
+    fn finish(&mut self) -> Result<(), BackendError>;
+}

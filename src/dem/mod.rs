@@ -1,0 +1,5 @@
+//! Native discrete element method.
+//!
+//! * [`setup`]: the resolved scene shared with the YADE backend.
+
+pub mod setup;
