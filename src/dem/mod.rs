@@ -1,5 +1,18 @@
-//! Native discrete element method.
+//! Native discrete element method (SPEC §3).
 //!
 //! * [`setup`]: the resolved scene shared with the YADE backend.
+//! * [`state`]: the evolving state (particles as struct of arrays, persistent contacts).
+//! * [`geometry`]: broad phase (Verlet list on a cell grid) and narrow phase
+//!   (`contact_sphere_sphere`, `contact_sphere_wall`).
+//! * [`dynamics`]: contact law and leap-frog integrator.
+//! * [`pipeline`]: one step in YADE's engine order; holds scratch only.
+//! * [`engine`]: the native engine behind the `DemBackend` trait.
 
+pub mod dynamics;
+pub mod engine;
+pub mod geometry;
+pub mod pipeline;
 pub mod setup;
+pub mod state;
+
+pub use engine::NativeDem;

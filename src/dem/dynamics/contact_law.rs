@@ -1,0 +1,83 @@
+//! Contact law: linear spring–dashpot in the normal direction and an incremental
+//! Cundall–Strack shear spring with a Coulomb limit (SPEC §3.2–§3.4).
+//!
+//! Normal (SPEC §3.2 (c), §3.4, Eqs. 2.10–2.13): on body `a`, F_n = (−k_n δ + c_n v_n) n,
+//! with n from `a` to `b`, v_n = (v_b − v_a)·n at the contact point and
+//! c_n = β_v·2√(m_eq k_n). No tension clamp unless asked (SPEC §3.4).
+//! Shear (SPEC §3.3, Cundall & Strack 1979): F_s ← R(F_s) + k_s v_t Δt on `a`, rotated
+//! into the current tangent plane, limited to tan φ · k_n δ.
+//! To add a law, write a function with the same inputs and call it from the pipeline.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Constant parameters of one contact, resolved at its creation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContactParams {
+    /// Normal stiffness [N/m].
+    pub kn: f64,
+    /// Tangential stiffness [N/m].
+    pub ks: f64,
+    /// tan φ [-].
+    pub friction: f64,
+    /// Normal dashpot coefficient [N s/m].
+    pub cn: f64,
+    /// Tangential dashpot coefficient [N s/m].
+    pub cs: f64,
+    /// Clamp the total normal force at zero.
+    pub clamp_tension: bool,
+}
+
+/// Result of the law for one contact: the force on body `a`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactForceOnA {
+    /// Total force on `a` [N].
+    pub force: Vector3<f64>,
+    /// New stored shear spring force on `a` [N].
+    pub shear: Vector3<f64>,
+    /// Signed normal force on `a` along n (negative = compression) [N].
+    pub normal: f64,
+}
+
+/// Evaluate the law. `v_rel`: velocity of `b`'s contact point relative to `a`'s [m/s];
+/// `shear_old`: stored shear force on `a` [N] (zero for a new contact).
+#[inline]
+pub fn linear_spring_dashpot(
+    p: &ContactParams,
+    normal: &Vector3<f64>,
+    overlap: f64,
+    v_rel: &Vector3<f64>,
+    shear_old: &Vector3<f64>,
+    dt: f64,
+) -> ContactForceOnA {
+    let vn = v_rel.dot(normal);
+    let mut fn_a = -p.kn * overlap + p.cn * vn;
+    if p.clamp_tension && fn_a > 0.0 {
+        fn_a = 0.0;
+    }
+    let mut force = normal * fn_a;
+    let mut shear = Vector3::zeros();
+    if p.ks > 0.0 {
+        // Rotate the stored force into the new tangent plane, keeping its magnitude.
+        let old_mag = shear_old.norm();
+        let mut s = shear_old - normal * shear_old.dot(normal);
+        let m = s.norm();
+        if m > 0.0 {
+            s *= old_mag / m;
+        }
+        let vt = v_rel - normal * vn;
+        s += vt * (p.ks * dt);
+        let limit = p.friction * p.kn * overlap;
+        let mag = s.norm();
+        if mag > limit {
+            s *= if mag > 0.0 { limit / mag } else { 0.0 };
+        }
+        shear = s;
+        force += s + vt * p.cs;
+    }
+    ContactForceOnA {
+        force,
+        shear,
+        normal: fn_a,
+    }
+}

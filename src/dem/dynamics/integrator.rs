@@ -1,0 +1,119 @@
+//! Time integration: leap-frog (SPEC §3.6) with Cundall's local damping (SPEC §3.5).
+//!
+//!     a(t) = F(t)/m,  v(t+Δt/2) = v(t−Δt/2) + a(t)Δt,  x(t+Δt) = x(t) + v(t+Δt/2)Δt
+//!
+//! rotations analogous with ω̇ = M/I (spheres: orientation is not tracked). The first step
+//! follows [`FirstStepMode`]. Local damping multiplies each acceleration component by
+//! (1 − α sgn(a_j v_j)), v_j being the predicted v(t) (YADE 2023) or the lagged
+//! v(t − Δt/2). To add an integrator, implement [`Integrator`] in a new file.
+
+use nalgebra::Vector3;
+
+use crate::dem::setup::{FirstStepMode, LocalDampingVelocity};
+use crate::dem::state::ParticleState;
+
+/// Degrees of freedom held fixed (YADE's `blockedDOFs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct BlockedDofs {
+    pub translation: [bool; 3],
+    pub rotation: [bool; 3],
+}
+
+impl BlockedDofs {
+    /// Parse YADE notation ("xyXYZ"); `None` for an unknown letter.
+    pub fn parse(s: &str) -> Option<Self> {
+        let mut b = BlockedDofs::default();
+        for c in s.chars() {
+            match c {
+                'x' => b.translation[0] = true,
+                'y' => b.translation[1] = true,
+                'z' => b.translation[2] = true,
+                'X' => b.rotation[0] = true,
+                'Y' => b.rotation[1] = true,
+                'Z' => b.rotation[2] = true,
+                _ => return None,
+            }
+        }
+        Some(b)
+    }
+}
+
+/// Settings of one integration step.
+#[derive(Debug, Clone, Copy)]
+pub struct StepControl {
+    pub dt: f64,
+    /// Local damping coefficient α for this step (0 in a PFC first step).
+    pub local_alpha: f64,
+    pub local_velocity: LocalDampingVelocity,
+    pub blocked: BlockedDofs,
+    /// True for the very first step of a run.
+    pub first: bool,
+    pub first_step: FirstStepMode,
+}
+
+/// Advances velocities and positions from the accumulated forces.
+pub trait Integrator {
+    fn integrate(&self, particles: &mut ParticleState, control: &StepControl);
+}
+
+/// The leap-frog scheme of YADE and PFC.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LeapFrog;
+
+#[inline]
+fn damp(a: &mut Vector3<f64>, v: &Vector3<f64>, alpha: f64, mode: LocalDampingVelocity, dt: f64) {
+    if alpha == 0.0 {
+        return;
+    }
+    for j in 0..3 {
+        let vj = match mode {
+            LocalDampingVelocity::Predicted => v[j] + 0.5 * dt * a[j],
+            LocalDampingVelocity::Lagged => v[j],
+        };
+        a[j] *= 1.0 - alpha * sign(a[j] * vj);
+    }
+}
+
+/// sgn with sgn(0) = 0 (SPEC §3.5).
+#[inline]
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+impl Integrator for LeapFrog {
+    fn integrate(&self, p: &mut ParticleState, c: &StepControl) {
+        let dt = c.dt;
+        let kick = if c.first && c.first_step == FirstStepMode::Yade {
+            0.5 * dt
+        } else {
+            dt
+        };
+        for i in 0..p.len() {
+            if p.fixed[i] {
+                continue;
+            }
+            let mut a = p.force[i] / p.mass[i];
+            let mut alpha_dot = p.torque[i] / p.inertia[i];
+            for j in 0..3 {
+                if c.blocked.translation[j] {
+                    a[j] = 0.0;
+                }
+                if c.blocked.rotation[j] {
+                    alpha_dot[j] = 0.0;
+                }
+            }
+            damp(&mut a, &p.velocity[i], c.local_alpha, c.local_velocity, dt);
+            damp(&mut alpha_dot, &p.angular_velocity[i], c.local_alpha, c.local_velocity, dt);
+            p.velocity[i] += a * kick;
+            p.angular_velocity[i] += alpha_dot * kick;
+            let v = p.velocity[i];
+            p.position[i] += v * dt;
+        }
+    }
+}

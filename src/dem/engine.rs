@@ -1,0 +1,137 @@
+//! The native DEM engine behind [`DemBackend`].
+
+use nalgebra::Vector3;
+
+use super::pipeline::{contact_forces, DemPipeline};
+use super::setup::DemSetup;
+use super::state::DemState;
+use crate::backends::{BackendError, ContactForce, DemBackend, DemStats};
+
+/// Native engine: the scene, its state and the step scratch.
+#[derive(Debug, Clone)]
+pub struct NativeDem {
+    pub setup: DemSetup,
+    pub state: DemState,
+    pipeline: DemPipeline,
+}
+
+impl NativeDem {
+    pub fn new(setup: DemSetup) -> Self {
+        let state = DemState::new(&setup);
+        let pipeline = DemPipeline::new(&setup);
+        NativeDem { setup, state, pipeline }
+    }
+
+    /// One step.
+    pub fn step(&mut self) {
+        self.pipeline.step(&self.setup, &mut self.state);
+    }
+}
+
+impl DemBackend for NativeDem {
+    fn name(&self) -> &'static str {
+        "native"
+    }
+    fn time(&self) -> f64 {
+        self.state.time
+    }
+    fn steps_done(&self) -> u64 {
+        self.state.step
+    }
+    fn advance(&mut self, steps: u64, external_forces: &[Vector3<f64>]) -> Result<(), BackendError> {
+        if external_forces.len() != self.state.particles.len() {
+            return Err(BackendError::Other(format!(
+                "{} external forces given for {} particles",
+                external_forces.len(),
+                self.state.particles.len()
+            )));
+        }
+        self.state.particles.external_force.copy_from_slice(external_forces);
+        for _ in 0..steps {
+            self.step();
+        }
+        Ok(())
+    }
+    fn positions(&self) -> &[Vector3<f64>] {
+        &self.state.particles.position
+    }
+    fn velocities(&self) -> &[Vector3<f64>] {
+        &self.state.particles.velocity
+    }
+    fn radii(&self) -> &[f64] {
+        &self.state.particles.radius
+    }
+    fn stats(&self) -> DemStats {
+        self.pipeline.stats()
+    }
+    fn contact_forces(&self) -> Vec<ContactForce> {
+        contact_forces(&self.state)
+    }
+    fn finish(&mut self) -> Result<(), BackendError> {
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::setup::*;
+
+    fn falling(mode: FirstStepMode, local_alpha: f64) -> NativeDem {
+        NativeDem::new(DemSetup {
+            dt: 2.0e-3,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+            first_step: mode,
+            blocked_dofs: String::new(),
+            materials: vec![Material {
+                name: "m".into(),
+                density: 2600.0,
+                young: 0.0,
+                poisson: 0.0,
+                kn: 0.0,
+                ks: 0.0,
+            }],
+            particles: vec![ParticleInit {
+                position: Vector3::new(0.0, 0.0, 1.0),
+                velocity: Vector3::zeros(),
+                radius: 0.1,
+                material: 0,
+                fixed: false,
+            }],
+            walls: vec![],
+            stiffness: StiffnessRule::Direct {
+                kn_pp: 2e5,
+                ks_pp: 2e5,
+                kn_pw: 2e5,
+                ks_pw: 2e5,
+            },
+            friction_pp: 0.0,
+            friction_pw: 0.0,
+            damping: DampingSetup {
+                local_alpha,
+                ..Default::default()
+            },
+        })
+    }
+
+    fn rel(a: f64, b: f64) -> f64 {
+        ((a - b) / b).abs()
+    }
+
+    #[test]
+    fn first_step_values_of_spec_3_6() {
+        // SPEC §3.6 table (App. 2.C), to 8 significant digits (the table's precision).
+        let mut d = falling(FirstStepMode::Yade, 0.0);
+        d.step();
+        assert!(rel(d.state.particles.velocity[0].z, -9.81e-3) < 1e-8);
+        assert!(rel(d.state.particles.position[0].z, 0.99998038) < 1e-8);
+        let mut d = falling(FirstStepMode::Pfc, 0.3);
+        d.step();
+        assert!(rel(d.state.particles.velocity[0].z, -1.962e-2) < 1e-8);
+        assert!(rel(d.state.particles.position[0].z, 0.99996076) < 1e-8);
+        // YADE 2023 (plain leap-frog, damping from step 1, measured): -0.013734.
+        let mut d = falling(FirstStepMode::Leapfrog, 0.3);
+        d.step();
+        assert!(rel(d.state.particles.velocity[0].z, -0.013734) < 1e-12);
+    }
+}

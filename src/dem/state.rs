@@ -1,0 +1,112 @@
+//! The DEM state: particles (struct of arrays) and persistent contacts.
+//!
+//! Everything that evolves in time is here and nowhere else, so a checkpoint is a
+//! serialisation of [`DemState`]. Engines ([`crate::dem::pipeline::DemPipeline`]) hold
+//! only scratch buffers and take the state by reference.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use super::dynamics::contact_law::ContactParams;
+use super::setup::{sphere_volume, DemSetup};
+
+/// Per-particle arrays (struct of arrays; index = particle id).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ParticleState {
+    /// Centre x(t) [m].
+    pub position: Vec<Vector3<f64>>,
+    /// Velocity v(t − Δt/2) [m/s] (leap-frog).
+    pub velocity: Vec<Vector3<f64>>,
+    /// Angular velocity ω(t − Δt/2) [rad/s].
+    pub angular_velocity: Vec<Vector3<f64>>,
+    /// Radius [m].
+    pub radius: Vec<f64>,
+    /// Mass [kg].
+    pub mass: Vec<f64>,
+    /// Moment of inertia (2/5) m r² [kg m²].
+    pub inertia: Vec<f64>,
+    /// Material index.
+    pub material: Vec<u32>,
+    /// Fixed particles do not move.
+    pub fixed: Vec<bool>,
+    /// External force held by the coupling between exchanges [N].
+    pub external_force: Vec<Vector3<f64>>,
+    /// Force resultant of the last step without damping (unbalanced force) [N].
+    pub force: Vec<Vector3<f64>>,
+    /// Torque resultant of the last step without damping [N m].
+    pub torque: Vec<Vector3<f64>>,
+}
+
+impl ParticleState {
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+}
+
+/// A persistent contact between particles `a < b`, or particle `a` and wall `b`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Contact {
+    pub a: u32,
+    pub b: u32,
+    /// Shear force on `a` [N], kept in the current tangent plane.
+    pub shear: Vector3<f64>,
+    /// Normal force on `a` along the normal from `a` to `b`, signed: negative in
+    /// compression (spring + dashpot) [N]. Recorded for outputs.
+    pub normal_force: f64,
+    /// Magnitude of the total contact force of the last step [N].
+    pub force_magnitude: f64,
+    /// Parameters fixed when the contact was created.
+    pub params: ContactParams,
+}
+
+/// The complete evolving DEM state.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct DemState {
+    pub particles: ParticleState,
+    /// Particle–particle contacts, sorted by (a, b).
+    pub contacts: Vec<Contact>,
+    /// Particle–wall contacts, sorted by (particle, wall).
+    pub wall_contacts: Vec<Contact>,
+    /// Time [s].
+    pub time: f64,
+    /// Steps done.
+    pub step: u64,
+}
+
+impl DemState {
+    /// The initial state of a scene.
+    pub fn new(setup: &DemSetup) -> Self {
+        let n = setup.particles.len();
+        let mut p = ParticleState {
+            position: Vec::with_capacity(n),
+            velocity: Vec::with_capacity(n),
+            angular_velocity: vec![Vector3::zeros(); n],
+            radius: Vec::with_capacity(n),
+            mass: Vec::with_capacity(n),
+            inertia: Vec::with_capacity(n),
+            material: Vec::with_capacity(n),
+            fixed: Vec::with_capacity(n),
+            external_force: vec![Vector3::zeros(); n],
+            force: vec![Vector3::zeros(); n],
+            torque: vec![Vector3::zeros(); n],
+        };
+        for init in &setup.particles {
+            let m = setup.materials[init.material].density * sphere_volume(init.radius);
+            p.position.push(init.position);
+            p.velocity.push(init.velocity);
+            p.radius.push(init.radius);
+            p.mass.push(m);
+            p.inertia.push(0.4 * m * init.radius * init.radius);
+            p.material.push(init.material as u32);
+            p.fixed.push(init.fixed);
+        }
+        DemState {
+            particles: p,
+            ..Default::default()
+        }
+    }
+}
