@@ -1,5 +1,22 @@
 //! yadefoam: coupled CFD–DEM for saturated granular media.
+//!
+//! * [`case`]: case files (schema, validation, overrides).
+//! * [`dem`]: the native DEM.
+//! * [`backends`]: the `DemBackend` / `CfdBackend` traits and their engines.
+//! * [`orchestrator`]: the run loops, generic over backends.
+//! * [`output`]: run folder, summary, CSV.
+//! * [`verify`]: analytical references and verification of the reference cases.
+//! * [`compare`]: run-to-run comparison.
 
-pub mod case;
+// `!(x > 0.0)` is used on purpose: it rejects NaN together with the out-of-range values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod backends;
+pub mod bench;
+pub mod case;
+pub mod cli;
+pub mod compare;
 pub mod dem;
+pub mod orchestrator;
+pub mod output;
+pub mod verify;

@@ -1,1 +1,37 @@
-fn main() {}
+//! `yadefoam` command line: parse, dispatch, report errors without panics.
+
+use clap::Parser;
+use yadefoam::cli::{commands, Cli, Command};
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run {
+            case,
+            dem,
+            cfd,
+            sets,
+            out,
+        } => commands::run(&case, dem, cfd, &sets, out.as_deref()),
+        Command::Verify { cases, full, out } => commands::verify(&cases, full, out.as_deref()),
+        Command::Compare {
+            run_a,
+            run_b,
+            rtol,
+            atol,
+            tols,
+        } => commands::compare(&run_a, &run_b, rtol, atol, &tols),
+        Command::Bench {
+            what,
+            particles,
+            steps,
+        } => commands::bench(&what, particles, steps),
+    };
+    match result {
+        Ok(code) => std::process::exit(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(2);
+        }
+    }
+}

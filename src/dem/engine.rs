@@ -19,7 +19,16 @@ impl NativeDem {
     pub fn new(setup: DemSetup) -> Self {
         let state = DemState::new(&setup);
         let pipeline = DemPipeline::new(&setup);
-        NativeDem { setup, state, pipeline }
+        NativeDem {
+            setup,
+            state,
+            pipeline,
+        }
+    }
+
+    /// Number of neighbour-list rebuilds so far.
+    pub fn neighbour_list_builds(&self) -> u64 {
+        self.pipeline.neighbour_list_builds()
     }
 
     /// One step.
@@ -38,7 +47,11 @@ impl DemBackend for NativeDem {
     fn steps_done(&self) -> u64 {
         self.state.step
     }
-    fn advance(&mut self, steps: u64, external_forces: &[Vector3<f64>]) -> Result<(), BackendError> {
+    fn advance(
+        &mut self,
+        steps: u64,
+        external_forces: &[Vector3<f64>],
+    ) -> Result<(), BackendError> {
         if external_forces.len() != self.state.particles.len() {
             return Err(BackendError::Other(format!(
                 "{} external forces given for {} particles",
@@ -46,7 +59,10 @@ impl DemBackend for NativeDem {
                 self.state.particles.len()
             )));
         }
-        self.state.particles.external_force.copy_from_slice(external_forces);
+        self.state
+            .particles
+            .external_force
+            .copy_from_slice(external_forces);
         for _ in 0..steps {
             self.step();
         }

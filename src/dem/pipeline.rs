@@ -28,7 +28,11 @@ pub struct DemPipeline {
 impl DemPipeline {
     /// Scratch for `setup`. `blocked_dofs` must have been validated (case loader).
     pub fn new(setup: &DemSetup) -> Self {
-        let rmin = setup.particles.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min);
+        let rmin = setup
+            .particles
+            .iter()
+            .map(|p| p.radius)
+            .fold(f64::INFINITY, f64::min);
         let skin = if rmin.is_finite() { 0.2 * rmin } else { 0.0 };
         DemPipeline {
             broad: BroadPhase::new(skin),
@@ -71,7 +75,9 @@ impl DemPipeline {
         let mut k = 0usize;
         for &(a, b) in self.broad.pairs() {
             let (ia, ib) = (a as usize, b as usize);
-            let Some(g) = contact_sphere_sphere(&p.position[ia], p.radius[ia], &p.position[ib], p.radius[ib]) else {
+            let Some(g) =
+                contact_sphere_sphere(&p.position[ia], p.radius[ia], &p.position[ib], p.radius[ib])
+            else {
                 continue;
             };
             while k < old.len() && (old[k].a, old[k].b) < (a, b) {
@@ -85,9 +91,20 @@ impl DemPipeline {
             let arm_b = (p.position[ib] - p.position[ia]).norm() - g.arm_a;
             let va = p.velocity[ia] + p.angular_velocity[ia].cross(&(g.normal * g.arm_a));
             let vb = p.velocity[ib] + p.angular_velocity[ib].cross(&(g.normal * -arm_b));
-            let law_params = if suppress_damping { undamped(params) } else { params };
+            let law_params = if suppress_damping {
+                undamped(params)
+            } else {
+                params
+            };
             let shear_old = prev.map(|c| c.shear).unwrap_or_else(Vector3::zeros);
-            let f = linear_spring_dashpot(&law_params, &g.normal, g.overlap, &(vb - va), &shear_old, dt);
+            let f = linear_spring_dashpot(
+                &law_params,
+                &g.normal,
+                g.overlap,
+                &(vb - va),
+                &shear_old,
+                dt,
+            );
             p.force[ia] += f.force;
             p.force[ib] -= f.force;
             p.torque[ia] += (g.normal * g.arm_a).cross(&f.force);
@@ -111,7 +128,8 @@ impl DemPipeline {
         let mut k = 0usize;
         for ia in 0..n {
             for (iw, wall) in setup.walls.iter().enumerate() {
-                let Some(g) = contact_sphere_wall(&p.position[ia], p.radius[ia], &wall.shape) else {
+                let Some(g) = contact_sphere_wall(&p.position[ia], p.radius[ia], &wall.shape)
+                else {
                     continue;
                 };
                 let (a, b) = (ia as u32, iw as u32);
@@ -124,9 +142,20 @@ impl DemPipeline {
                     None => pair_params(setup, p.mass[ia], 0.0, ia, None, Some(iw), g.overlap),
                 };
                 let va = p.velocity[ia] + p.angular_velocity[ia].cross(&(g.normal * g.arm_a));
-                let law_params = if suppress_damping { undamped(params) } else { params };
+                let law_params = if suppress_damping {
+                    undamped(params)
+                } else {
+                    params
+                };
                 let shear_old = prev.map(|c| c.shear).unwrap_or_else(Vector3::zeros);
-                let f = linear_spring_dashpot(&law_params, &g.normal, g.overlap, &(-va), &shear_old, dt);
+                let f = linear_spring_dashpot(
+                    &law_params,
+                    &g.normal,
+                    g.overlap,
+                    &(-va),
+                    &shear_old,
+                    dt,
+                );
                 p.force[ia] += f.force;
                 p.torque[ia] += (g.normal * g.arm_a).cross(&f.force);
                 let mag = f.force.norm();
@@ -159,7 +188,11 @@ impl DemPipeline {
 
         let control = StepControl {
             dt,
-            local_alpha: if suppress_damping { 0.0 } else { setup.damping.local_alpha },
+            local_alpha: if suppress_damping {
+                0.0
+            } else {
+                setup.damping.local_alpha
+            },
             local_velocity: setup.damping.local_velocity,
             blocked: self.blocked,
             first,
@@ -222,7 +255,12 @@ fn pair_params(
         }
         (None, Some(iw)) => {
             let mw = &setup.materials[setup.walls[iw].material];
-            (setup.stiffness.pair(pa.radius, mat_a, None, Some(mw), setup.friction_pw), ma)
+            (
+                setup
+                    .stiffness
+                    .pair(pa.radius, mat_a, None, Some(mw), setup.friction_pw),
+                ma,
+            )
         }
         (None, None) => unreachable!("a contact has a second body"),
     };

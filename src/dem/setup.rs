@@ -211,7 +211,8 @@ impl StiffnessRule {
                 };
                 let e_ab = harmonic(ma.young, mb.young);
                 let nu = harmonic(ma.poisson, mb.poisson);
-                let kn = e_ab * a_int / d_eq * (1.0 + alpha) / (beta * (1.0 + nu) + gamma * (1.0 - alpha * nu));
+                let kn = e_ab * a_int / d_eq * (1.0 + alpha)
+                    / (beta * (1.0 + nu) + gamma * (1.0 - alpha * nu));
                 let ks = kn * (1.0 - alpha * nu) / (1.0 + nu);
                 PairParams { kn, ks, friction }
             }

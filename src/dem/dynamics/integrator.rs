@@ -109,7 +109,13 @@ impl Integrator for LeapFrog {
                 }
             }
             damp(&mut a, &p.velocity[i], c.local_alpha, c.local_velocity, dt);
-            damp(&mut alpha_dot, &p.angular_velocity[i], c.local_alpha, c.local_velocity, dt);
+            damp(
+                &mut alpha_dot,
+                &p.angular_velocity[i],
+                c.local_alpha,
+                c.local_velocity,
+                dt,
+            );
             p.velocity[i] += a * kick;
             p.angular_velocity[i] += alpha_dot * kick;
             let v = p.velocity[i];

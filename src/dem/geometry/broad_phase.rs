@@ -134,7 +134,10 @@ impl BroadPhase {
                             continue;
                         }
                         let id = x as usize + dims[0] * (y as usize + dims[1] * z as usize);
-                        let (s, e) = (self.cell_start[id] as usize, self.cell_start[id + 1] as usize);
+                        let (s, e) = (
+                            self.cell_start[id] as usize,
+                            self.cell_start[id + 1] as usize,
+                        );
                         for &j in &self.cell_items[s..e] {
                             if (j as usize) <= i {
                                 continue;
@@ -148,7 +151,8 @@ impl BroadPhase {
                 }
             }
             self.scratch.sort_unstable();
-            self.pairs.extend(self.scratch.iter().map(|&j| (i as u32, j)));
+            self.pairs
+                .extend(self.scratch.iter().map(|&j| (i as u32, j)));
         }
     }
 }

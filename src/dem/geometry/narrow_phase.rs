@@ -21,7 +21,12 @@ pub struct ContactGeometry {
 
 /// Sphere–sphere: δ = r_a + r_b − |x_b − x_a|.
 #[inline]
-pub fn contact_sphere_sphere(xa: &Vector3<f64>, ra: f64, xb: &Vector3<f64>, rb: f64) -> Option<ContactGeometry> {
+pub fn contact_sphere_sphere(
+    xa: &Vector3<f64>,
+    ra: f64,
+    xb: &Vector3<f64>,
+    rb: f64,
+) -> Option<ContactGeometry> {
     let d = xb - xa;
     let dist2 = d.norm_squared();
     let sum = ra + rb;
@@ -52,7 +57,11 @@ pub fn contact_sphere_wall(x: &Vector3<f64>, r: f64, wall: &WallShape) -> Option
             })
         }
         WallShape::Box { min, max } => {
-            let closest = Vector3::new(x.x.clamp(min.x, max.x), x.y.clamp(min.y, max.y), x.z.clamp(min.z, max.z));
+            let closest = Vector3::new(
+                x.x.clamp(min.x, max.x),
+                x.y.clamp(min.y, max.y),
+                x.z.clamp(min.z, max.z),
+            );
             let d = closest - x;
             let dist2 = d.norm_squared();
             if dist2 > 0.0 {
@@ -98,10 +107,14 @@ mod tests {
 
     #[test]
     fn sphere_sphere_overlap_and_normal() {
-        let g = contact_sphere_sphere(&Vector3::zeros(), 0.1, &Vector3::new(0.0, 0.0, 0.18), 0.1).unwrap();
+        let g = contact_sphere_sphere(&Vector3::zeros(), 0.1, &Vector3::new(0.0, 0.0, 0.18), 0.1)
+            .unwrap();
         assert!((g.overlap - 0.02).abs() < 1e-15);
         assert_eq!(g.normal, Vector3::new(0.0, 0.0, 1.0));
-        assert!(contact_sphere_sphere(&Vector3::zeros(), 0.1, &Vector3::new(0.0, 0.0, 0.2), 0.1).is_none());
+        assert!(
+            contact_sphere_sphere(&Vector3::zeros(), 0.1, &Vector3::new(0.0, 0.0, 0.2), 0.1)
+                .is_none()
+        );
     }
 
     #[test]

@@ -1,0 +1,130 @@
+//! One function per command; each returns the process exit code.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+
+use crate::backends::{CfdKind, DemBackend, DemKind};
+use crate::case::Case;
+use crate::dem::NativeDem;
+use crate::orchestrator::dem_run::run_dem;
+use crate::output::RunDir;
+
+/// `CASE` may be a path to a case file, a folder holding `case.toml`, or the name of a
+/// folder under `reference/`.
+pub fn resolve_case_path(case: &str) -> Result<PathBuf> {
+    let p = Path::new(case);
+    if p.is_file() {
+        return Ok(p.to_path_buf());
+    }
+    if p.is_dir() && p.join("case.toml").is_file() {
+        return Ok(p.join("case.toml"));
+    }
+    let r = Path::new("reference").join(case).join("case.toml");
+    if r.is_file() {
+        return Ok(r);
+    }
+    bail!(
+        "case `{case}` not found: no such file, no folder with a case.toml, and no reference/{case}/case.toml \
+         (run from the project root, or give the path to the case file)"
+    )
+}
+
+/// Start the DEM engine chosen on the command line.
+pub fn start_dem(
+    kind: DemKind,
+    loaded: &crate::case::LoadedCase,
+    run: &RunDir,
+) -> Result<Box<dyn DemBackend>> {
+    match kind {
+        DemKind::Native => Ok(Box::new(NativeDem::new(loaded.dem.clone()))),
+        DemKind::Yade => {
+            let _ = run;
+            bail!("the YADE DEM backend is not available in this build yet")
+        }
+    }
+}
+
+/// `yadefoam run`.
+pub fn run(
+    case: &str,
+    dem: DemKind,
+    cfd: CfdKind,
+    sets: &[String],
+    out: Option<&Path>,
+) -> Result<i32> {
+    let path = resolve_case_path(case)?;
+    let loaded = Case::load(&path, sets)?;
+    let run_dir = RunDir::create(out, &loaded.case.name)
+        .with_context(|| format!("cannot create the run folder for `{}`", loaded.case.name))?;
+    let mut engine = start_dem(dem, &loaded, &run_dir)?;
+    let _ = cfd;
+    let result = run_dem(&loaded, engine.as_mut(), &run_dir, "none");
+    let finish = engine.finish();
+    let res = result.with_context(|| {
+        format!(
+            "run failed; partial results are in {}",
+            run_dir.path.display()
+        )
+    })?;
+    finish?;
+    eprintln!(
+        "{}: {} DEM steps in {:.2} s; results in {}",
+        loaded.case.name,
+        res.summary.dem_steps,
+        res.summary.wall_time_s,
+        run_dir.path.display()
+    );
+    println!("{}", serde_json::to_string_pretty(&res.summary.results)?);
+    Ok(0)
+}
+
+/// `yadefoam verify`.
+pub fn verify(cases: &[String], full: bool, out: Option<&Path>) -> Result<i32> {
+    crate::verify::cases::run_cli(cases, full, out)
+}
+
+/// `yadefoam compare`.
+pub fn compare(a: &Path, b: &Path, rtol: f64, atol: f64, tols: &[String]) -> Result<i32> {
+    let tols = crate::compare::parse_tolerances(tols)?;
+    let diffs = crate::compare::compare_runs(a, b, rtol, atol, &tols)?;
+    println!(
+        "{:<48} {:>6} {:>12} {:>12} {:>10} {:>6}",
+        "quantity", "rows", "max |a-b|", "max rel", "rtol", ""
+    );
+    let mut failed = 0;
+    for d in &diffs {
+        println!(
+            "{:<48} {:>6} {:>12.4e} {:>12.4e} {:>10.2e} {:>6}",
+            d.name,
+            d.rows,
+            d.max_abs,
+            d.max_rel,
+            d.rtol,
+            if d.passed { "PASS" } else { "FAIL" }
+        );
+        failed += usize::from(!d.passed);
+    }
+    if failed > 0 {
+        println!(
+            "{failed} of {} quantities differ beyond tolerance",
+            diffs.len()
+        );
+        Ok(1)
+    } else {
+        println!("all {} quantities agree", diffs.len());
+        Ok(0)
+    }
+}
+
+/// `yadefoam bench`.
+pub fn bench(what: &str, particles: usize, steps: u64) -> Result<i32> {
+    match what {
+        "dem" => {
+            let r = crate::bench::dem_packing(particles, steps)?;
+            println!("{}", serde_json::to_string_pretty(&r)?);
+            Ok(0)
+        }
+        other => bail!("unknown benchmark `{other}`; available: dem"),
+    }
+}

@@ -1,0 +1,75 @@
+//! Command-line interface: argument definitions and one thin function per command.
+//! The work itself is library code (`orchestrator`, `verify`, `compare`).
+
+pub mod commands;
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+use crate::backends::{CfdKind, DemKind};
+
+/// Coupled CFD–DEM for saturated granular media (YADE/OpenFOAM and native engines).
+#[derive(Debug, Parser)]
+#[command(name = "yadefoam", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a case file.
+    Run {
+        /// Path to case.toml, or the name of a folder under reference/.
+        case: String,
+        /// DEM engine.
+        #[arg(long, value_enum, default_value = "native")]
+        dem: DemKind,
+        /// Fluid engine.
+        #[arg(long, value_enum, default_value = "native")]
+        cfd: CfdKind,
+        /// Override a case key, e.g. --set dem.dt=1e-4 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Run folder (default runs/<case>-<timestamp>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run reference cases and compare them with their analytical or published results.
+    Verify {
+        /// Reference case names (default: all).
+        cases: Vec<String>,
+        /// Run the full-length versions.
+        #[arg(long)]
+        full: bool,
+        /// Folder for the verification runs and plots (default runs/verify-<timestamp>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Compare two run folders quantity by quantity.
+    Compare {
+        run_a: PathBuf,
+        run_b: PathBuf,
+        /// Relative tolerance applied to every quantity.
+        #[arg(long, default_value_t = 1e-6)]
+        rtol: f64,
+        /// Absolute tolerance applied to every quantity.
+        #[arg(long, default_value_t = 0.0)]
+        atol: f64,
+        /// Per-quantity relative tolerance, e.g. --tol trajectory.csv:z=1e-3 (repeatable).
+        #[arg(long = "tol", value_name = "FILE:COLUMN=RTOL")]
+        tols: Vec<String>,
+    },
+    /// Benchmarks.
+    Bench {
+        /// What to time: "dem".
+        what: String,
+        /// Number of spheres for the DEM packing.
+        #[arg(long, default_value_t = 10_000)]
+        particles: usize,
+        /// Timed steps.
+        #[arg(long, default_value_t = 200)]
+        steps: u64,
+    },
+}
