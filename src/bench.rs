@@ -22,30 +22,31 @@ pub struct DemBench {
     pub neighbour_list_builds: u64,
 }
 
-/// A packing of `n` polydisperse spheres (radius 1 mm ± 5 %, friction 30°) on a
-/// cubic lattice in a box, settled under gravity with local damping.
+/// A packing of `n` polydisperse spheres (radius 1.00–1.01 mm, friction 30°) on a cubic
+/// lattice of 2 mm spacing, confined by six walls: every sphere presses on its lattice
+/// neighbours and the walls (≈ 6 contacts per particle), so after a short settling under
+/// gravity with local damping it is a static, frictional, jammed packing.
 pub fn packing(n: usize) -> NativeDem {
     let side = (n as f64).cbrt().ceil() as usize;
     let r = 1.0e-3;
     let spacing = 2.0 * r;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
     let mut particles = Vec::with_capacity(n);
-    'outer: for k in 0..side * 2 {
+    let layers = n.div_ceil(side * side);
+    'outer: for k in 0..layers {
         for j in 0..side {
             for i in 0..side {
                 if particles.len() == n {
                     break 'outer;
                 }
-                let jitter =
-                    Vector3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, 0.0) * (0.1 * r);
                 particles.push(ParticleInit {
                     position: Vector3::new(
                         (i as f64 + 0.5) * spacing,
                         (j as f64 + 0.5) * spacing,
                         (k as f64 + 0.5) * spacing,
-                    ) + jitter,
+                    ),
                     velocity: Vector3::zeros(),
-                    radius: r * (0.9 + 0.1 * rng.gen::<f64>()),
+                    radius: r * (1.0 + 0.01 * rng.gen::<f64>()),
                     material: 0,
                     fixed: false,
                 });
@@ -53,42 +54,21 @@ pub fn packing(n: usize) -> NativeDem {
         }
     }
     let l = side as f64 * spacing;
+    let h = layers as f64 * spacing;
+    let plane = |p: [f64; 3], n: [f64; 3]| Wall {
+        shape: WallShape::Plane {
+            point: Vector3::new(p[0], p[1], p[2]),
+            normal: Vector3::new(n[0], n[1], n[2]),
+        },
+        material: 0,
+    };
     let walls = vec![
-        Wall {
-            shape: WallShape::Plane {
-                point: Vector3::zeros(),
-                normal: Vector3::new(0.0, 0.0, 1.0),
-            },
-            material: 0,
-        },
-        Wall {
-            shape: WallShape::Plane {
-                point: Vector3::zeros(),
-                normal: Vector3::new(1.0, 0.0, 0.0),
-            },
-            material: 0,
-        },
-        Wall {
-            shape: WallShape::Plane {
-                point: Vector3::new(l, 0.0, 0.0),
-                normal: Vector3::new(-1.0, 0.0, 0.0),
-            },
-            material: 0,
-        },
-        Wall {
-            shape: WallShape::Plane {
-                point: Vector3::zeros(),
-                normal: Vector3::new(0.0, 1.0, 0.0),
-            },
-            material: 0,
-        },
-        Wall {
-            shape: WallShape::Plane {
-                point: Vector3::new(0.0, l, 0.0),
-                normal: Vector3::new(0.0, -1.0, 0.0),
-            },
-            material: 0,
-        },
+        plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        plane([0.0, 0.0, h], [0.0, 0.0, -1.0]),
+        plane([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        plane([l, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        plane([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+        plane([0.0, l, 0.0], [0.0, -1.0, 0.0]),
     ];
     let kn = 1.0e3;
     let setup = DemSetup {
@@ -125,7 +105,7 @@ pub fn packing(n: usize) -> NativeDem {
 /// Settle a packing of `n` spheres, then time `steps` steps.
 pub fn dem_packing(n: usize, steps: u64) -> anyhow::Result<DemBench> {
     let mut dem = packing(n);
-    let settle = 2000;
+    let settle = 1000;
     for _ in 0..settle {
         dem.step();
     }

@@ -106,7 +106,13 @@ impl Case {
                 } else {
                     key
                 },
-                e.into_inner().to_string(),
+                // The deserializer appends "in `path`"; the key is already named.
+                e.into_inner()
+                    .to_string()
+                    .lines()
+                    .next()
+                    .unwrap_or_default()
+                    .to_string(),
             )
             .in_file(path)
         })?;
