@@ -1,0 +1,83 @@
+/*---------------------------------------------------------------------------*\
+Application
+    porousIcoFoam
+
+Description
+    icoFoam (OpenFOAM v1912) extended to the volume-averaged equations of a fluid flowing
+    through a granular porous medium, as used by yadefoam (SPEC.md sections 1.2, 1.3, 2.3):
+
+        continuity  dn/dt + div(n U) = 0                                  (Eq. 3.1 / 6.1)
+        momentum    d(n U)/dt + div(n U U) - div(nu grad U) [- div(nuArt grad U)]
+                        = -n grad(p) + Ksl (Up - U)                       (Eq. 3.2 / 6.2)
+
+    U   interstitial velocity [m/s], p kinematic excess pressure p/rho_f [m2/s2],
+    n   porosity [-] (nOld: its value at the start of the step),
+    Ksl momentum exchange coefficient beta/rho_f [1/s] (SPEC 1.4, evaluated by the caller),
+    Up  cell mean particle velocity [m/s]. phi is the superficial face flux (n U)_f . S_f.
+    There is no gravity term: p is the excess pore pressure (SPEC 1.3).
+
+    Solved with PISO as in icoFoam (UEqn.H, pEqn.H): the pressure equation has the
+    coefficient interpolate(n^2 rAU) and the source (n - nOld)/dt. Options are read from
+    constant/transportProperties (see createFields.H). The convection scheme is chosen in
+    system/fvSchemes (div(phi,U): Gauss upwind as in the dissertation, or Gauss linear).
+
+    Stand-alone mode: n, nOld, Ksl, Up come from the start time folder and stay fixed; after
+    the first step nOld is set to n (the porosity does not change any more).
+
+    The unmodified icoFoam is the special case n = nOld = 1, Ksl = 0.
+
+\*---------------------------------------------------------------------------*/
+
+#include "fvCFD.H"
+#include "pisoControl.H"
+
+// * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
+
+int main(int argc, char *argv[])
+{
+    argList::addNote
+    (
+        "Transient PISO solver for incompressible laminar flow through a porous"
+        " medium of porosity n with interphase drag Ksl (Up - U)."
+    );
+
+    #include "addCheckCaseOptions.H"
+    #include "setRootCaseLists.H"
+    #include "createTime.H"
+    #include "createMesh.H"
+
+    pisoControl piso(mesh);
+
+    #include "createFields.H"
+
+    Info<< "\nStarting time loop\n" << endl;
+
+    while (runTime.loop())
+    {
+        Info<< "Time = " << runTime.timeName() << nl << endl;
+
+        // Old-time porosity used by the Euler ddt(n, U) and ddtCorr(n, U, phi).
+        n.oldTime().primitiveFieldRef() = nOld.primitiveField();
+        n.oldTime().correctBoundaryConditions();
+
+        const volScalarField dndt("dndt", (n - nOld)/runTime.deltaT());
+
+        #include "UEqn.H"
+        #include "pEqn.H"
+        #include "porousDiagnostics.H"
+
+        // The porosity is constant in stand-alone runs after the first step.
+        nOld == n;
+
+        runTime.write();
+
+        runTime.printExecutionTime(Info);
+    }
+
+    Info<< "End\n" << endl;
+
+    return 0;
+}
+
+
+// ************************************************************************* //
