@@ -195,11 +195,12 @@ fn trajectories_agree_over_several_bounces() {
             max_dv = max_dv.max((a.1 - b.1).abs());
         }
         println!("{name} k={k:e}: max |dz| = {max_dz:.2e} m, max |dv| = {max_dv:.2e} m/s over 3 s");
-        // 3 s cover several bounces (about 7 contacts for the damped cases). Tolerance 1e-7 m
-        // and 1e-6 m/s: each event is located to ~1e-12 s but the velocity jumps of the
-        // contact stiffness amplify timing differences (ω ≈ 136–232 rad/s).
-        assert!(max_dz < 1e-7, "{name}: {max_dz}");
-        assert!(max_dv < 1e-6, "{name}: {max_dv}");
+        // 3 s cover several bounces (and the capture of the damped spheres). Tolerance 1e-9 m
+        // and 1e-7 m/s: the two solutions are independent (closed form vs rtol = 1e-12 ODE with
+        // event location); measured differences are ≤ 3e-11 m and 4e-9 m/s, and a wrong stage
+        // or switching rule shows up at the 1e-4 level.
+        assert!(max_dz < 1e-9, "{name}: {max_dz}");
+        assert!(max_dv < 1e-7, "{name}: {max_dv}");
     }
 }
 

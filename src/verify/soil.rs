@@ -166,6 +166,12 @@ pub fn critical_superficial_velocity(n: f64, d: f64, mu: f64, rho: f64, h: f64, 
     2.0 * c / (b + (b * b + 4.0 * a * c).sqrt())
 }
 
+/// Height of a column of N spheres of volume V_p with cross-section A at porosity n:
+/// H = N V_p / ((1 − n) A) [m] (0.1 m at n = 1 − π/6, 0.0990 m at the analytical n = 0.4713).
+pub fn column_height(n_particles: usize, v_p: f64, area: f64, n: f64) -> f64 {
+    n_particles as f64 * v_p / ((1.0 - n) * area)
+}
+
 /// Critical hydraulic gradient i_c = (ρ_s/ρ_w − 1)(1 − n) [-] (SPEC §4.3(a)).
 pub fn critical_gradient(rho_s: f64, rho_w: f64, n: f64) -> f64 {
     (rho_s / rho_w - 1.0) * (1.0 - n)
