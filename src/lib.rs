@@ -16,6 +16,7 @@ pub mod bench;
 pub mod case;
 pub mod cli;
 pub mod compare;
+pub mod coupling;
 pub mod dem;
 pub mod orchestrator;
 pub mod output;
