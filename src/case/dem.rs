@@ -125,7 +125,8 @@ pub struct DampingSection {
     /// Viscous: clamp the total normal force at zero (no tension).
     #[serde(default)]
     pub clamp_tension: bool,
-    /// Local: velocity for the sign, "predicted" (YADE 2023) or "lagged".
+    /// Local: velocity for the sign, "lagged" (v(t−Δt/2), SPEC §3.5, default) or
+    /// "predicted" (v(t−Δt/2) + aΔt/2, YADE 2023).
     #[serde(default)]
     pub local_velocity: LocalDampingVelocity,
 }

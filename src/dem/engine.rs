@@ -94,6 +94,14 @@ mod tests {
     use crate::dem::setup::*;
 
     fn falling(mode: FirstStepMode, local_alpha: f64) -> NativeDem {
+        falling_with(mode, local_alpha, LocalDampingVelocity::Lagged)
+    }
+
+    fn falling_with(
+        mode: FirstStepMode,
+        local_alpha: f64,
+        local_velocity: LocalDampingVelocity,
+    ) -> NativeDem {
         NativeDem::new(DemSetup {
             dt: 2.0e-3,
             gravity: Vector3::new(0.0, 0.0, -9.81),
@@ -125,6 +133,7 @@ mod tests {
             friction_pw: 0.0,
             damping: DampingSetup {
                 local_alpha,
+                local_velocity,
                 ..Default::default()
             },
         })
@@ -146,7 +155,11 @@ mod tests {
         assert!(rel(d.state.particles.velocity[0].z, -1.962e-2) < 1e-8);
         assert!(rel(d.state.particles.position[0].z, 0.99996076) < 1e-8);
         // YADE 2023 (plain leap-frog, damping from step 1, measured): -0.013734.
-        let mut d = falling(FirstStepMode::Leapfrog, 0.3);
+        let mut d = falling_with(
+            FirstStepMode::Leapfrog,
+            0.3,
+            LocalDampingVelocity::Predicted,
+        );
         d.step();
         assert!(rel(d.state.particles.velocity[0].z, -0.013734) < 1e-12);
     }

@@ -30,12 +30,12 @@ pub enum FirstStepMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum LocalDampingVelocity {
+    /// The lagged velocity v(t−Δt/2), as SPEC §3.5 states for the source's YADE and PFC.
+    #[default]
+    Lagged,
     /// v(t) estimated as v(t−Δt/2) + a·Δt/2, as YADE 2023's `NewtonIntegrator`
     /// (`cundallDamp2nd`) does.
-    #[default]
     Predicted,
-    /// The lagged velocity v(t−Δt/2) (SPEC §3.5 wording, PFC).
-    Lagged,
 }
 
 /// Mass used in the critical damping coefficient c_crit = 2√(m k) (SPEC §3.4).

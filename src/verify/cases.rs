@@ -1,9 +1,399 @@
-//! `yadefoam verify`: run each reference case and compare it with its reference.
+//! `yadefoam verify`: run each reference case with the native engines and compare it
+//! with its analytical reference, printing a table per case (quantity, reference,
+//! computed, relative error, tolerance, PASS/FAIL), writing `report.json` and a PNG plot
+//! of the computed against the reference trajectories.
+//!
+//! Every reference is built from the *resolved case file* (radius, mass, stiffness,
+//! gravity, initial positions), never from constants repeated here. To add a case, add a
+//! function returning a [`Report`] and its name to [`CASES`].
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+
+use super::free_fall::{Damping, FreeFall, FreeFallParams};
+use super::report::{Check, Report};
+use super::two_particle::{TwoParticle, TwoParticleParams};
+use crate::case::dem::Derived;
+use crate::case::{Case, LoadedCase};
+use crate::dem::NativeDem;
+use crate::orchestrator::dem_run::{run_dem, DemRun};
+use crate::output::plot::{line_plot, Series, Style};
+use crate::output::RunDir;
+
+/// Verification context: where to write, whether to run the full-length versions.
+pub struct Ctx {
+    pub out: PathBuf,
+    pub full: bool,
+}
+
+type CaseFn = fn(&Ctx) -> Result<Vec<Report>>;
+
+/// The verifiable reference cases.
+pub const CASES: &[(&str, CaseFn)] = &[("free_fall", free_fall), ("two_particle", two_particle)];
 
 /// Entry point of `yadefoam verify`.
-pub fn run_cli(cases: &[String], full: bool, out: Option<&Path>) -> anyhow::Result<i32> {
-    let _ = (cases, full, out);
-    anyhow::bail!("verification is being assembled")
+pub fn run_cli(cases: &[String], full: bool, out: Option<&Path>) -> Result<i32> {
+    let names: Vec<String> = if cases.is_empty() {
+        CASES.iter().map(|(n, _)| n.to_string()).collect()
+    } else {
+        cases.to_vec()
+    };
+    for n in &names {
+        if !CASES.iter().any(|(c, _)| c == n) {
+            let known: Vec<_> = CASES.iter().map(|(c, _)| *c).collect();
+            bail!(
+                "no verification for case `{n}`; available: {}",
+                known.join(", ")
+            );
+        }
+    }
+    let out = match out {
+        Some(p) => p.to_path_buf(),
+        None => Path::new("runs").join(format!("verify-{}", crate::output::run_dir::timestamp())),
+    };
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut failed = 0;
+    for n in &names {
+        let f = CASES
+            .iter()
+            .find(|(c, _)| c == n)
+            .map(|(_, f)| *f)
+            .expect("checked");
+        let ctx = Ctx {
+            out: out.join(n),
+            full,
+        };
+        std::fs::create_dir_all(&ctx.out)?;
+        for report in f(&ctx)? {
+            println!("{report}");
+            let file = ctx.out.join(format!("{}.json", slug(&report.title)));
+            report.write_json(&file)?;
+            failed += report.failures().len();
+        }
+    }
+    println!("verification output in {}", out.display());
+    if failed > 0 {
+        println!("{failed} check(s) FAILED");
+        Ok(1)
+    } else {
+        println!("all checks passed");
+        Ok(0)
+    }
+}
+
+/// Run the verification of one named case.
+pub fn run_case(name: &str, ctx: &Ctx) -> Result<Vec<Report>> {
+    let Some(f) = CASES.iter().find(|(c, _)| *c == name).map(|(_, f)| *f) else {
+        let known: Vec<_> = CASES.iter().map(|(c, _)| *c).collect();
+        bail!(
+            "no verification for case `{name}`; available: {}",
+            known.join(", ")
+        );
+    };
+    std::fs::create_dir_all(&ctx.out)?;
+    f(ctx)
+}
+
+fn slug(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect::<String>()
+        .split('_')
+        .filter(|p| !p.is_empty())
+        .collect::<Vec<_>>()
+        .join("_")
+}
+
+/// Load a reference case with overrides.
+pub fn load_reference(name: &str, sets: &[String]) -> Result<LoadedCase> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("reference")
+        .join(name)
+        .join("case.toml");
+    let path = if path.is_file() {
+        path
+    } else {
+        Path::new("reference").join(name).join("case.toml")
+    };
+    Ok(Case::load(&path, sets)?)
+}
+
+/// Run a DEM-only case natively into `dir`.
+pub fn run_native(case: &LoadedCase, dir: &Path) -> Result<DemRun> {
+    let run = RunDir::create(Some(dir), &case.case.name)?;
+    let mut dem = NativeDem::new(case.dem.clone());
+    Ok(run_dem(case, &mut dem, &run, "none")?)
+}
+
+/// The three damping variants of Ch. 2 as (label, --set overrides, reference damping).
+pub fn damping_variants() -> Vec<(&'static str, Vec<String>, Damping)> {
+    vec![
+        ("none", vec![], Damping::None),
+        (
+            "viscous 0.3",
+            vec![
+                "dem.damping.kind=viscous".into(),
+                "dem.damping.ratio=0.3".into(),
+            ],
+            Damping::Viscous { ratio: 0.3 },
+        ),
+        (
+            "local 0.3",
+            vec![
+                "dem.damping.kind=local".into(),
+                "dem.damping.ratio=0.3".into(),
+            ],
+            Damping::Local { alpha: 0.3 },
+        ),
+    ]
+}
+
+/// Analytical reference of a loaded free-fall case.
+pub fn free_fall_reference(case: &LoadedCase, damping: Damping) -> Result<FreeFall> {
+    let d = Derived::of(&case.dem);
+    let p = &case.dem.particles[0];
+    Ok(FreeFall::new(FreeFallParams {
+        r0: p.radius,
+        mass: case.dem.mass(0),
+        k: d.kn_particle_wall
+            .context("the free-fall case needs a wall")?,
+        g: -case.dem.gravity.z,
+        z0: p.position.z,
+        damping,
+    })?)
+}
+
+fn max_error(t: &[f64], z: &[f64], reference: &[f64], until: f64) -> f64 {
+    t.iter()
+        .zip(z.iter().zip(reference))
+        .filter(|(t, _)| **t <= until)
+        .map(|(_, (a, b))| (a - b).abs())
+        .fold(0.0, f64::max)
+}
+
+/// SPEC §4.1 verification.
+fn free_fall(ctx: &Ctx) -> Result<Vec<Report>> {
+    let mut report = Report::new("free_fall: native DEM vs analytical (SPEC 4.1)");
+    let mut plot_series: Vec<(String, Vec<(f64, f64)>, Style)> = Vec::new();
+    for (label, sets, damping) in damping_variants() {
+        let mut errs = [0.0f64; 2];
+        for (k, dt) in [1.0e-3, 1.0e-4].into_iter().enumerate() {
+            let case = load_reference("free_fall", &case_sets(&sets, dt))?;
+            let reference = free_fall_reference(&case, damping)?;
+            let ev = reference.events();
+            // The first full bounce: up to the apex after the rebound.
+            let until = ev.apex_time;
+            let mut sets_run = case_sets(&sets, dt);
+            sets_run.push(format!("dem.duration={}", (until * 1.02 / dt).ceil() * dt));
+            let case = load_reference("free_fall", &sets_run)?;
+            let run = run_native(&case, &ctx.out.join(format!("{}-dt{dt:e}", slug(label))))?;
+            let t = &run.trajectory.t;
+            let z: Vec<f64> = run.trajectory.z.iter().map(|r| r[0]).collect();
+            let zr = reference.trajectory(t);
+            errs[k] = max_error(t, &z, &zr, until);
+            if k == 0 {
+                let bounce = run.summary.results["bounce_time_s"]
+                    .as_f64()
+                    .unwrap_or(f64::NAN);
+                report.push(
+                    Check::relative(
+                        format!("bounce time, {label}, dt=1e-3"),
+                        ev.apex_time,
+                        bounce,
+                        0.01,
+                        "s",
+                    )
+                    .with_note("issue acceptance: within 1 % at dt = 1e-3 s"),
+                );
+                plot_series.push((
+                    format!("DEM dt=1e-3, {label}"),
+                    t.iter().copied().zip(z.iter().copied()).collect(),
+                    Style::Markers,
+                ));
+                let fine: Vec<f64> = (0..=2000)
+                    .map(|i| i as f64 * t[t.len() - 1] / 2000.0)
+                    .collect();
+                let zf = reference.trajectory(&fine);
+                plot_series.push((
+                    format!("analytical, {label}"),
+                    fine.into_iter().zip(zf).collect(),
+                    Style::Line,
+                ));
+            } else {
+                let apex = run.summary.results["apex_z_m"].as_f64().unwrap_or(f64::NAN);
+                report.push(
+                    Check::relative(
+                        format!("apex z, {label}, dt=1e-4"),
+                        ev.apex_z,
+                        apex,
+                        0.01,
+                        "m",
+                    )
+                    .with_note("SPEC 4.1: 1 % at dt = 1e-4 s"),
+                );
+            }
+        }
+        let r0 = load_reference("free_fall", &sets)?.dem.particles[0].radius;
+        report.push(
+            Check::absolute(
+                format!("max |z - z_exact| / r0, {label}, dt=1e-4"),
+                0.0,
+                errs[1] / r0,
+                0.01,
+                "-",
+            )
+            .with_note("acceptance: below 1 % of the radius over the first bounce"),
+        );
+        report.push(
+            Check::new(
+                format!("error ratio dt=1e-3 / dt=1e-4, {label}"),
+                5.0,
+                errs[0] / errs[1],
+                super::report::Tolerance::AtLeast,
+                "-",
+            )
+            .with_note("acceptance: at least 5x smaller at dt = 1e-4 s (2nd-order scheme: ~100x)"),
+        );
+    }
+    plot(
+        &ctx.out.join("free_fall.png"),
+        "free fall: DEM (dt = 1e-3 s) vs analytical",
+        "z [m]",
+        &plot_series,
+    )?;
+    Ok(vec![report])
+}
+
+fn case_sets(sets: &[String], dt: f64) -> Vec<String> {
+    let mut s = sets.to_vec();
+    s.push(format!("dem.dt={dt}"));
+    s
+}
+
+/// Analytical reference of a loaded two-particle case.
+pub fn two_particle_reference(case: &LoadedCase, damping: Damping) -> Result<TwoParticle> {
+    let d = Derived::of(&case.dem);
+    let top = match case.dem.walls.get(1).map(|w| w.shape) {
+        Some(crate::dem::setup::WallShape::Box { min, .. }) => min.z,
+        Some(crate::dem::setup::WallShape::Plane { point, .. }) => point.z,
+        None => bail!("the two-particle case needs a top wall"),
+    };
+    Ok(TwoParticle::new(TwoParticleParams {
+        r0: case.dem.particles[0].radius,
+        m1: case.dem.mass(0),
+        m2: case.dem.mass(1),
+        k: d.kn_particle_particle.context("two particles needed")?,
+        g: -case.dem.gravity.z,
+        wall_top: top,
+        z0: [
+            case.dem.particles[0].position.z,
+            case.dem.particles[1].position.z,
+        ],
+        damping,
+    })?)
+}
+
+/// SPEC §4.2 verification.
+fn two_particle(ctx: &Ctx) -> Result<Vec<Report>> {
+    let mut report = Report::new("two_particle: native DEM vs RK45 reference (SPEC 4.2)");
+    let mut plot_series: Vec<(String, Vec<(f64, f64)>, Style)> = Vec::new();
+    for (label, sets, damping) in damping_variants() {
+        let mut errs = [0.0f64; 2];
+        for (k, dt) in [1.0e-3, 1.0e-4].into_iter().enumerate() {
+            let case = load_reference("two_particle", &case_sets(&sets, dt))?;
+            let reference = two_particle_reference(&case, damping)?;
+            let run = run_native(&case, &ctx.out.join(format!("{}-dt{dt:e}", slug(label))))?;
+            let t = &run.trajectory.t;
+            let zr = reference.trajectory(t)?;
+            let until = 0.5;
+            errs[k] = (0..2)
+                .map(|p| {
+                    let z: Vec<f64> = run.trajectory.z.iter().map(|r| r[p]).collect();
+                    let zrp: Vec<f64> = zr.iter().map(|r| r[p]).collect();
+                    max_error(t, &z, &zrp, until)
+                })
+                .fold(0.0, f64::max);
+            let r0 = case.dem.particles[0].radius;
+            if k == 0 {
+                for p in 0..2 {
+                    plot_series.push((
+                        format!("DEM z{} dt=1e-3, {label}", p + 1),
+                        t.iter()
+                            .copied()
+                            .zip(run.trajectory.z.iter().map(|r| r[p]))
+                            .collect(),
+                        Style::Markers,
+                    ));
+                    plot_series.push((
+                        format!("RK45 z{}, {label}", p + 1),
+                        t.iter().copied().zip(zr.iter().map(|r| r[p])).collect(),
+                        Style::Line,
+                    ));
+                }
+            } else {
+                report.push(
+                    Check::absolute(
+                        format!("max |z - z_ref| / r0, {label}, dt=1e-4"),
+                        0.0,
+                        errs[1] / r0,
+                        0.01,
+                        "-",
+                    )
+                    .with_note("acceptance: below 1 % of the radius over the first 0.5 s"),
+                );
+                if damping != Damping::None {
+                    let eq = reference.equilibrium();
+                    let last = run.trajectory.z.last().cloned().unwrap_or_default();
+                    for p in 0..2 {
+                        report.push(
+                            Check::absolute(format!("z{} at 0.5 s vs equilibrium, {label}", p + 1), eq[p], last[p], 1e-4, "m")
+                                .with_note("damped runs settle: SPEC 4.2 table reaches equilibrium to 1e-6 m by 0.2 s"),
+                        );
+                    }
+                }
+            }
+        }
+        report.push(
+            Check::new(
+                format!("error ratio dt=1e-3 / dt=1e-4, {label}"),
+                5.0,
+                errs[0] / errs[1],
+                super::report::Tolerance::AtLeast,
+                "-",
+            )
+            .with_note("acceptance: at least 5x smaller at dt = 1e-4 s"),
+        );
+    }
+    plot(
+        &ctx.out.join("two_particle.png"),
+        "two particles: DEM (dt = 1e-3 s) vs RK45",
+        "z [m]",
+        &plot_series,
+    )?;
+    Ok(vec![report])
+}
+
+fn plot(
+    path: &Path,
+    title: &str,
+    y: &str,
+    series: &[(String, Vec<(f64, f64)>, Style)],
+) -> Result<()> {
+    let s: Vec<Series> = series
+        .iter()
+        .map(|(name, pts, style)| Series {
+            name: name.clone(),
+            points: pts,
+            style: *style,
+        })
+        .collect();
+    line_plot(path, title, "t [s]", y, &s)
+        .with_context(|| format!("cannot write {}", path.display()))
 }

@@ -110,7 +110,13 @@ pub trait PiecewiseSystem {
     /// Value of event function `i` in `mode`.
     fn event(&self, mode: Self::Mode, i: usize, t: f64, y: &[f64]) -> f64;
     /// Called at a located event; returns the next mode (or stops). May modify `y`.
-    fn transition(&self, mode: Self::Mode, i: usize, t: f64, y: &mut [f64]) -> Transition<Self::Mode>;
+    fn transition(
+        &self,
+        mode: Self::Mode,
+        i: usize,
+        t: f64,
+        y: &mut [f64],
+    ) -> Transition<Self::Mode>;
 }
 
 /// One located event.
@@ -231,18 +237,18 @@ impl Stages {
         }
         sys.rhs(mode, t + C5 * h, tmp, k5);
         for i in 0..n {
-            tmp[i] = y[i]
-                + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            tmp[i] =
+                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
         sys.rhs(mode, t + h, tmp, k6);
         for i in 0..n {
-            self.y_new[i] = y[i]
-                + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+            self.y_new[i] =
+                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
         sys.rhs(mode, t + h, &self.y_new, k7);
         for i in 0..n {
-            self.err[i] = h
-                * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            self.err[i] =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
         }
     }
 
@@ -283,7 +289,8 @@ impl Stages {
         let th1 = 1.0 - theta;
         let c = &self.cont;
         for i in 0..out.len() {
-            out[i] = c[0][i] + theta * (c[1][i] + th1 * (c[2][i] + theta * (c[3][i] + th1 * c[4][i])));
+            out[i] =
+                c[0][i] + theta * (c[1][i] + th1 * (c[2][i] + theta * (c[3][i] + th1 * c[4][i])));
         }
     }
 }
@@ -662,14 +669,24 @@ mod tests {
     #[test]
     fn event_location_is_exact() {
         // Drop from height 0.5 with g = 1: impact at t = 1, then period 2 bounces.
-        let sol =
-            integrate_piecewise(&Ball, (), 0.0, &[0.5, 0.0], 5.5, &[], &OdeOptions::default())
-                .unwrap();
+        let sol = integrate_piecewise(
+            &Ball,
+            (),
+            0.0,
+            &[0.5, 0.0],
+            5.5,
+            &[],
+            &OdeOptions::default(),
+        )
+        .unwrap();
         let ts: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
         assert_eq!(ts.len(), 3);
         for (k, t) in ts.iter().enumerate() {
             // Tolerance 1e-12 s: root located to 1e-15 of a step, state error ~ rtol.
-            assert!((t - (1.0 + 2.0 * k as f64)).abs() < 1e-12, "event {k} at {t}");
+            assert!(
+                (t - (1.0 + 2.0 * k as f64)).abs() < 1e-12,
+                "event {k} at {t}"
+            );
         }
     }
 }

@@ -19,6 +19,8 @@ pub enum Tolerance {
     Relative(f64),
     /// |computed − reference| ≤ value (in the check's unit).
     Absolute(f64),
+    /// computed ≥ reference (a lower bound, e.g. a convergence ratio).
+    AtLeast,
 }
 
 impl fmt::Display for Tolerance {
@@ -26,6 +28,7 @@ impl fmt::Display for Tolerance {
         match self {
             Tolerance::Relative(v) => write!(f, "rel {v:.1e}"),
             Tolerance::Absolute(v) => write!(f, "abs {v:.1e}"),
+            Tolerance::AtLeast => write!(f, ">= ref"),
         }
     }
 }
@@ -75,7 +78,13 @@ impl Check {
         tol: f64,
         unit: impl Into<String>,
     ) -> Self {
-        Check::new(quantity, reference, computed, Tolerance::Relative(tol), unit)
+        Check::new(
+            quantity,
+            reference,
+            computed,
+            Tolerance::Relative(tol),
+            unit,
+        )
     }
 
     /// A check with an absolute tolerance.
@@ -86,7 +95,13 @@ impl Check {
         tol: f64,
         unit: impl Into<String>,
     ) -> Self {
-        Check::new(quantity, reference, computed, Tolerance::Absolute(tol), unit)
+        Check::new(
+            quantity,
+            reference,
+            computed,
+            Tolerance::Absolute(tol),
+            unit,
+        )
     }
 
     /// A check that `computed` reproduces a printed `reference` to its `decimals` decimal
@@ -131,6 +146,7 @@ impl Check {
         match self.tolerance {
             Tolerance::Relative(t) => e <= t * self.reference.abs(),
             Tolerance::Absolute(t) => e <= t,
+            Tolerance::AtLeast => self.computed >= self.reference,
         }
     }
 }
