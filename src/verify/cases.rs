@@ -29,6 +29,9 @@ pub struct Ctx {
 
 type CaseFn = fn(&Ctx) -> Result<Vec<Report>>;
 
+/// A series to plot: label, points, style.
+type PlotLine = (String, Vec<(f64, f64)>, Style);
+
 /// The verifiable reference cases.
 pub const CASES: &[(&str, CaseFn)] = &[("free_fall", free_fall), ("two_particle", two_particle)];
 
@@ -181,7 +184,7 @@ fn max_error(t: &[f64], z: &[f64], reference: &[f64], until: f64) -> f64 {
 /// SPEC §4.1 verification.
 fn free_fall(ctx: &Ctx) -> Result<Vec<Report>> {
     let mut report = Report::new("free_fall: native DEM vs analytical (SPEC 4.1)");
-    let mut plot_series: Vec<(String, Vec<(f64, f64)>, Style)> = Vec::new();
+    let mut plot_series: Vec<PlotLine> = Vec::new();
     for (label, sets, damping) in damping_variants() {
         let mut errs = [0.0f64; 2];
         for (k, dt) in [1.0e-3, 1.0e-4].into_iter().enumerate() {
@@ -303,7 +306,7 @@ pub fn two_particle_reference(case: &LoadedCase, damping: Damping) -> Result<Two
 /// SPEC §4.2 verification.
 fn two_particle(ctx: &Ctx) -> Result<Vec<Report>> {
     let mut report = Report::new("two_particle: native DEM vs RK45 reference (SPEC 4.2)");
-    let mut plot_series: Vec<(String, Vec<(f64, f64)>, Style)> = Vec::new();
+    let mut plot_series: Vec<PlotLine> = Vec::new();
     for (label, sets, damping) in damping_variants() {
         let mut errs = [0.0f64; 2];
         for (k, dt) in [1.0e-3, 1.0e-4].into_iter().enumerate() {
@@ -380,12 +383,7 @@ fn two_particle(ctx: &Ctx) -> Result<Vec<Report>> {
     Ok(vec![report])
 }
 
-fn plot(
-    path: &Path,
-    title: &str,
-    y: &str,
-    series: &[(String, Vec<(f64, f64)>, Style)],
-) -> Result<()> {
+fn plot(path: &Path, title: &str, y: &str, series: &[PlotLine]) -> Result<()> {
     let s: Vec<Series> = series
         .iter()
         .map(|(name, pts, style)| Series {
