@@ -4,5 +4,6 @@
 //! [`CaseError`]s that name the key path.
 
 pub mod error;
+pub mod fluid;
 
 pub use error::CaseError;

@@ -1,0 +1,922 @@
+//! One fluid step of the porous PISO algorithm (SPEC §2.3), the native counterpart of the
+//! porous icoFoam variant.
+//!
+//! Per step, with n = porosity (new), nᵒ = porosity of the previous call, Ksl = β/ρ_f,
+//! all pressures kinematic (p̃ = p/ρ_f):
+//!
+//! ```text
+//! UEqn = (n U − nᵒ Uᵒ)/Δt + div(φᵒ, U) − laplacian(ν [+ ν_art], U) [+ div Q_art(Uᵒ)]
+//!        == Ksl (Ū_p − U)        // implicit: Ksl on the diagonal; explicit: Ksl (Ū_p − Uᵒ)
+//! predictor: solve UEqn == −n ∇p̃                               (PBiCGStab per component)
+//! repeat n_correctors times:
+//!     rAU = 1/A,  HbyA = rAU H(U)                                (OpenFOAM A(), H())
+//!     φ_HbyA = interpolate(n HbyA)·S  [+ interpolate(n rAU)·ddtCorr]   (boundary: BC fluxes)
+//!     solve laplacian(interpolate(n² rAU), p̃) == div(φ_HbyA) + (n − nᵒ)/Δt      (PCG)
+//!     φ = φ_HbyA − interpolate(n² rAU) snGrad(p̃) |S|
+//!     U = HbyA − rAU n ∇p̃ ;  update U boundary values
+//! ```
+//!
+//! Discretisation: Euler implicit in time; Gauss linear interpolation (weights ½ on the
+//! uniform mesh) except the convected U (upwind or linear, SPEC §1.7); cell gradients are
+//! Gauss gradients with the boundary values of the conditions (`Side::pressure_value`);
+//! orthogonal mesh, so snGrad = (x_N − x_P)·δ with δ = 1/Δ (1/(Δ/2) at boundaries).
+//! Matrix coefficients, boundary `internalCoeffs`/`boundaryCoeffs`, `A()` (with the
+//! component average of the boundary diagonal) and `H()` follow OpenFOAM's `fvMatrix`.
+//! Components along empty directions are not solved and are held at zero.
+//!
+//! The ddtCorr option (`rhie_chow`) is the porous analogue of OpenFOAM's
+//! `fvc::interpolate(rAU)*fvc::ddtCorr(U, phi)` [U]: it adds
+//! `c_f · interpolate(n rAU)/Δt · (φᵒ − interpolate(nᵒ Uᵒ)·S)` with OpenFOAM's coupling
+//! coefficient `c_f = 1 − min(|φ_corr|/(|φᵒ| + 1e-15), 1)`, zero on fixed-velocity sides.
+//!
+//! [`PisoSolver`] holds the mesh, the resolved boundary, the matrix pattern and scratch
+//! buffers only: the physical state lives in [`FlowState`], so a step allocates nothing.
+//! To add a term to the momentum equation, add its coefficients in
+//! `PisoSolver::assemble_momentum` (cell part into `diag`/`source`, face part into
+//! `upper`/`lower`, boundary part into `side_ic`/`side_bc`).
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::boundary::{Boundary, Side, SidePressure, SideVelocity};
+use super::fields::FlowState;
+use super::linear_solver::{LduAddressing, LduMatrix, PBiCgStab, Pcg, SolverControls};
+use super::mesh::{CellId, StructuredMesh};
+use super::{CfdError, FluidInput};
+use crate::case::fluid::{
+    ArtificialViscosityKind, ArtificialViscosityScale, CfdSection, Convection, DragTreatment,
+    FluidSection, MeshSection,
+};
+
+/// Added to |φ| in the ddtCorr coupling coefficient (OpenFOAM `SMALL`).
+const DDT_COUPLING_SMALL: f64 = 1e-15;
+
+/// Diagnostics of one fluid step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StepReport {
+    /// OpenFOAM "sum local" continuity error after the last corrector:
+    /// Δt·Σ_P V_P |div(φ)_P + (n − nᵒ)_P/Δt| / Σ V (dimensionless).
+    pub continuity_error: f64,
+    /// OpenFOAM "global" continuity error: the same without the absolute value.
+    pub continuity_error_global: f64,
+    /// Largest interstitial Courant number 0.5·Σ_f|φᵒ_f|·Δt/(n V) at the start of the step.
+    pub max_courant: f64,
+    /// Pressure-solver iterations, summed over the correctors.
+    pub p_iterations: usize,
+    /// Normalised initial residual of the first pressure solve.
+    pub p_initial_residual: f64,
+    /// Normalised final residual of the last pressure solve.
+    pub p_final_residual: f64,
+    /// Whether every pressure solve met its tolerance.
+    pub p_converged: bool,
+    /// Momentum-predictor iterations (largest over the components; 0 without predictor).
+    pub u_iterations: usize,
+    /// Largest normalised initial residual of the momentum components.
+    pub u_initial_residual: f64,
+    /// Largest normalised final residual of the momentum components.
+    pub u_final_residual: f64,
+    /// Whether every momentum solve met its tolerance.
+    pub u_converged: bool,
+}
+
+/// Numerical settings extracted from the case.
+#[derive(Debug, Clone)]
+struct Settings {
+    nu: f64,
+    density: f64,
+    n_correctors: usize,
+    momentum_predictor: bool,
+    convection: Convection,
+    drag: DragTreatment,
+    rhie_chow: bool,
+    max_velocity: f64,
+    av_kind: ArtificialViscosityKind,
+    av_c: f64,
+    av_scale: ArtificialViscosityScale,
+    av_l_squared: f64,
+    p_controls: SolverControls,
+    u_controls: SolverControls,
+}
+
+/// Native porous PISO solver on a structured mesh.
+#[derive(Debug, Clone)]
+pub struct PisoSolver {
+    mesh: StructuredMesh,
+    boundary: Boundary,
+    settings: Settings,
+    /// Matrix faces = non-baffle internal faces.
+    addr: LduAddressing,
+    /// Global face index of each matrix face.
+    mface: Vec<usize>,
+    /// Normal axis of each matrix face.
+    maxis: Vec<usize>,
+    /// Solved velocity components.
+    comps: Vec<usize>,
+    volume: f64,
+    area: [f64; 3],
+    delta: [f64; 3],
+    // --- scratch ---
+    u_old: Vec<Vector3<f64>>,
+    p_old: Vec<f64>,
+    phi_old: Vec<f64>,
+    side_ub: Vec<Vector3<f64>>,
+    side_ic: Vec<Vector3<f64>>,
+    side_bc: Vec<Vector3<f64>>,
+    diag: Vec<f64>,
+    upper: Vec<f64>,
+    lower: Vec<f64>,
+    source: Vec<Vector3<f64>>,
+    a_cell: Vec<f64>,
+    rau: Vec<f64>,
+    hbya: Vec<Vector3<f64>>,
+    grad: Vec<Vector3<f64>>,
+    grad_u: Vec<Matrix3<f64>>,
+    div_u: Vec<f64>,
+    nu_art: Vec<f64>,
+    comp_diag: Vec<f64>,
+    comp_rhs: Vec<f64>,
+    comp_x: Vec<f64>,
+    phi_hbya_face: Vec<f64>,
+    phi_hbya_side: Vec<f64>,
+    p_diag: Vec<f64>,
+    p_off: Vec<f64>,
+    p_rhs: Vec<f64>,
+    side_gamma: Vec<f64>,
+    pcg: Pcg,
+    bicg: PBiCgStab,
+}
+
+impl PisoSolver {
+    /// Build a solver from the case sections (validated here).
+    pub fn from_case(
+        fluid: &FluidSection,
+        mesh: &MeshSection,
+        cfd: &CfdSection,
+    ) -> Result<Self, CfdError> {
+        fluid.validate()?;
+        mesh.validate()?;
+        cfd.validate(mesh)?;
+        let m = StructuredMesh::from_section(mesh)?;
+        Self::new(m, fluid, cfd)
+    }
+
+    /// Build a solver on `mesh` (which must match the mesh section `cfd` was validated
+    /// against).
+    pub fn new(
+        mesh: StructuredMesh,
+        fluid: &FluidSection,
+        cfd: &CfdSection,
+    ) -> Result<Self, CfdError> {
+        fluid.validate()?;
+        let boundary = Boundary::new(&mesh, cfd, fluid.density)?;
+        let av = &cfd.artificial_viscosity;
+        let settings = Settings {
+            nu: fluid.kinematic_viscosity(),
+            density: fluid.density,
+            n_correctors: cfd.n_correctors,
+            momentum_predictor: cfd.momentum_predictor,
+            convection: cfd.convection,
+            drag: cfd.drag_treatment,
+            rhie_chow: cfd.rhie_chow,
+            max_velocity: cfd.max_velocity,
+            av_kind: av.kind,
+            av_c: av.c,
+            av_scale: av.scale,
+            av_l_squared: av.l_squared(),
+            p_controls: cfd.solvers.p,
+            u_controls: cfd.solvers.u,
+        };
+        let mut l = Vec::new();
+        let mut u = Vec::new();
+        let mut mface = Vec::new();
+        let mut maxis = Vec::new();
+        for f in 0..mesh.n_internal_faces() {
+            if boundary.is_blocked(f) {
+                continue;
+            }
+            let (o, n) = mesh.face_cells(f);
+            l.push(o);
+            u.push(n);
+            mface.push(f);
+            maxis.push(mesh.face_axis(f));
+        }
+        let nc = mesh.n_cells();
+        let nf = mface.len();
+        let ns = boundary.sides().len();
+        let addr = LduAddressing::new(nc, l, u);
+        let h = mesh.spacing();
+        let comps: Vec<usize> = boundary.solved_components().collect();
+        Ok(PisoSolver {
+            volume: mesh.cell_volume(),
+            area: [mesh.face_area(0), mesh.face_area(1), mesh.face_area(2)],
+            delta: [1.0 / h.x, 1.0 / h.y, 1.0 / h.z],
+            u_old: vec![Vector3::zeros(); nc],
+            p_old: vec![0.0; nc],
+            phi_old: vec![0.0; mesh.n_faces()],
+            side_ub: vec![Vector3::zeros(); ns],
+            side_ic: vec![Vector3::zeros(); ns],
+            side_bc: vec![Vector3::zeros(); ns],
+            diag: vec![0.0; nc],
+            upper: vec![0.0; nf],
+            lower: vec![0.0; nf],
+            source: vec![Vector3::zeros(); nc],
+            a_cell: vec![0.0; nc],
+            rau: vec![0.0; nc],
+            hbya: vec![Vector3::zeros(); nc],
+            grad: vec![Vector3::zeros(); nc],
+            grad_u: vec![Matrix3::zeros(); nc],
+            div_u: vec![0.0; nc],
+            nu_art: vec![0.0; nc],
+            comp_diag: vec![0.0; nc],
+            comp_rhs: vec![0.0; nc],
+            comp_x: vec![0.0; nc],
+            phi_hbya_face: vec![0.0; nf],
+            phi_hbya_side: vec![0.0; ns],
+            p_diag: vec![0.0; nc],
+            p_off: vec![0.0; nf],
+            p_rhs: vec![0.0; nc],
+            side_gamma: vec![0.0; ns],
+            pcg: Pcg::new(nc, settings.p_controls.preconditioner),
+            bicg: PBiCgStab::new(nc, settings.u_controls.preconditioner),
+            mesh,
+            boundary,
+            settings,
+            addr,
+            mface,
+            maxis,
+            comps,
+        })
+    }
+
+    /// The mesh.
+    pub fn mesh(&self) -> &StructuredMesh {
+        &self.mesh
+    }
+
+    /// The resolved boundary conditions.
+    pub fn boundary(&self) -> &Boundary {
+        &self.boundary
+    }
+
+    /// Fluid density ρ_f (kg/m³) the solver was built with.
+    pub fn density(&self) -> f64 {
+        self.settings.density
+    }
+
+    /// A state with velocity `u` (m/s, per cell; components along empty directions are set
+    /// to zero), p = 0, and fluxes consistent with `u`, `porosity` and the boundary
+    /// conditions (φ = interpolate(n U)·S inside, the condition's flux on the boundary).
+    pub fn initial_state(
+        &self,
+        u: Vec<Vector3<f64>>,
+        porosity: &[f64],
+    ) -> Result<FlowState, CfdError> {
+        let nc = self.mesh.n_cells();
+        check_len("u", u.len(), nc)?;
+        check_len("porosity", porosity.len(), nc)?;
+        let mut state = FlowState::at_rest(&self.mesh);
+        state.u = u;
+        for v in state.u.iter_mut() {
+            self.zero_empty(v);
+        }
+        for (mf, &f) in self.mface.iter().enumerate() {
+            let (l, r) = (self.addr.lower_addr()[mf], self.addr.upper_addr()[mf]);
+            let a = self.maxis[mf];
+            state.phi[f] =
+                0.5 * (porosity[l] * state.u[l][a] + porosity[r] * state.u[r][a]) * self.area[a];
+        }
+        for side in self.boundary.sides() {
+            if !side.owns_flux() {
+                continue;
+            }
+            let c = side.cell;
+            let n = porosity[c];
+            state.phi[side.face] = match side.u {
+                SideVelocity::Fixed(v) => n * v[side.axis] * side.sign * side.area,
+                SideVelocity::Superficial(v) => v[side.axis] * side.sign * side.area,
+                SideVelocity::ZeroGradient => n * state.u[c][side.axis] * side.sign * side.area,
+                SideVelocity::Slip | SideVelocity::Baffle => 0.0,
+            };
+        }
+        Ok(state)
+    }
+
+    /// Advance `state` by one fluid step of length `dt` (s). On error `state` is left as it
+    /// was before the call.
+    pub fn step(
+        &mut self,
+        state: &mut FlowState,
+        input: &FluidInput,
+        dt: f64,
+    ) -> Result<StepReport, CfdError> {
+        if !state.fits(&self.mesh) {
+            return Err(CfdError::StateSize {
+                cells: self.mesh.n_cells(),
+                faces: self.mesh.n_faces(),
+            });
+        }
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(CfdError::InvalidTimeStep { dt });
+        }
+        self.check_input(input)?;
+        self.u_old.copy_from_slice(&state.u);
+        self.p_old.copy_from_slice(&state.p_kin);
+        self.phi_old.copy_from_slice(&state.phi);
+        match self.advance(state, input, dt) {
+            Ok(report) => {
+                state.time += dt;
+                state.step += 1;
+                Ok(report)
+            }
+            Err(e) => {
+                state.u.copy_from_slice(&self.u_old);
+                state.p_kin.copy_from_slice(&self.p_old);
+                state.phi.copy_from_slice(&self.phi_old);
+                Err(e)
+            }
+        }
+    }
+
+    fn check_input(&self, input: &FluidInput) -> Result<(), CfdError> {
+        let nc = self.mesh.n_cells();
+        check_len("porosity", input.porosity.len(), nc)?;
+        check_len("porosity_old", input.porosity_old.len(), nc)?;
+        check_len("ksl", input.ksl.len(), nc)?;
+        check_len("particle_velocity", input.particle_velocity.len(), nc)?;
+        for c in 0..nc {
+            for (field, v) in [
+                ("porosity", input.porosity[c]),
+                ("porosity_old", input.porosity_old[c]),
+            ] {
+                if !(v.is_finite() && v > 0.0 && v <= 1.0) {
+                    return Err(CfdError::InvalidInput {
+                        field,
+                        cell: self.mesh.cell_id(c),
+                        value: v,
+                        allowed: "(0, 1]",
+                    });
+                }
+            }
+            let k = input.ksl[c];
+            if !(k.is_finite() && k >= 0.0) {
+                return Err(CfdError::InvalidInput {
+                    field: "ksl",
+                    cell: self.mesh.cell_id(c),
+                    value: k,
+                    allowed: ">= 0 (finite)",
+                });
+            }
+            let up = input.particle_velocity[c];
+            if let Some(v) = up.iter().find(|v| !v.is_finite()) {
+                return Err(CfdError::InvalidInput {
+                    field: "particle_velocity",
+                    cell: self.mesh.cell_id(c),
+                    value: *v,
+                    allowed: "finite",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn advance(
+        &mut self,
+        state: &mut FlowState,
+        input: &FluidInput,
+        dt: f64,
+    ) -> Result<StepReport, CfdError> {
+        let mut report = StepReport {
+            max_courant: self.max_courant(state, input.porosity, dt),
+            p_converged: true,
+            u_converged: true,
+            ..StepReport::default()
+        };
+        let step = state.step + 1;
+        self.update_side_velocity(&state.u, input.porosity);
+        self.assemble_momentum(state, input, dt);
+
+        if self.settings.momentum_predictor {
+            self.pressure_gradient_kin(&state.p_kin);
+            let v = self.volume;
+            for ci in 0..self.comps.len() {
+                let c = self.comps[ci];
+                self.comp_diag.copy_from_slice(&self.diag);
+                for cell in 0..self.source.len() {
+                    self.comp_rhs[cell] =
+                        self.source[cell][c] - input.porosity[cell] * v * self.grad[cell][c];
+                    self.comp_x[cell] = state.u[cell][c];
+                }
+                for (s, side) in self.boundary.sides().iter().enumerate() {
+                    self.comp_diag[side.cell] += self.side_ic[s][c];
+                    self.comp_rhs[side.cell] += self.side_bc[s][c];
+                }
+                let m = LduMatrix {
+                    addr: &self.addr,
+                    diag: &self.comp_diag,
+                    upper: &self.upper,
+                    lower: &self.lower,
+                };
+                let perf = self.bicg.solve(
+                    &m,
+                    &mut self.comp_x,
+                    &self.comp_rhs,
+                    &self.settings.u_controls,
+                );
+                report.u_iterations = report.u_iterations.max(perf.iterations);
+                report.u_initial_residual = report.u_initial_residual.max(perf.initial_residual);
+                report.u_final_residual = report.u_final_residual.max(perf.final_residual);
+                report.u_converged &= perf.converged;
+                for cell in 0..self.source.len() {
+                    state.u[cell][c] = self.comp_x[cell];
+                }
+            }
+            self.check_velocity(&state.u, step)?;
+            self.update_side_velocity(&state.u, input.porosity);
+        }
+
+        // A = (diag + cmptAv(internalCoeffs))/V, rAU = 1/A (OpenFOAM fvMatrix::A()).
+        self.a_cell.copy_from_slice(&self.diag);
+        for (s, side) in self.boundary.sides().iter().enumerate() {
+            let ic = &self.side_ic[s];
+            self.a_cell[side.cell] += (ic.x + ic.y + ic.z) / 3.0;
+        }
+        for c in 0..self.rau.len() {
+            self.rau[c] = self.volume / self.a_cell[c];
+        }
+
+        for corr in 0..self.settings.n_correctors {
+            self.compute_hbya(&state.u);
+            self.compute_phi_hbya(input, dt);
+            let perf = self.solve_pressure(state, input, dt);
+            report.p_iterations += perf.iterations;
+            if corr == 0 {
+                report.p_initial_residual = perf.initial_residual;
+            }
+            report.p_final_residual = perf.final_residual;
+            report.p_converged &= perf.converged;
+            self.check_pressure(&state.p_kin, step)?;
+            self.correct_flux(state);
+            let (local, global) = self.continuity_errors(&state.phi, input, dt);
+            report.continuity_error = local;
+            report.continuity_error_global = global;
+            self.pressure_gradient_kin(&state.p_kin);
+            for c in 0..state.u.len() {
+                let mut v = self.hbya[c] - self.grad[c] * (self.rau[c] * input.porosity[c]);
+                self.zero_empty(&mut v);
+                state.u[c] = v;
+            }
+            self.check_velocity(&state.u, step)?;
+            self.update_side_velocity(&state.u, input.porosity);
+        }
+        Ok(report)
+    }
+
+    fn zero_empty(&self, v: &mut Vector3<f64>) {
+        for a in 0..3 {
+            if self.boundary.is_empty_axis(a) {
+                v[a] = 0.0;
+            }
+        }
+    }
+
+    fn max_courant(&self, state: &FlowState, n: &[f64], dt: f64) -> f64 {
+        let mut co: f64 = 0.0;
+        for c in 0..self.mesh.n_cells() {
+            let s: f64 = self
+                .mesh
+                .cell_faces(c)
+                .iter()
+                .map(|f| state.phi[*f].abs())
+                .sum();
+            co = co.max(0.5 * s * dt / (n[c] * self.volume));
+        }
+        co
+    }
+
+    fn update_side_velocity(&mut self, u: &[Vector3<f64>], n: &[f64]) {
+        for (s, side) in self.boundary.sides().iter().enumerate() {
+            self.side_ub[s] = side.velocity_value(&u[side.cell], n[side.cell]);
+        }
+    }
+
+    /// Gauss gradient and divergence of U (with the current side values) into
+    /// `grad_u` (∂_i U_j at (i, j)) and `div_u`.
+    fn velocity_gradient(&mut self, u: &[Vector3<f64>]) {
+        for g in self.grad_u.iter_mut() {
+            *g = Matrix3::zeros();
+        }
+        let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
+        for mf in 0..self.mface.len() {
+            let a = self.maxis[mf];
+            let uf = (u[l[mf]] + u[r[mf]]) * (0.5 * self.area[a]);
+            for j in 0..3 {
+                self.grad_u[l[mf]][(a, j)] += uf[j];
+                self.grad_u[r[mf]][(a, j)] -= uf[j];
+            }
+        }
+        for (s, side) in self.boundary.sides().iter().enumerate() {
+            let ub = self.side_ub[s];
+            for j in 0..3 {
+                self.grad_u[side.cell][(side.axis, j)] += side.sign * side.area * ub[j];
+            }
+        }
+        for c in 0..self.grad_u.len() {
+            self.grad_u[c] /= self.volume;
+            self.div_u[c] = self.grad_u[c].trace();
+        }
+    }
+
+    fn assemble_momentum(&mut self, state: &FlowState, input: &FluidInput, dt: f64) {
+        let v = self.volume;
+        let nu = self.settings.nu;
+        // Artificial viscosity fields from the start-of-step velocity (state.u = Uᵒ here,
+        // and side_ub holds its boundary values).
+        let av = self.settings.av_kind;
+        let needs_grad = av == ArtificialViscosityKind::Explicit
+            || (av == ArtificialViscosityKind::ImplicitLaplacian
+                && self.settings.av_scale == ArtificialViscosityScale::AbsDivU);
+        if needs_grad {
+            self.velocity_gradient(&state.u);
+        }
+        for c in 0..self.nu_art.len() {
+            self.nu_art[c] = match (av, self.settings.av_scale) {
+                (
+                    ArtificialViscosityKind::ImplicitLaplacian,
+                    ArtificialViscosityScale::Constant,
+                ) => self.settings.av_c,
+                (ArtificialViscosityKind::ImplicitLaplacian, ArtificialViscosityScale::AbsDivU) => {
+                    self.settings.av_c * self.div_u[c].abs()
+                }
+                _ => 0.0,
+            };
+        }
+        let u_old = &self.u_old;
+        // Cell terms: Euler ddt(n, U) and drag.
+        for c in 0..self.diag.len() {
+            let n = input.porosity[c];
+            let n0 = input.porosity_old[c];
+            let k = input.ksl[c];
+            self.diag[c] = n * v / dt;
+            self.source[c] = u_old[c] * (n0 * v / dt);
+            match self.settings.drag {
+                DragTreatment::Implicit => {
+                    self.diag[c] += k * v;
+                    self.source[c] += input.particle_velocity[c] * (k * v);
+                }
+                DragTreatment::Explicit => {
+                    self.source[c] += (input.particle_velocity[c] - u_old[c]) * (k * v);
+                }
+            }
+        }
+        // Face terms: convection div(φᵒ, U) and −laplacian(ν + ν_art, U).
+        let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
+        for mf in 0..self.mface.len() {
+            let (o, n) = (l[mf], r[mf]);
+            let a = self.maxis[mf];
+            let flux = state.phi[self.mface[mf]];
+            let w = match self.settings.convection {
+                Convection::Upwind => {
+                    if flux >= 0.0 {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                }
+                Convection::Linear => 0.5,
+            };
+            let gamma = nu + 0.5 * (self.nu_art[o] + self.nu_art[n]);
+            let d = gamma * self.area[a] * self.delta[a];
+            let lower = -w * flux;
+            let upper = lower + flux;
+            self.lower[mf] = lower - d;
+            self.upper[mf] = upper - d;
+            self.diag[o] += -lower + d;
+            self.diag[n] += -upper + d;
+        }
+        // Boundary terms (OpenFOAM internalCoeffs / boundaryCoeffs per component).
+        for (s, side) in self.boundary.sides().iter().enumerate() {
+            let flux = if side.owns_flux() {
+                state.phi[side.face]
+            } else {
+                0.0
+            };
+            let gamma = nu + self.nu_art[side.cell];
+            let d = gamma * side.area * side.delta;
+            let ub = self.side_ub[s];
+            let mut ic = Vector3::zeros();
+            let mut bc = Vector3::zeros();
+            for c in 0..3 {
+                if side.component_fixed(c) {
+                    bc[c] = -flux * ub[c] + d * ub[c];
+                    ic[c] = d;
+                } else {
+                    ic[c] = flux;
+                }
+            }
+            self.side_ic[s] = ic;
+            self.side_bc[s] = bc;
+        }
+        // Explicit artificial viscosity: source −= Σ_f S_f·Q_f (SPEC §1.8, Eq. 6.36 [R]).
+        if av == ArtificialViscosityKind::Explicit {
+            let l2 = self.settings.av_l_squared;
+            // Q per cell, kept in grad_u.
+            for c in 0..self.grad_u.len() {
+                let div = self.div_u[c];
+                self.grad_u[c] = if div < 0.0 {
+                    (self.grad_u[c] - Matrix3::identity() * (div / 3.0)) * (l2 * div)
+                } else {
+                    Matrix3::zeros()
+                };
+            }
+            for mf in 0..self.mface.len() {
+                let (o, n) = (l[mf], r[mf]);
+                let a = self.maxis[mf];
+                let qf = (self.grad_u[o] + self.grad_u[n]) * 0.5;
+                let sq: Vector3<f64> = qf.row(a).transpose() * self.area[a];
+                self.source[o] -= sq;
+                self.source[n] += sq;
+            }
+            for side in self.boundary.sides() {
+                let q = self.grad_u[side.cell];
+                let sq: Vector3<f64> = q.row(side.axis).transpose() * (side.sign * side.area);
+                self.source[side.cell] -= sq;
+            }
+        }
+    }
+
+    /// HbyA = H/A with H = (b + boundary source + (cmptAv(ic) − ic)∘U_P − Σ a_N U_N)
+    /// (OpenFOAM fvMatrix::H()).
+    fn compute_hbya(&mut self, u: &[Vector3<f64>]) {
+        self.hbya.copy_from_slice(&self.source);
+        let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
+        for mf in 0..self.mface.len() {
+            let (o, n) = (l[mf], r[mf]);
+            self.hbya[o] -= u[n] * self.upper[mf];
+            self.hbya[n] -= u[o] * self.lower[mf];
+        }
+        for (s, side) in self.boundary.sides().iter().enumerate() {
+            let ic = self.side_ic[s];
+            let av = (ic.x + ic.y + ic.z) / 3.0;
+            let up = u[side.cell];
+            self.hbya[side.cell] += self.side_bc[s]
+                + Vector3::new((av - ic.x) * up.x, (av - ic.y) * up.y, (av - ic.z) * up.z);
+        }
+        for c in 0..self.hbya.len() {
+            let mut h = self.hbya[c] / self.a_cell[c];
+            for a in 0..3 {
+                if self.boundary.is_empty_axis(a) {
+                    h[a] = 0.0;
+                }
+            }
+            self.hbya[c] = h;
+        }
+    }
+
+    fn compute_phi_hbya(&mut self, input: &FluidInput, dt: f64) {
+        let n = input.porosity;
+        let n0 = input.porosity_old;
+        let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
+        for mf in 0..self.mface.len() {
+            let (o, nb) = (l[mf], r[mf]);
+            let a = self.maxis[mf];
+            let mut phi = 0.5 * (n[o] * self.hbya[o][a] + n[nb] * self.hbya[nb][a]) * self.area[a];
+            if self.settings.rhie_chow {
+                let phi0 = self.phi_old[self.mface[mf]];
+                let corr = phi0
+                    - 0.5 * (n0[o] * self.u_old[o][a] + n0[nb] * self.u_old[nb][a]) * self.area[a];
+                let coeff = 1.0 - (corr.abs() / (phi0.abs() + DDT_COUPLING_SMALL)).min(1.0);
+                let nrau = 0.5 * (n[o] * self.rau[o] + n[nb] * self.rau[nb]);
+                phi += coeff * nrau / dt * corr;
+            }
+            self.phi_hbya_face[mf] = phi;
+        }
+        for (s, side) in self.boundary.sides().iter().enumerate() {
+            let c = side.cell;
+            let sa = side.sign * side.area;
+            self.phi_hbya_side[s] = match side.u {
+                SideVelocity::Fixed(v) => n[c] * v[side.axis] * sa,
+                SideVelocity::Superficial(v) => v[side.axis] * sa,
+                SideVelocity::ZeroGradient => {
+                    let mut phi = n[c] * self.hbya[c][side.axis] * sa;
+                    if self.settings.rhie_chow {
+                        let phi0 = self.phi_old[side.face];
+                        let corr = phi0 - n0[c] * self.u_old[c][side.axis] * sa;
+                        let coeff = 1.0 - (corr.abs() / (phi0.abs() + DDT_COUPLING_SMALL)).min(1.0);
+                        phi += coeff * n[c] * self.rau[c] / dt * corr;
+                    }
+                    phi
+                }
+                SideVelocity::Slip | SideVelocity::Baffle => 0.0,
+            };
+        }
+    }
+
+    /// Assemble and solve −laplacian(interpolate(n² rAU), p̃) = −(div φ_HbyA + (n − nᵒ)/Δt)
+    /// (the negated form is symmetric positive definite).
+    fn solve_pressure(
+        &mut self,
+        state: &mut FlowState,
+        input: &FluidInput,
+        dt: f64,
+    ) -> super::linear_solver::SolverPerformance {
+        let n = input.porosity;
+        let v = self.volume;
+        for c in 0..self.p_diag.len() {
+            self.p_diag[c] = 0.0;
+            self.p_rhs[c] = -v * (n[c] - input.porosity_old[c]) / dt;
+        }
+        let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
+        for mf in 0..self.mface.len() {
+            let (o, nb) = (l[mf], r[mf]);
+            let a = self.maxis[mf];
+            let gamma = 0.5 * (n[o] * n[o] * self.rau[o] + n[nb] * n[nb] * self.rau[nb]);
+            let coef = gamma * self.area[a] * self.delta[a];
+            self.p_off[mf] = -coef;
+            self.p_diag[o] += coef;
+            self.p_diag[nb] += coef;
+            let phi = self.phi_hbya_face[mf];
+            self.p_rhs[o] -= phi;
+            self.p_rhs[nb] += phi;
+        }
+        for (s, side) in self.boundary.sides().iter().enumerate() {
+            let c = side.cell;
+            self.p_rhs[c] -= self.phi_hbya_side[s];
+            if let SidePressure::Fixed(pb) = side.p {
+                let coef = n[c] * n[c] * self.rau[c] * side.area * side.delta;
+                self.side_gamma[s] = coef;
+                self.p_diag[c] += coef;
+                self.p_rhs[c] += coef * pb;
+            } else {
+                self.side_gamma[s] = 0.0;
+            }
+        }
+        let m = LduMatrix {
+            addr: &self.addr,
+            diag: &self.p_diag,
+            upper: &self.p_off,
+            lower: &self.p_off,
+        };
+        self.pcg
+            .solve(&m, &mut state.p_kin, &self.p_rhs, &self.settings.p_controls)
+    }
+
+    /// φ = φ_HbyA − pEqn.flux().
+    fn correct_flux(&self, state: &mut FlowState) {
+        let p = &state.p_kin;
+        let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
+        for mf in 0..self.mface.len() {
+            let (o, nb) = (l[mf], r[mf]);
+            // p_off = −γ|S|δ, so −pEqn.flux = p_off·(p_N − p_P).
+            state.phi[self.mface[mf]] = self.phi_hbya_face[mf] + self.p_off[mf] * (p[nb] - p[o]);
+        }
+        for (s, side) in self.boundary.sides().iter().enumerate() {
+            if !side.owns_flux() {
+                continue;
+            }
+            let c = side.cell;
+            state.phi[side.face] = match side.p {
+                SidePressure::Fixed(pb) => self.phi_hbya_side[s] - self.side_gamma[s] * (pb - p[c]),
+                SidePressure::ZeroGradient => self.phi_hbya_side[s],
+            };
+        }
+    }
+
+    /// (sum local, global) continuity errors of `phi`.
+    fn continuity_errors(&mut self, phi: &[f64], input: &FluidInput, dt: f64) -> (f64, f64) {
+        let res = &mut self.comp_rhs;
+        for c in 0..res.len() {
+            res[c] = self.volume * (input.porosity[c] - input.porosity_old[c]) / dt;
+        }
+        let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
+        for mf in 0..self.mface.len() {
+            let f = phi[self.mface[mf]];
+            res[l[mf]] += f;
+            res[r[mf]] -= f;
+        }
+        for side in self.boundary.sides() {
+            if side.owns_flux() {
+                res[side.cell] += phi[side.face];
+            }
+        }
+        let total = self.volume * res.len() as f64;
+        let local: f64 = res.iter().map(|x| x.abs()).sum();
+        let global: f64 = res.iter().sum();
+        (dt * local / total, dt * global / total)
+    }
+
+    /// Gauss gradient of the kinematic pressure into `self.grad`.
+    fn pressure_gradient_kin(&mut self, p: &[f64]) {
+        let mut grad = std::mem::take(&mut self.grad);
+        self.gauss_pressure_gradient(p, 1.0, &mut grad);
+        self.grad = grad;
+    }
+
+    fn gauss_pressure_gradient(&self, p: &[f64], scale: f64, out: &mut [Vector3<f64>]) {
+        for g in out.iter_mut() {
+            *g = Vector3::zeros();
+        }
+        let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
+        for mf in 0..self.mface.len() {
+            let (o, nb) = (l[mf], r[mf]);
+            let a = self.maxis[mf];
+            let pf = 0.5 * (p[o] + p[nb]) * self.area[a];
+            out[o][a] += pf;
+            out[nb][a] -= pf;
+        }
+        for side in self.boundary.sides() {
+            let c = side.cell;
+            out[c][side.axis] += side.pressure_value(p[c]) * side.sign * side.area;
+        }
+        let k = scale / self.volume;
+        for g in out.iter_mut() {
+            *g *= k;
+        }
+    }
+
+    /// Cell-centred Gauss gradient of the excess pressure in Pa/m, using the boundary
+    /// values of the pressure conditions (fixed value, or the cell value on zero-gradient
+    /// and baffle sides); zero along empty directions. `out` is resized to the cell count.
+    pub fn pressure_gradient_pa(&self, state: &FlowState, out: &mut Vec<Vector3<f64>>) {
+        out.resize(self.mesh.n_cells(), Vector3::zeros());
+        self.gauss_pressure_gradient(&state.p_kin, self.settings.density, out);
+    }
+
+    /// Net outward volumetric flux (m³/s) through patch `name` (box face, part or baffle).
+    pub fn patch_flux(&self, state: &FlowState, name: &str) -> Option<f64> {
+        let id = self.boundary.patch_id(name)?;
+        Some(
+            self.boundary
+                .sides()
+                .iter()
+                .filter(|s| s.patch == id && s.owns_flux())
+                .map(|s| state.phi[s.face])
+                .sum(),
+        )
+    }
+
+    /// Area-weighted mean face value of the excess pressure (Pa) on patch `name`: the fixed
+    /// value, or the adjacent cell value on zero-gradient sides (OpenFOAM's patch value).
+    pub fn patch_pressure_pa(&self, state: &FlowState, name: &str) -> Option<f64> {
+        let id = self.boundary.patch_id(name)?;
+        let (mut s, mut a) = (0.0, 0.0);
+        for side in self.boundary.sides().iter().filter(|s| s.patch == id) {
+            s += side.pressure_value(state.p_kin[side.cell]) * side.area;
+            a += side.area;
+        }
+        (a > 0.0).then(|| s / a * self.settings.density)
+    }
+
+    /// Boundary sides belonging to patch `name`.
+    pub fn patch_sides<'a>(&'a self, name: &str) -> impl Iterator<Item = &'a Side> + 'a {
+        let id = self.boundary.patch_id(name);
+        self.boundary
+            .sides()
+            .iter()
+            .filter(move |s| Some(s.patch) == id)
+    }
+
+    fn check_velocity(&self, u: &[Vector3<f64>], step: u64) -> Result<(), CfdError> {
+        let lim = self.settings.max_velocity;
+        for (c, v) in u.iter().enumerate() {
+            let m = v.norm();
+            if !(m <= lim) {
+                let value = v.iter().copied().find(|x| !x.is_finite()).unwrap_or(m);
+                return Err(CfdError::Diverged {
+                    step,
+                    cell: self.mesh.cell_id(c),
+                    field: "U",
+                    value,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn check_pressure(&self, p: &[f64], step: u64) -> Result<(), CfdError> {
+        if let Some(c) = p.iter().position(|x| !x.is_finite()) {
+            return Err(CfdError::Diverged {
+                step,
+                cell: self.mesh.cell_id(c),
+                field: "p",
+                value: p[c] * self.settings.density,
+            });
+        }
+        Ok(())
+    }
+
+    /// Cell identification for messages.
+    pub fn cell_id(&self, c: usize) -> CellId {
+        self.mesh.cell_id(c)
+    }
+}
+
+fn check_len(field: &'static str, got: usize, expected: usize) -> Result<(), CfdError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(CfdError::InputSize {
+            field,
+            expected,
+            got,
+        })
+    }
+}
