@@ -8,6 +8,7 @@
 
 pub mod dem;
 pub mod error;
+pub mod fluid;
 pub mod overrides;
 
 use std::path::{Path, PathBuf};
