@@ -16,27 +16,39 @@ struct Row {
 fn row(damping: Damping, k: f64) -> Row {
     match (damping, k == 2.0e5) {
         (Damping::None, true) => Row {
-            values: [0.42835, -4.2021, 0.023437, 0.068452, 4.2021, 1.0000, 0.88014],
+            values: [
+                0.42835, -4.2021, 0.023437, 0.068452, 4.2021, 1.0000, 0.88014,
+            ],
             decimals: [5, 4, 6, 6, 4, 4, 5],
         },
         (Damping::None, false) => Row {
-            values: [0.42835, -4.2021, 0.013609, 0.081729, 4.2021, 1.0000, 0.87032],
+            values: [
+                0.42835, -4.2021, 0.013609, 0.081729, 4.2021, 1.0000, 0.87032,
+            ],
             decimals: [5, 4, 6, 6, 4, 4, 5],
         },
         (Damping::Viscous { .. }, true) => Row {
-            values: [0.42835, -4.2021, 0.02478, 0.078854, 1.5036, 0.21521, 0.60639],
+            values: [
+                0.42835, -4.2021, 0.02478, 0.078854, 1.5036, 0.21521, 0.60639,
+            ],
             decimals: [5, 4, 5, 6, 4, 5, 5],
         },
         (Damping::Viscous { .. }, false) => Row {
-            values: [0.42835, -4.2021, 0.01434, 0.087744, 1.5295, 0.21920, 0.59858],
+            values: [
+                0.42835, -4.2021, 0.01434, 0.087744, 1.5295, 0.21920, 0.59858,
+            ],
             decimals: [5, 4, 5, 6, 4, 5, 5],
         },
         (Damping::Local { .. }, true) => Row {
-            values: [0.51198, -3.5158, 0.02438, 0.076708, 2.5789, 0.36076, 0.73858],
+            values: [
+                0.51198, -3.5158, 0.02438, 0.076708, 2.5789, 0.36076, 0.73858,
+            ],
             decimals: [5, 4, 5, 6, 4, 5, 5],
         },
         (Damping::Local { .. }, false) => Row {
-            values: [0.51198, -3.5158, 0.01413, 0.086545, 2.5796, 0.36088, 0.72838],
+            values: [
+                0.51198, -3.5158, 0.01413, 0.086545, 2.5796, 0.36088, 0.72838,
+            ],
             decimals: [5, 4, 5, 6, 4, 5, 5],
         },
     }
@@ -47,14 +59,22 @@ fn row(damping: Damping, k: f64) -> Row {
 /// instead of the printed 1.5036, 1.5295 and 2.5796; the printed apex heights of the same rows
 /// agree with the recomputed exit velocities (the rebound is exactly ballistic), so the exit
 /// entries are typos.
-const EXIT_V_ERRATA: [&str; 3] = ["viscous 0.3, k=2e5", "viscous 0.3, k=5.878e5", "local 0.3, k=5.878e5"];
+const EXIT_V_ERRATA: [&str; 3] = [
+    "viscous 0.3, k=2e5",
+    "viscous 0.3, k=5.878e5",
+    "local 0.3, k=5.878e5",
+];
 
 /// The rebound is ballistic with deceleration a_up = (1+α)g (local) or g, so the exit velocity
 /// is fixed by the apex: v_E = √(2 a_up (z_apex − r0)). For the entries in [`EXIT_V_ERRATA`]
 /// v_E is checked against the value implied by the printed apex, with the tolerance propagated
 /// from the apex's last printed digit: δv = a_up δz / v_E.
 fn exit_velocity_from_printed_apex(label: &str, r: &Row, printed: &Check) -> Check {
-    let a_up = if label.starts_with("local") { 1.3 * 9.81 } else { 9.81 };
+    let a_up = if label.starts_with("local") {
+        1.3 * 9.81
+    } else {
+        9.81
+    };
     let dz = 0.5 * 10f64.powi(-r.decimals[5]);
     let v_implied = (2.0 * a_up * (r.values[5] - 0.1)).sqrt();
     let dv = a_up * dz / v_implied;
@@ -121,7 +141,12 @@ fn closed_form_reproduces_spec_table() {
     let mut report = Report::new("SPEC §4.1 closed form");
     for (damping, k, name) in cases() {
         let ff = FreeFall::new(FreeFallParams::table_2_1(k, damping)).unwrap();
-        add_row(&mut report, &format!("{name}, k={k:e}"), &ff.events(), &row(damping, k));
+        add_row(
+            &mut report,
+            &format!("{name}, k={k:e}"),
+            &ff.events(),
+            &row(damping, k),
+        );
     }
     println!("{report}");
     assert!(report.all_passed(), "{report}");
@@ -138,7 +163,9 @@ fn ode_reference_reproduces_spec_table_and_matches_closed_form() {
     let mut cross = Report::new("closed form vs ODE events");
     for (damping, k, name) in cases() {
         let ff = FreeFall::new(FreeFallParams::table_2_1(k, damping)).unwrap();
-        let e = ff.ode_events(&opts).unwrap_or_else(|err| panic!("{name} {k}: {err}"));
+        let e = ff
+            .ode_events(&opts)
+            .unwrap_or_else(|err| panic!("{name} {k}: {err}"));
         let label = format!("{name}, k={k:e}");
         add_row(&mut report, &label, &e, &row(damping, k));
         let c = ff.events();
@@ -187,7 +214,9 @@ fn trajectories_agree_over_several_bounces() {
     for (damping, k, name) in cases() {
         let ff = FreeFall::new(FreeFallParams::table_2_1(k, damping)).unwrap();
         let closed = ff.trajectory_with_velocity(&times);
-        let ode = ff.ode_trajectory(&times, &opts).unwrap_or_else(|err| panic!("{name} {k}: {err}"));
+        let ode = ff
+            .ode_trajectory(&times, &opts)
+            .unwrap_or_else(|err| panic!("{name} {k}: {err}"));
         let mut max_dz = 0.0f64;
         let mut max_dv = 0.0f64;
         for (a, b) in closed.iter().zip(&ode) {
@@ -211,7 +240,10 @@ fn undamped_returns_to_start_and_damped_do_not() {
     let t = e.bounce_time.expect("undamped sphere returns to z0");
     // Energy conservation: back at z0 = 1 m to rounding.
     assert!((ff.trajectory(&[t])[0] - 1.0).abs() < 1e-12);
-    for d in [Damping::Viscous { ratio: 0.3 }, Damping::Local { alpha: 0.3 }] {
+    for d in [
+        Damping::Viscous { ratio: 0.3 },
+        Damping::Local { alpha: 0.3 },
+    ] {
         let ff = FreeFall::new(FreeFallParams::table_2_1(2.0e5, d)).unwrap();
         assert!(ff.events().bounce_time.is_none());
     }

@@ -17,9 +17,27 @@ fn ergun_permeability_and_quick_condition() {
     c.validate().unwrap();
     let (d, mu, rho, g) = (c.d, c.mu, c.rho_w, c.g);
     let mut r = Report::new("SPEC §4.3 Ergun, permeability, quick condition");
-    r.push(Check::printed("cell porosity n", 0.4764, c.porosity, 4, "-"));
-    r.push(Check::printed("particle volume V_p", 5.236e-10, c.particle_volume(), 13, "m³"));
-    r.push(Check::printed("buoyant weight W'", 8.472e-6, c.buoyant_weight(), 9, "N"));
+    r.push(Check::printed(
+        "cell porosity n",
+        0.4764,
+        c.porosity,
+        4,
+        "-",
+    ));
+    r.push(Check::printed(
+        "particle volume V_p",
+        5.236e-10,
+        c.particle_volume(),
+        13,
+        "m³",
+    ));
+    r.push(Check::printed(
+        "buoyant weight W'",
+        8.472e-6,
+        c.buoyant_weight(),
+        9,
+        "N",
+    ));
     // n = 0.4764, H = 0.1 m: the Ergun pressures the coupled runs should approach.
     for (u, dp) in [(0.005, 208.3), (0.010, 459.0)] {
         r.push(Check::printed(
@@ -33,7 +51,13 @@ fn ergun_permeability_and_quick_condition() {
     // n = 0.4713 (column height H = N V_p/((1−n)A) = 0.0990 m) reproduces the printed
     // analytical 217.0 Pa and k_p = 0.0224 m/s.
     let h4713 = column_height(c.n_particles, c.particle_volume(), c.area, 0.4713);
-    r.push(Check::printed("column height at n=0.4713", 0.0990, h4713, 4, "m"));
+    r.push(Check::printed(
+        "column height at n=0.4713",
+        0.0990,
+        h4713,
+        4,
+        "m",
+    ));
     r.push(Check::printed(
         "Ergun Δp(u*=0.005, n=0.4713)",
         217.0,
@@ -106,12 +130,30 @@ fn chain_compressibility_and_consolidation_coefficient() {
     let c = col();
     let mut r = Report::new("SPEC §4.3 m_v, C_v, chain formulas");
     let settle = chain_self_weight_settlement(c.n_particles, c.buoyant_weight(), c.k_n);
-    r.push(Check::printed("self-weight settlement", 0.428e-3, settle, 6, "m"));
+    r.push(Check::printed(
+        "self-weight settlement",
+        0.428e-3,
+        settle,
+        6,
+        "m",
+    ));
     let mv = mv_from_settlement(settle, c.height, c.porosity, c.rho_s, c.rho_w, c.g);
     let mv_c = mv_chain(c.n_particles, c.k_n, c.area, c.height);
-    r.push(Check::printed("m_v (Eqs. 6.16–6.18)", 1.01e-5, mv, 7, "m²/N"));
+    r.push(Check::printed(
+        "m_v (Eqs. 6.16–6.18)",
+        1.01e-5,
+        mv,
+        7,
+        "m²/N",
+    ));
     // "[C, exact]": with n = 1 − π/6 the two forms coincide to rounding.
-    r.push(Check::relative("m_v = (N+1)A/(kH0)", mv_c, mv, 1e-12, "m²/N"));
+    r.push(Check::relative(
+        "m_v = (N+1)A/(kH0)",
+        mv_c,
+        mv,
+        1e-12,
+        "m²/N",
+    ));
     r.push(Check::printed(
         "C_v = 0.0248/(ρ g m_v)",
         0.2504,
@@ -156,7 +198,13 @@ fn chain_compressibility_and_consolidation_coefficient() {
         ));
     }
     // Consolidation: S_c = m_v H P0 and the chain value N F / k.
-    r.push(Check::printed("S_c = m_v H P0", 2.02e-4, mv_c * 0.1 * 200.0, 6, "m"));
+    r.push(Check::printed(
+        "S_c = m_v H P0",
+        2.02e-4,
+        mv_c * 0.1 * 200.0,
+        6,
+        "m",
+    ));
     r.push(Check::printed(
         "chain settlement N F/k",
         2.00e-4,
@@ -164,7 +212,13 @@ fn chain_compressibility_and_consolidation_coefficient() {
         6,
         "m",
     ));
-    r.push(Check::printed("T_v(t=0.03, C_v=0.224)", 0.672, time_factor(0.224, 0.03, 0.1), 3, "-"));
+    r.push(Check::printed(
+        "T_v(t=0.03, C_v=0.224)",
+        0.672,
+        time_factor(0.224, 0.03, 0.1),
+        3,
+        "-",
+    ));
     println!("{r}");
     assert!(r.all_passed(), "{r}");
 }
@@ -182,8 +236,20 @@ fn seepage_transient_reference_fractions() {
     ];
     for (t, s, pb) in rows {
         let tv = time_factor(0.224, t, 0.1);
-        r.push(Check::printed(format!("s/s_∞ at t={t}"), s, seepage_uplift_fraction(tv), 3, "-"));
-        r.push(Check::printed(format!("p_b/Δp at t={t}"), pb, seepage_bottom_fraction(tv), 3, "-"));
+        r.push(Check::printed(
+            format!("s/s_∞ at t={t}"),
+            s,
+            seepage_uplift_fraction(tv),
+            3,
+            "-",
+        ));
+        r.push(Check::printed(
+            format!("p_b/Δp at t={t}"),
+            pb,
+            seepage_bottom_fraction(tv),
+            3,
+            "-",
+        ));
         // The profile at ζ = H equals the bottom fraction (series identity).
         r.push(Check::absolute(
             format!("p(H,t)/Δp profile at t={t}"),
@@ -196,7 +262,13 @@ fn seepage_transient_reference_fractions() {
         let n = 2000;
         let mut integral = 0.0;
         for k in 0..=n {
-            let w = if k == 0 || k == n { 1.0 } else if k % 2 == 1 { 4.0 } else { 2.0 };
+            let w = if k == 0 || k == n {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
             integral += w * seepage_pressure_fraction(k as f64 / n as f64, tv);
         }
         integral /= 3.0 * n as f64;
@@ -231,8 +303,20 @@ fn terzaghi_consolidation_values() {
     ];
     for (t, tv_printed, uz, p) in rows {
         let tv = time_factor(0.25, t - 0.0055, 0.1);
-        r.push(Check::absolute(format!("T_v at t={t}"), tv_printed, tv, 1e-12, "-"));
-        r.push(Check::printed(format!("U_z at t={t}"), uz, terzaghi_degree(tv), 3, "-"));
+        r.push(Check::absolute(
+            format!("T_v at t={t}"),
+            tv_printed,
+            tv,
+            1e-12,
+            "-",
+        ));
+        r.push(Check::printed(
+            format!("U_z at t={t}"),
+            uz,
+            terzaghi_degree(tv),
+            3,
+            "-",
+        ));
         let mid = terzaghi_pressure(0.5, tv);
         if t == 0.0355 {
             // SPEC prints 0.142, but at T_v = 0.75 the series is a single mode to 2e-8, so
@@ -240,29 +324,67 @@ fn terzaghi_consolidation_values() {
             // p(H/2) = 0.1414 ± 0.00036: the printed 0.142 is a typo for 0.141.
             let refv = 0.200 * (PI / 4.0).sin();
             r.push(
-                Check::absolute(format!("p/P0(ζ=0.05) at t={t}"), refv, mid, 0.0005 * (PI / 4.0).sin() + 1e-7, "-")
-                    .with_note("printed 0.142 is a typo; reference from printed p(H) and the mode shape"),
+                Check::absolute(
+                    format!("p/P0(ζ=0.05) at t={t}"),
+                    refv,
+                    mid,
+                    0.0005 * (PI / 4.0).sin() + 1e-7,
+                    "-",
+                )
+                .with_note(
+                    "printed 0.142 is a typo; reference from printed p(H) and the mode shape",
+                ),
             );
             eprintln!("SPEC erratum: p/P0(ζ=0.05, T_v=0.75) printed 0.142, computed {mid:.5}");
         } else {
-            r.push(Check::printed(format!("p/P0(ζ=0.05) at t={t}"), p[0], mid, 3, "-"));
+            r.push(Check::printed(
+                format!("p/P0(ζ=0.05) at t={t}"),
+                p[0],
+                mid,
+                3,
+                "-",
+            ));
         }
-        r.push(Check::printed(format!("p/P0(ζ=0.1) at t={t}"), p[1], terzaghi_pressure(1.0, tv), 3, "-"));
+        r.push(Check::printed(
+            format!("p/P0(ζ=0.1) at t={t}"),
+            p[1],
+            terzaghi_pressure(1.0, tv),
+            3,
+            "-",
+        ));
     }
     // Small-time limit U_z → 2√(T/π) (semi-infinite column).
     let tv = 1e-4;
-    r.push(Check::relative("U_z(1e-4) vs 2√(T/π)", 2.0 * (tv / PI).sqrt(), terzaghi_degree(tv), 1e-10, "-"));
+    r.push(Check::relative(
+        "U_z(1e-4) vs 2√(T/π)",
+        2.0 * (tv / PI).sqrt(),
+        terzaghi_degree(tv),
+        1e-10,
+        "-",
+    ));
     // U_z equals 1 − mean pressure.
     let n = 2000;
     for tv in [0.05, 0.25, 0.75] {
         let mean: f64 = (0..=n)
             .map(|k| {
-                let w = if k == 0 || k == n { 1.0 } else if k % 2 == 1 { 4.0 } else { 2.0 };
+                let w = if k == 0 || k == n {
+                    1.0
+                } else if k % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
                 w * terzaghi_pressure(k as f64 / n as f64, tv)
             })
             .sum::<f64>()
             / (3.0 * n as f64);
-        r.push(Check::absolute(format!("U_z = 1 − mean p at T={tv}"), terzaghi_degree(tv), 1.0 - mean, 1e-9, "-"));
+        r.push(Check::absolute(
+            format!("U_z = 1 − mean p at T={tv}"),
+            terzaghi_degree(tv),
+            1.0 - mean,
+            1e-9,
+            "-",
+        ));
     }
     println!("{r}");
     assert!(r.all_passed(), "{r}");
@@ -275,7 +397,16 @@ fn crank_nicolson_converges_to_series() {
     let tv = time_factor(cv, t_end, h);
     let mut errs = Vec::new();
     for (cells, steps) in [(50usize, 100usize), (100, 200), (200, 400)] {
-        let p = crank_nicolson(cv, h, cells, 1.0, BottomBoundary::NoFlux, t_end / steps as f64, steps).unwrap();
+        let p = crank_nicolson(
+            cv,
+            h,
+            cells,
+            1.0,
+            BottomBoundary::NoFlux,
+            t_end / steps as f64,
+            steps,
+        )
+        .unwrap();
         let err = p
             .iter()
             .enumerate()
@@ -286,15 +417,26 @@ fn crank_nicolson_converges_to_series() {
         errs.push(err);
     }
     // Second order: halving dz and dt divides the error by ≈ 4 (accept ≥ 3.5).
-    assert!(errs[0] / errs[1] > 3.5 && errs[1] / errs[2] > 3.5, "{errs:?}");
+    assert!(
+        errs[0] / errs[1] > 3.5 && errs[1] / errs[2] > 3.5,
+        "{errs:?}"
+    );
     // Absolute accuracy on the finest grid: 1e-5 of P0 (measured error is well below).
     assert!(errs[2] < 1e-5, "{errs:?}");
 
     // Seepage transient with the flux bottom condition (G = 1, so Δp = G H).
     let tv = time_factor(0.224, 0.01, h);
     let (cells, steps) = (200usize, 400usize);
-    let p = crank_nicolson(0.224, h, cells, 0.0, BottomBoundary::Gradient { g: 1.0 }, 0.01 / steps as f64, steps)
-        .unwrap();
+    let p = crank_nicolson(
+        0.224,
+        h,
+        cells,
+        0.0,
+        BottomBoundary::Gradient { g: 1.0 },
+        0.01 / steps as f64,
+        steps,
+    )
+    .unwrap();
     let err = p
         .iter()
         .enumerate()

@@ -44,8 +44,20 @@ fn equilibrium_and_modes_match_spec() {
     ] {
         let tp = TwoParticle::new(TwoParticleParams::spec_4_2(lo, up, Damping::None)).unwrap();
         let e = tp.equilibrium();
-        r.push(Check::printed(format!("{lo}/{up} equilibrium z1"), eq[0], e[0], 6, "m"));
-        r.push(Check::printed(format!("{lo}/{up} equilibrium z2"), eq[1], e[1], 6, "m"));
+        r.push(Check::printed(
+            format!("{lo}/{up} equilibrium z1"),
+            eq[0],
+            e[0],
+            6,
+            "m",
+        ));
+        r.push(Check::printed(
+            format!("{lo}/{up} equilibrium z2"),
+            eq[1],
+            e[1],
+            6,
+            "m",
+        ));
         // At equilibrium the unbalanced forces vanish (checks the linear solve itself).
         let f = tp.contact_forces(e);
         let p = tp.params();
@@ -53,11 +65,38 @@ fn equilibrium_and_modes_match_spec() {
         let res2 = -p.m2 * p.g + f[1] - f[2];
         assert!(res1.abs() < 1e-9 && res2.abs() < 1e-9, "{res1} {res2}");
         let w = tp.modal_frequencies();
-        r.push(Check::printed(format!("{lo}/{up} ω1"), 107.90, w[0], 2, "rad/s"));
-        r.push(Check::printed(format!("{lo}/{up} ω2"), 208.45, w[1], 2, "rad/s"));
-        let tau = [2.0 * std::f64::consts::PI / w[0], 2.0 * std::f64::consts::PI / w[1]];
-        r.push(Check::printed(format!("{lo}/{up} period 1"), 0.0582, tau[0], 4, "s"));
-        r.push(Check::printed(format!("{lo}/{up} period 2"), 0.0301, tau[1], 4, "s"));
+        r.push(Check::printed(
+            format!("{lo}/{up} ω1"),
+            107.90,
+            w[0],
+            2,
+            "rad/s",
+        ));
+        r.push(Check::printed(
+            format!("{lo}/{up} ω2"),
+            208.45,
+            w[1],
+            2,
+            "rad/s",
+        ));
+        let tau = [
+            2.0 * std::f64::consts::PI / w[0],
+            2.0 * std::f64::consts::PI / w[1],
+        ];
+        r.push(Check::printed(
+            format!("{lo}/{up} period 1"),
+            0.0582,
+            tau[0],
+            4,
+            "s",
+        ));
+        r.push(Check::printed(
+            format!("{lo}/{up} period 2"),
+            0.0301,
+            tau[1],
+            4,
+            "s",
+        ));
     }
     println!("{r}");
     assert!(r.all_passed(), "{r}");
@@ -75,8 +114,20 @@ fn time_table_matches_spec() {
         let z = tp.trajectory(&TIMES).unwrap();
         for (i, t) in TIMES.iter().enumerate() {
             let refv = table(damping)[i];
-            r.push(Check::printed(format!("{name} z1({t})"), refv[0], z[i][0], 6, "m"));
-            r.push(Check::printed(format!("{name} z2({t})"), refv[1], z[i][1], 6, "m"));
+            r.push(Check::printed(
+                format!("{name} z1({t})"),
+                refv[0],
+                z[i][0],
+                6,
+                "m",
+            ));
+            r.push(Check::printed(
+                format!("{name} z2({t})"),
+                refv[1],
+                z[i][1],
+                6,
+                "m",
+            ));
         }
     }
     println!("{r}");
@@ -92,11 +143,15 @@ fn contacts_stay_closed_and_damped_runs_settle() {
             Damping::Viscous { ratio: 0.3 },
             Damping::Local { alpha: 0.3 },
         ] {
-            let tp = TwoParticle::new(TwoParticleParams::spec_4_2(lo_up.0, lo_up.1, damping)).unwrap();
+            let tp =
+                TwoParticle::new(TwoParticleParams::spec_4_2(lo_up.0, lo_up.1, damping)).unwrap();
             let z = tp.trajectory(&times).unwrap();
             for zi in &z {
                 let f = tp.contact_forces(*zi);
-                assert!(f.iter().all(|&x| x > 0.0), "{damping:?} contact opened: {f:?}");
+                assert!(
+                    f.iter().all(|&x| x > 0.0),
+                    "{damping:?} contact opened: {f:?}"
+                );
             }
             let eq = tp.equilibrium();
             let last = z.last().unwrap();
@@ -114,8 +169,12 @@ fn contacts_stay_closed_and_damped_runs_settle() {
 
 #[test]
 fn trajectory_is_independent_of_grid_order_and_tolerance() {
-    let tp = TwoParticle::new(TwoParticleParams::spec_4_2(5200.0, 2600.0, Damping::Local { alpha: 0.3 }))
-        .unwrap();
+    let tp = TwoParticle::new(TwoParticleParams::spec_4_2(
+        5200.0,
+        2600.0,
+        Damping::Local { alpha: 0.3 },
+    ))
+    .unwrap();
     let shuffled = [0.2, 0.01, 0.1, 0.05, 0.02];
     let a = tp.trajectory(&shuffled).unwrap();
     let tight = OdeOptions {

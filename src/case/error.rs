@@ -30,7 +30,10 @@ impl CaseError {
 
     /// A number at `key` lies outside `range` (a human-readable range such as "> 0" or "[0, 1)").
     pub fn out_of_range(key: impl Into<String>, value: f64, range: &str) -> Self {
-        CaseError::invalid(key, format!("value {value} is out of range; allowed: {range}"))
+        CaseError::invalid(
+            key,
+            format!("value {value} is out of range; allowed: {range}"),
+        )
     }
 
     /// Attach the file the error came from.
@@ -43,7 +46,13 @@ impl CaseError {
 impl fmt::Display for CaseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match &self.file {
-            Some(file) => write!(f, "{}: key `{}`: {}", file.display(), self.key, self.message),
+            Some(file) => write!(
+                f,
+                "{}: key `{}`: {}",
+                file.display(),
+                self.key,
+                self.message
+            ),
             None => write!(f, "key `{}`: {}", self.key, self.message),
         }
     }
@@ -87,7 +96,11 @@ pub mod check {
         if value.is_finite() && value >= lo && value <= hi {
             Ok(())
         } else {
-            Err(CaseError::out_of_range(key, value, &format!("[{lo}, {hi}]")))
+            Err(CaseError::out_of_range(
+                key,
+                value,
+                &format!("[{lo}, {hi}]"),
+            ))
         }
     }
 }

@@ -1,1 +1,180 @@
-//! Plots.
+//! PNG line plots with `plotters` (bitmap backend, `ab_glyph` text rendering).
+//!
+//! Text uses DejaVu Sans embedded from the `dejavu` crate and registered with plotters once, so
+//! plotting needs no system fonts or -dev libraries. The bitmap is encoded with the pure-Rust
+//! `png` crate.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use thiserror::Error;
+
+/// Errors of the plot writers.
+#[derive(Debug, Error)]
+pub enum PlotError {
+    /// The embedded font could not be registered.
+    #[error("font registration failed")]
+    Font,
+    /// No finite data point in any series.
+    #[error("nothing to plot: no finite data points")]
+    NoData,
+    /// A drawing error from plotters.
+    #[error("drawing: {0}")]
+    Draw(String),
+    /// PNG encoding error.
+    #[error("PNG encoding: {0}")]
+    Png(#[from] png::EncodingError),
+    /// File error.
+    #[error("writing {path}: {source}")]
+    Io {
+        /// File path.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+}
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SeriesStyle {
+    /// Connected line.
+    Line,
+    /// Unconnected circle markers.
+    Markers,
+}
+
+/// One named data series.
+#[derive(Debug, Clone, Copy)]
+pub struct Series<'a> {
+    /// Legend label.
+    pub name: &'a str,
+    /// (x, y) points; non-finite points are skipped.
+    pub points: &'a [(f64, f64)],
+    /// Line or markers.
+    pub style: SeriesStyle,
+}
+
+/// Image size of [`line_plot`] [px].
+pub const PLOT_SIZE: (u32, u32) = (960, 640);
+
+const FONT: &str = "sans-serif";
+
+fn register_font() -> Result<(), PlotError> {
+    static DONE: OnceLock<bool> = OnceLock::new();
+    let ok = *DONE.get_or_init(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(PlotError::Font)
+    }
+}
+
+fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError::Draw(e.to_string())
+}
+
+/// Draw the series as a PNG line plot with title, axis labels and legend at `path`.
+pub fn line_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<(), PlotError> {
+    register_font()?;
+    let finite = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for s in series {
+        for p in s.points.iter().filter(finite) {
+            x0 = x0.min(p.0);
+            x1 = x1.max(p.0);
+            y0 = y0.min(p.1);
+            y1 = y1.max(p.1);
+        }
+    }
+    if !x0.is_finite() {
+        return Err(PlotError::NoData);
+    }
+    let pad = |a: f64, b: f64| {
+        let w = if b > a { b - a } else { a.abs().max(1.0) };
+        (a - 0.05 * w, b + 0.05 * w)
+    };
+    let (x0, x1) = pad(x0, x1);
+    let (y0, y1) = pad(y0, y1);
+    let (w, h) = PLOT_SIZE;
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FONT, 26))
+            .margin(16)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style((FONT, 16))
+            .axis_desc_style((FONT, 18))
+            .draw()
+            .map_err(draw_err)?;
+        for (i, s) in series.iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            let pts: Vec<(f64, f64)> = s.points.iter().filter(finite).copied().collect();
+            match s.style {
+                SeriesStyle::Line => {
+                    chart
+                        .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                        .map_err(draw_err)?
+                        .label(s.name)
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                        });
+                }
+                SeriesStyle::Markers => {
+                    chart
+                        .draw_series(pts.into_iter().map(|p| Circle::new(p, 4, color.filled())))
+                        .map_err(draw_err)?
+                        .label(s.name)
+                        .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+                }
+            }
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 16))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(draw_err)?;
+        root.present().map_err(draw_err)?;
+    }
+    write_png(path, &buf, w, h)
+}
+
+fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), PlotError> {
+    let io = |source| PlotError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let file = std::fs::File::create(path).map_err(io)?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut writer = enc.write_header()?;
+    writer.write_image_data(rgb)?;
+    writer.finish()?;
+    Ok(())
+}

@@ -294,10 +294,7 @@ impl FreeFall {
             Motion::Ballistic { z0, v0, a } => (z0 + v0 * tau + 0.5 * a * tau * tau, v0 + a * tau),
             Motion::Harmonic { x0, v0, omega } => {
                 let (s, c) = (omega * tau).sin_cos();
-                (
-                    self.z_e + x0 * c + v0 / omega * s,
-                    -x0 * omega * s + v0 * c,
-                )
+                (self.z_e + x0 * c + v0 / omega * s, -x0 * omega * s + v0 * c)
             }
             Motion::Viscous { x0, v0 } => {
                 let (x, v) = self.viscous_xv(x0, v0, tau);
@@ -566,7 +563,11 @@ impl FreeFall {
             out.push(Stage {
                 t0: t,
                 duration: dur,
-                motion: Motion::Harmonic { x0: x, v0: v, omega },
+                motion: Motion::Harmonic {
+                    x0: x,
+                    v0: v,
+                    omega,
+                },
             });
             t += dur;
             if v == 0.0 {
@@ -841,7 +842,9 @@ impl PiecewiseSystem for FreeFallOde<'_> {
                     Transition::Switch(Mode::Flight { rising: false })
                 }
             }
-            (Mode::Flight { rising: false }, _) => Transition::Switch(Mode::Contact { sx: 1, sv: -1 }),
+            (Mode::Flight { rising: false }, _) => {
+                Transition::Switch(Mode::Contact { sx: 1, sv: -1 })
+            }
             (Mode::Contact { .. }, 0) => Transition::Switch(Mode::Flight { rising: true }),
             (Mode::Contact { sx, sv }, 1) => Transition::Switch(Mode::Contact { sx, sv: -sv }),
             (Mode::Contact { sx, sv }, _) => Transition::Switch(Mode::Contact { sx: -sx, sv }),

@@ -14,7 +14,8 @@
 //! * Piecewise systems: a [`PiecewiseSystem`] has a discrete *mode* that selects a smooth
 //!   right-hand side, plus event functions g_i(t, y) whose sign changes end the mode
 //!   (contact opens/closes, a velocity changes sign, ...). Inside one mode the RHS is smooth, so
-//!   the integrator keeps its full order; at an event the root is located on the dense output
+//!   the integrator keeps its full order; event functions are checked at the step end and at
+//!   three interior dense-output points, and at an event the root is located on the dense output
 //!   (Illinois false position to |Δθ| ≤ 1e-15 of the step), the state at the event is then
 //!   recomputed with a true Runge–Kutta step ending exactly there, and
 //!   [`PiecewiseSystem::transition`] chooses the next mode. Each event has a direction
@@ -25,6 +26,9 @@
 //!
 //! No crate was used: the published Rust DOPRI5 crates offer dense output but no event
 //! location with a mode switch, which the discontinuous contact laws need.
+
+// Index loops over the state components mirror the Butcher tableau formulas.
+#![allow(clippy::needless_range_loop)]
 
 use thiserror::Error;
 
@@ -110,7 +114,13 @@ pub trait PiecewiseSystem {
     /// Value of event function `i` in `mode`.
     fn event(&self, mode: Self::Mode, i: usize, t: f64, y: &[f64]) -> f64;
     /// Called at a located event; returns the next mode (or stops). May modify `y`.
-    fn transition(&self, mode: Self::Mode, i: usize, t: f64, y: &mut [f64]) -> Transition<Self::Mode>;
+    fn transition(
+        &self,
+        mode: Self::Mode,
+        i: usize,
+        t: f64,
+        y: &mut [f64],
+    ) -> Transition<Self::Mode>;
 }
 
 /// One located event.
@@ -231,18 +241,18 @@ impl Stages {
         }
         sys.rhs(mode, t + C5 * h, tmp, k5);
         for i in 0..n {
-            tmp[i] = y[i]
-                + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            tmp[i] =
+                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
         sys.rhs(mode, t + h, tmp, k6);
         for i in 0..n {
-            self.y_new[i] = y[i]
-                + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+            self.y_new[i] =
+                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
         sys.rhs(mode, t + h, &self.y_new, k7);
         for i in 0..n {
-            self.err[i] = h
-                * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            self.err[i] =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
         }
     }
 
@@ -283,7 +293,8 @@ impl Stages {
         let th1 = 1.0 - theta;
         let c = &self.cont;
         for i in 0..out.len() {
-            out[i] = c[0][i] + theta * (c[1][i] + th1 * (c[2][i] + theta * (c[3][i] + th1 * c[4][i])));
+            out[i] =
+                c[0][i] + theta * (c[1][i] + th1 * (c[2][i] + theta * (c[3][i] + th1 * c[4][i])));
         }
     }
 }
@@ -389,11 +400,30 @@ pub fn integrate_piecewise<S: PiecewiseSystem>(
         let mut first: Option<(usize, f64)> = None;
         for i in 0..ne {
             g_new[i] = sys.event(mode, i, t_new, &st.y_new);
-            if crossed(sys.event_direction(mode, i), g_prev[i], g_new[i]) {
-                let theta = locate_root(sys, mode, i, t, h, &st, &mut ytmp, g_prev[i], g_new[i]);
-                if first.map_or(true, |(_, th)| theta < th) {
-                    first = Some((i, theta));
+            let dir = sys.event_direction(mode, i);
+            // Sample the dense output inside the step too, so that an event function that
+            // crosses and re-crosses within one long step (e.g. exactly integrated ballistic
+            // flight) is not missed.
+            let mut th0 = 0.0;
+            let mut g0 = g_prev[i];
+            for k in 1..=EVENT_SAMPLES {
+                let th1 = k as f64 / EVENT_SAMPLES as f64;
+                let g1 = if k == EVENT_SAMPLES {
+                    g_new[i]
+                } else {
+                    st.dense(th1, &mut ytmp);
+                    sys.event(mode, i, t + th1 * h, &ytmp)
+                };
+                if crossed(dir, g0, g1) {
+                    let theta =
+                        locate_root(sys, mode, i, t, h, &st, &mut ytmp, (th0, g0), (th1, g1));
+                    if first.map_or(true, |(_, th)| theta < th) {
+                        first = Some((i, theta));
+                    }
+                    break;
                 }
+                th0 = th1;
+                g0 = g1;
             }
         }
 
@@ -483,8 +513,11 @@ pub fn integrate_piecewise<S: PiecewiseSystem>(
     })
 }
 
-/// Locate the root of event `i` inside the last accepted step by Illinois false position on
-/// the dense output; returns θ ∈ (0, 1].
+/// Number of dense-output samples per step at which event functions are checked.
+const EVENT_SAMPLES: usize = 4;
+
+/// Locate the root of event `i` inside the bracket (θ, g) `lo`–`hi` of the last accepted step by
+/// Illinois false position on the dense output; returns θ ∈ (0, 1] on the crossed side.
 #[allow(clippy::too_many_arguments)]
 fn locate_root<S: PiecewiseSystem>(
     sys: &S,
@@ -494,14 +527,13 @@ fn locate_root<S: PiecewiseSystem>(
     h: f64,
     st: &Stages,
     ytmp: &mut [f64],
-    g0: f64,
-    g1: f64,
+    lo: (f64, f64),
+    hi: (f64, f64),
 ) -> f64 {
-    let (mut a, mut b) = (0.0f64, 1.0f64);
-    let (mut fa, mut fb) = (g0, g1);
+    let (mut a, mut fa) = lo;
+    let (mut b, mut fb) = hi;
     if fb == 0.0 {
-        // Find the earliest point where g reaches 0 exactly is not needed: θ = 1 is a root.
-        return 1.0;
+        return b;
     }
     let mut side = 0i32;
     for _ in 0..200 {
@@ -662,14 +694,24 @@ mod tests {
     #[test]
     fn event_location_is_exact() {
         // Drop from height 0.5 with g = 1: impact at t = 1, then period 2 bounces.
-        let sol =
-            integrate_piecewise(&Ball, (), 0.0, &[0.5, 0.0], 5.5, &[], &OdeOptions::default())
-                .unwrap();
+        let sol = integrate_piecewise(
+            &Ball,
+            (),
+            0.0,
+            &[0.5, 0.0],
+            5.5,
+            &[],
+            &OdeOptions::default(),
+        )
+        .unwrap();
         let ts: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
         assert_eq!(ts.len(), 3);
         for (k, t) in ts.iter().enumerate() {
             // Tolerance 1e-12 s: root located to 1e-15 of a step, state error ~ rtol.
-            assert!((t - (1.0 + 2.0 * k as f64)).abs() < 1e-12, "event {k} at {t}");
+            assert!(
+                (t - (1.0 + 2.0 * k as f64)).abs() < 1e-12,
+                "event {k} at {t}"
+            );
         }
     }
 }

@@ -75,7 +75,13 @@ impl Check {
         tol: f64,
         unit: impl Into<String>,
     ) -> Self {
-        Check::new(quantity, reference, computed, Tolerance::Relative(tol), unit)
+        Check::new(
+            quantity,
+            reference,
+            computed,
+            Tolerance::Relative(tol),
+            unit,
+        )
     }
 
     /// A check with an absolute tolerance.
@@ -86,7 +92,13 @@ impl Check {
         tol: f64,
         unit: impl Into<String>,
     ) -> Self {
-        Check::new(quantity, reference, computed, Tolerance::Absolute(tol), unit)
+        Check::new(
+            quantity,
+            reference,
+            computed,
+            Tolerance::Absolute(tol),
+            unit,
+        )
     }
 
     /// A check that `computed` reproduces a printed `reference` to its `decimals` decimal

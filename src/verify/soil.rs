@@ -116,7 +116,8 @@ impl ColumnParams {
 /// 150 μ (1−n)² u*/(n³ d²) + 1.75 ρ (1−n) u*²/(n³ d).
 pub fn ergun_gradient(u_star: f64, n: f64, d: f64, mu: f64, rho: f64) -> f64 {
     let s = 1.0 - n;
-    150.0 * mu * s * s * u_star / (n.powi(3) * d * d) + 1.75 * rho * s * u_star * u_star.abs() / (n.powi(3) * d)
+    150.0 * mu * s * s * u_star / (n.powi(3) * d * d)
+        + 1.75 * rho * s * u_star * u_star.abs() / (n.powi(3) * d)
 }
 
 /// Ergun pressure drop Δp [Pa] over a bed of height `h` (Eq. 6.11).
@@ -186,14 +187,7 @@ pub fn chain_self_weight_settlement(n_particles: usize, buoyant_weight: f64, k: 
 
 /// m_v = ε_v/σ_v [m²/N] from a settlement δ (Eqs. 6.16–6.18): ε_v = δ/H0 and the mean effective
 /// stress σ_v = (1−n)(ρ_s − ρ_w) g H0 / 2.
-pub fn mv_from_settlement(
-    settlement: f64,
-    h0: f64,
-    n: f64,
-    rho_s: f64,
-    rho_w: f64,
-    g: f64,
-) -> f64 {
+pub fn mv_from_settlement(settlement: f64, h0: f64, n: f64, rho_s: f64, rho_w: f64, g: f64) -> f64 {
     let eps_v = settlement / h0;
     let sigma_v = (1.0 - n) * (rho_s - rho_w) * g * h0 / 2.0;
     eps_v / sigma_v
@@ -261,7 +255,10 @@ pub fn seepage_pressure_fraction(zeta_over_h: f64, tv: f64) -> f64 {
     if tv <= 0.0 {
         return 0.0;
     }
-    zeta_over_h - series(tv, |m, big_m| 2.0 * alt(m) / (big_m * big_m) * (big_m * zeta_over_h).sin())
+    zeta_over_h
+        - series(tv, |m, big_m| {
+            2.0 * alt(m) / (big_m * big_m) * (big_m * zeta_over_h).sin()
+        })
 }
 
 /// Seepage transient bottom pressure p(H,t)/Δp = 1 − Σ (2/M²) e^{−M²T_v} (the same function as
