@@ -16,6 +16,7 @@
 //! [`VerifyError`]), pure functions documented with the SPEC equation they implement, and
 //! tests in `tests/verify_*.rs` that reproduce the SPEC numbers to the printed digits.
 
+pub mod cases;
 pub mod free_fall;
 pub mod ode;
 pub mod report;
