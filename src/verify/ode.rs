@@ -14,7 +14,8 @@
 //! * Piecewise systems: a [`PiecewiseSystem`] has a discrete *mode* that selects a smooth
 //!   right-hand side, plus event functions g_i(t, y) whose sign changes end the mode
 //!   (contact opens/closes, a velocity changes sign, ...). Inside one mode the RHS is smooth, so
-//!   the integrator keeps its full order; at an event the root is located on the dense output
+//!   the integrator keeps its full order; event functions are checked at the step end and at
+//!   three interior dense-output points, and at an event the root is located on the dense output
 //!   (Illinois false position to |Δθ| ≤ 1e-15 of the step), the state at the event is then
 //!   recomputed with a true Runge–Kutta step ending exactly there, and
 //!   [`PiecewiseSystem::transition`] chooses the next mode. Each event has a direction
@@ -25,6 +26,9 @@
 //!
 //! No crate was used: the published Rust DOPRI5 crates offer dense output but no event
 //! location with a mode switch, which the discontinuous contact laws need.
+
+// Index loops over the state components mirror the Butcher tableau formulas.
+#![allow(clippy::needless_range_loop)]
 
 use thiserror::Error;
 
@@ -396,11 +400,30 @@ pub fn integrate_piecewise<S: PiecewiseSystem>(
         let mut first: Option<(usize, f64)> = None;
         for i in 0..ne {
             g_new[i] = sys.event(mode, i, t_new, &st.y_new);
-            if crossed(sys.event_direction(mode, i), g_prev[i], g_new[i]) {
-                let theta = locate_root(sys, mode, i, t, h, &st, &mut ytmp, g_prev[i], g_new[i]);
-                if first.map_or(true, |(_, th)| theta < th) {
-                    first = Some((i, theta));
+            let dir = sys.event_direction(mode, i);
+            // Sample the dense output inside the step too, so that an event function that
+            // crosses and re-crosses within one long step (e.g. exactly integrated ballistic
+            // flight) is not missed.
+            let mut th0 = 0.0;
+            let mut g0 = g_prev[i];
+            for k in 1..=EVENT_SAMPLES {
+                let th1 = k as f64 / EVENT_SAMPLES as f64;
+                let g1 = if k == EVENT_SAMPLES {
+                    g_new[i]
+                } else {
+                    st.dense(th1, &mut ytmp);
+                    sys.event(mode, i, t + th1 * h, &ytmp)
+                };
+                if crossed(dir, g0, g1) {
+                    let theta =
+                        locate_root(sys, mode, i, t, h, &st, &mut ytmp, (th0, g0), (th1, g1));
+                    if first.map_or(true, |(_, th)| theta < th) {
+                        first = Some((i, theta));
+                    }
+                    break;
                 }
+                th0 = th1;
+                g0 = g1;
             }
         }
 
@@ -490,8 +513,11 @@ pub fn integrate_piecewise<S: PiecewiseSystem>(
     })
 }
 
-/// Locate the root of event `i` inside the last accepted step by Illinois false position on
-/// the dense output; returns θ ∈ (0, 1].
+/// Number of dense-output samples per step at which event functions are checked.
+const EVENT_SAMPLES: usize = 4;
+
+/// Locate the root of event `i` inside the bracket (θ, g) `lo`–`hi` of the last accepted step by
+/// Illinois false position on the dense output; returns θ ∈ (0, 1] on the crossed side.
 #[allow(clippy::too_many_arguments)]
 fn locate_root<S: PiecewiseSystem>(
     sys: &S,
@@ -501,14 +527,13 @@ fn locate_root<S: PiecewiseSystem>(
     h: f64,
     st: &Stages,
     ytmp: &mut [f64],
-    g0: f64,
-    g1: f64,
+    lo: (f64, f64),
+    hi: (f64, f64),
 ) -> f64 {
-    let (mut a, mut b) = (0.0f64, 1.0f64);
-    let (mut fa, mut fb) = (g0, g1);
+    let (mut a, mut fa) = lo;
+    let (mut b, mut fb) = hi;
     if fb == 0.0 {
-        // Find the earliest point where g reaches 0 exactly is not needed: θ = 1 is a root.
-        return 1.0;
+        return b;
     }
     let mut side = 0i32;
     for _ in 0..200 {
