@@ -9,8 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::{check, CaseError};
-use crate::coupling::drag::DragModel;
-use crate::coupling::porosity::PorosityModel;
+use crate::coupling::{CouplingConfig, DragModel, PorosityModel};
 
 fn d_ndf() -> u64 {
     1
@@ -119,18 +118,37 @@ pub struct SurchargeSection {
 pub struct RunSection {
     /// Simulated time after the loading is applied [s].
     pub duration: f64,
-    /// Times (from the loading) of the pressure-profile outputs [s].
+    /// Times (from the loading) of the pressure-profile outputs [s]; those after
+    /// `duration` are not reached.
     #[serde(default)]
     pub profile_times: Vec<f64>,
     /// Fluid steps between rows of the time series.
     #[serde(default = "d_ndf")]
     pub series_interval: u64,
-    /// Quick condition: max contact force below `quick_epsilon` × mean buoyant weight.
+    /// Quick condition (SPEC §3.8): max contact force below `quick_epsilon` × mean
+    /// buoyant weight of a particle.
     #[serde(default = "d_quick_eps")]
     pub quick_epsilon: f64,
+    /// Quick condition of a column on a base (SPEC §4.3 (a)): the bottom excess pressure
+    /// reaches this fraction of the buoyant weight of the solids per unit cross-section,
+    /// i.e. the effective stress at the base vanishes.
+    #[serde(default = "d_quick_fraction")]
+    pub quick_pressure_fraction: f64,
+    /// A quick condition counts once it has held this long [s] (the impulsive start of an
+    /// inlet gives a one-step pressure spike that is not a quick condition).
+    #[serde(default = "d_quick_hold")]
+    pub quick_hold_time: f64,
     /// Stop the run once a quick condition is detected (it has no steady state).
     #[serde(default = "yes")]
     pub stop_when_quick: bool,
+}
+
+fn d_quick_hold() -> f64 {
+    1e-3
+}
+
+fn d_quick_fraction() -> f64 {
+    0.999
 }
 
 fn yes() -> bool {
@@ -140,9 +158,21 @@ fn yes() -> bool {
 impl CouplingSection {
     pub fn validate(&self) -> Result<(), CaseError> {
         if self.ndf == 0 {
-            return Err(CaseError::invalid("coupling.ndf", "must be >= 1 (DEM steps per fluid step)"));
+            return Err(CaseError::invalid(
+                "coupling.ndf",
+                "must be >= 1 (DEM steps per fluid step)",
+            ));
         }
-        check::within("coupling.porosity_floor", self.porosity_floor, 0.0, 0.99)
+        self.config().validate("coupling")
+    }
+
+    /// The coupling-model selection used by `crate::coupling`.
+    pub fn config(&self) -> CouplingConfig {
+        CouplingConfig {
+            porosity: self.porosity,
+            drag: self.drag,
+            porosity_floor: self.porosity_floor,
+        }
     }
 }
 
@@ -152,7 +182,10 @@ impl SettleSection {
         check::non_negative("settle.min_time", self.min_time)?;
         check::positive("settle.max_time", self.max_time)?;
         if self.min_time > self.max_time {
-            return Err(CaseError::invalid("settle.min_time", "must not exceed settle.max_time"));
+            return Err(CaseError::invalid(
+                "settle.min_time",
+                "must not exceed settle.max_time",
+            ));
         }
         Ok(())
     }
@@ -164,7 +197,11 @@ impl InletSection {
         if !SIDES.contains(&self.patch.as_str()) {
             return Err(CaseError::invalid(
                 "inlet.patch",
-                format!("`{}` is not a mesh side; allowed: {}", self.patch, SIDES.join(", ")),
+                format!(
+                    "`{}` is not a mesh side; allowed: {}",
+                    self.patch,
+                    SIDES.join(", ")
+                ),
             ));
         }
         check::non_negative("inlet.superficial_velocity", self.superficial_velocity)
@@ -185,11 +222,19 @@ impl RunSection {
     pub fn validate(&self) -> Result<(), CaseError> {
         check::positive("run.duration", self.duration)?;
         for (i, t) in self.profile_times.iter().enumerate() {
-            check::within(&format!("run.profile_times[{i}]"), *t, 0.0, self.duration)?;
+            // Times past the end of a (shortened) run are simply not reached.
+            check::non_negative(&format!("run.profile_times[{i}]"), *t)?;
         }
         if self.series_interval == 0 {
             return Err(CaseError::invalid("run.series_interval", "must be >= 1"));
         }
-        check::non_negative("run.quick_epsilon", self.quick_epsilon)
+        check::non_negative("run.quick_epsilon", self.quick_epsilon)?;
+        check::within(
+            "run.quick_pressure_fraction",
+            self.quick_pressure_fraction,
+            0.5,
+            1.0,
+        )?;
+        check::non_negative("run.quick_hold_time", self.quick_hold_time)
     }
 }

@@ -24,8 +24,8 @@ fn default_gravity() -> [f64; 3] {
 pub struct DemSection {
     /// DEM time step [s].
     pub dt: f64,
-    /// Simulated time of the (DEM-only) run [s].
-    pub duration: f64,
+    /// Simulated time of a DEM-only run [s] (coupled cases use `run.duration`).
+    pub duration: Option<f64>,
     /// Gravity [m/s²].
     #[serde(default = "default_gravity")]
     pub gravity: [f64; 3],
@@ -249,7 +249,9 @@ impl DemSection {
     /// Validate and resolve into the engine scene.
     pub fn resolve(&self) -> Result<DemSetup, CaseError> {
         check::positive("dem.dt", self.dt)?;
-        check::positive("dem.duration", self.duration)?;
+        if let Some(d) = self.duration {
+            check::positive("dem.duration", d)?;
+        }
         finite3("dem.gravity", &self.gravity)?;
         if BlockedDofs::parse(&self.blocked_dofs).is_none() {
             return Err(CaseError::invalid(

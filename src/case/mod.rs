@@ -6,6 +6,7 @@
 //! Each section has its own module with a `validate`/`resolve` function returning a
 //! [`CaseError`] that names the key. To add a section, add a module and a field here.
 
+pub mod coupled;
 pub mod dem;
 pub mod error;
 pub mod fluid;
@@ -29,6 +30,17 @@ pub enum CaseKind {
     TwoParticle,
     /// Any DEM-only scene.
     Dem,
+    /// SPEC §4.3 (a): 1D upward seepage through a particle column.
+    UpwardSeepage,
+    /// SPEC §4.3 (b): 1D consolidation of a particle column under a surcharge.
+    Consolidation,
+}
+
+impl CaseKind {
+    /// Whether the case couples a fluid to the particles.
+    pub fn is_coupled(self) -> bool {
+        matches!(self, CaseKind::UpwardSeepage | CaseKind::Consolidation)
+    }
 }
 
 /// `[output]`.
@@ -63,6 +75,85 @@ pub struct Case {
     pub dem: dem::DemSection,
     #[serde(default)]
     pub output: OutputSection,
+    /// Pore fluid (coupled cases).
+    pub fluid: Option<fluid::FluidSection>,
+    /// Fluid mesh (coupled cases).
+    pub mesh: Option<fluid::MeshSection>,
+    /// Fluid numerics and boundary conditions (coupled cases).
+    pub cfd: Option<fluid::CfdSection>,
+    /// Exchange models and schedule (coupled cases).
+    pub coupling: Option<coupled::CouplingSection>,
+    /// Preparation: settling to the hydrostatic state (coupled cases).
+    pub settle: Option<coupled::SettleSection>,
+    /// Upward-seepage loading.
+    pub inlet: Option<coupled::InletSection>,
+    /// Surcharge loading.
+    pub surcharge: Option<coupled::SurchargeSection>,
+    /// Loading stage and its outputs (coupled cases).
+    pub run: Option<coupled::RunSection>,
+}
+
+/// The resolved coupled part of a case.
+#[derive(Debug, Clone)]
+pub struct CoupledCase {
+    pub fluid: fluid::FluidSection,
+    pub mesh: fluid::MeshSection,
+    pub cfd: fluid::CfdSection,
+    pub coupling: coupled::CouplingSection,
+    pub settle: coupled::SettleSection,
+    pub inlet: Option<coupled::InletSection>,
+    pub surcharge: Option<coupled::SurchargeSection>,
+    pub run: coupled::RunSection,
+    /// Height of the bottom of the particle column (lowest sphere bottom) [m]: the origin
+    /// of the z of every profile output.
+    pub column_base: f64,
+}
+
+impl CoupledCase {
+    /// The surcharge force magnitude F = P0·A [N], along gravity on the top particle.
+    pub fn surcharge_force(&self) -> Option<f64> {
+        self.surcharge.as_ref().map(|s| {
+            s.pressure
+                * s.area
+                    .unwrap_or(self.mesh.lengths[0] * self.mesh.lengths[1])
+        })
+    }
+
+    /// The fluid numerics of a stage: while settling the inlet (if any) is closed (wall);
+    /// during loading it carries the superficial velocity along its inward normal.
+    pub fn cfd_for_stage(&self, loading: bool) -> fluid::CfdSection {
+        let mut cfd = self.cfd.clone();
+        if let Some(inlet) = &self.inlet {
+            let side = fluid::BOX_FACE_NAMES
+                .iter()
+                .position(|n| *n == inlet.patch)
+                .expect("validated patch name");
+            let axis = side / 2;
+            let sign = if side % 2 == 0 { 1.0 } else { -1.0 };
+            let mut value = vec![0.0; 3];
+            value[axis] = sign * inlet.superficial_velocity;
+            let u = if loading {
+                fluid::VelocityBc::SuperficialInlet { value }
+            } else {
+                fluid::VelocityBc::wall()
+            };
+            let patch = fluid::Patch {
+                u,
+                p: fluid::PressureBc::ZeroGradient,
+                parts: Vec::new(),
+            };
+            let slot = match side {
+                0 => &mut cfd.patches.xmin,
+                1 => &mut cfd.patches.xmax,
+                2 => &mut cfd.patches.ymin,
+                3 => &mut cfd.patches.ymax,
+                4 => &mut cfd.patches.zmin,
+                _ => &mut cfd.patches.zmax,
+            };
+            *slot = Some(patch);
+        }
+        cfd
+    }
 }
 
 /// A loaded, validated case.
@@ -73,6 +164,8 @@ pub struct LoadedCase {
     pub path: PathBuf,
     /// The resolved DEM scene.
     pub dem: DemSetup,
+    /// The resolved fluid side, for coupled cases.
+    pub coupled: Option<CoupledCase>,
 }
 
 impl Case {
@@ -130,10 +223,95 @@ impl Case {
             );
         }
         let dem = case.dem.resolve().map_err(|e| e.in_file(path))?;
+        let coupled = resolve_coupled(&case, &dem).map_err(|e| e.in_file(path))?;
         Ok(LoadedCase {
             case,
             path: path.to_path_buf(),
             dem,
+            coupled,
         })
     }
+}
+
+fn missing(key: &str, kind: CaseKind) -> CaseError {
+    CaseError::invalid(
+        key,
+        format!("section required by kind = {kind:?} (a coupled case)"),
+    )
+}
+
+/// Validate and resolve the coupled sections.
+fn resolve_coupled(case: &Case, dem: &DemSetup) -> Result<Option<CoupledCase>, CaseError> {
+    let kind = case.kind;
+    if !kind.is_coupled() && case.dem.duration.is_none() {
+        return Err(CaseError::invalid(
+            "dem.duration",
+            "required for a DEM-only case (simulated time, s)",
+        ));
+    }
+    if !kind.is_coupled() {
+        for (present, key) in [
+            (case.fluid.is_some(), "fluid"),
+            (case.mesh.is_some(), "mesh"),
+            (case.cfd.is_some(), "cfd"),
+            (case.coupling.is_some(), "coupling"),
+            (case.inlet.is_some(), "inlet"),
+            (case.surcharge.is_some(), "surcharge"),
+        ] {
+            if present {
+                return Err(CaseError::invalid(
+                    key,
+                    format!(
+                        "a {kind:?} case has no fluid; remove this section or use a coupled kind"
+                    ),
+                ));
+            }
+        }
+        return Ok(None);
+    }
+    let fluid = case.fluid.clone().ok_or_else(|| missing("fluid", kind))?;
+    let mesh = case.mesh.clone().ok_or_else(|| missing("mesh", kind))?;
+    let cfd = case.cfd.clone().unwrap_or_default();
+    let coupling = case.coupling.clone().unwrap_or_default();
+    let settle = case.settle.clone().unwrap_or_default();
+    let run = case.run.clone().ok_or_else(|| missing("run", kind))?;
+    fluid.validate()?;
+    mesh.validate()?;
+    cfd.validate(&mesh)?;
+    coupling.validate()?;
+    settle.validate()?;
+    run.validate()?;
+    if let Some(i) = &case.inlet {
+        i.validate()?;
+    }
+    if let Some(s) = &case.surcharge {
+        s.validate()?;
+    }
+    match kind {
+        CaseKind::UpwardSeepage if case.inlet.is_none() => return Err(missing("inlet", kind)),
+        CaseKind::Consolidation if case.surcharge.is_none() => {
+            return Err(missing("surcharge", kind))
+        }
+        _ => {}
+    }
+    let column_base = dem
+        .particles
+        .iter()
+        .map(|p| p.position.z - p.radius)
+        .fold(f64::INFINITY, f64::min);
+    let cc = CoupledCase {
+        fluid,
+        mesh,
+        cfd,
+        coupling,
+        settle,
+        inlet: case.inlet.clone(),
+        surcharge: case.surcharge.clone(),
+        run,
+        column_base,
+    };
+    // Both stage variants must be valid meshes/BCs.
+    cc.cfd_for_stage(true).validate(&cc.mesh)?;
+    cc.cfd_for_stage(false).validate(&cc.mesh)?;
+    Ok(Some(cc))
 }

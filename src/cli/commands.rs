@@ -5,8 +5,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use crate::backends::{CfdKind, DemBackend, DemKind};
-use crate::case::Case;
+use crate::case::{Case, CoupledCase};
 use crate::dem::NativeDem;
+use crate::orchestrator::coupled::{run_coupled, CfdFactory, NativeCfdFactory};
 use crate::orchestrator::dem_run::run_dem;
 use crate::output::RunDir;
 
@@ -45,6 +46,28 @@ pub fn start_dem(
     }
 }
 
+fn cfd_name(kind: CfdKind) -> &'static str {
+    match kind {
+        CfdKind::Native => "native",
+        CfdKind::Openfoam => "openfoam",
+    }
+}
+
+/// The fluid-engine factory chosen on the command line.
+pub fn start_cfd<'a>(
+    kind: CfdKind,
+    cc: &'a CoupledCase,
+    run: &RunDir,
+) -> Result<Box<dyn CfdFactory + 'a>> {
+    match kind {
+        CfdKind::Native => Ok(Box::new(NativeCfdFactory { case: cc })),
+        CfdKind::Openfoam => {
+            let _ = run;
+            bail!("the OpenFOAM fluid backend is not available in this build yet")
+        }
+    }
+}
+
 /// `yadefoam run`.
 pub fn run(
     case: &str,
@@ -58,10 +81,23 @@ pub fn run(
     let run_dir = RunDir::create(out, &loaded.case.name)
         .with_context(|| format!("cannot create the run folder for `{}`", loaded.case.name))?;
     let mut engine = start_dem(dem, &loaded, &run_dir)?;
-    let _ = cfd;
-    let result = run_dem(&loaded, engine.as_mut(), &run_dir, "none");
+    let result = match &loaded.coupled {
+        None => run_dem(&loaded, engine.as_mut(), &run_dir, "none").map(|r| r.summary),
+        Some(cc) => {
+            let mut factory = start_cfd(cfd, cc, &run_dir)?;
+            run_coupled(
+                &loaded,
+                cc,
+                engine.as_mut(),
+                factory.as_mut(),
+                &run_dir,
+                cfd_name(cfd),
+            )
+            .map(|r| r.summary)
+        }
+    };
     let finish = engine.finish();
-    let res = result.with_context(|| {
+    let summary = result.with_context(|| {
         format!(
             "run failed; partial results are in {}",
             run_dir.path.display()
@@ -69,13 +105,14 @@ pub fn run(
     })?;
     finish?;
     eprintln!(
-        "{}: {} DEM steps in {:.2} s; results in {}",
+        "{}: {} DEM steps, {} fluid steps in {:.2} s; results in {}",
         loaded.case.name,
-        res.summary.dem_steps,
-        res.summary.wall_time_s,
+        summary.dem_steps,
+        summary.fluid_steps,
+        summary.wall_time_s,
         run_dir.path.display()
     );
-    println!("{}", serde_json::to_string_pretty(&res.summary.results)?);
+    println!("{}", serde_json::to_string_pretty(&summary.results)?);
     Ok(0)
 }
 

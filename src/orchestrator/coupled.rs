@@ -150,10 +150,21 @@ fn coupled_stages(
         .sum::<f64>()
         / n.max(1) as f64;
 
+    // Buoyant weight of all solids per unit cross-section: the bottom excess pressure of a
+    // quick column (SPEC §4.3 (a), 847.2 Pa for Table 6.1).
+    let area = cc.mesh.lengths[0] * cc.mesh.lengths[1];
+    let quick_pressure = mean_buoyant_weight * n as f64 / area;
+
     // ---- Stage 1: settling --------------------------------------------------------
     let mut settle_csv = SeriesWriter::create(
         &out.file("settling.csv"),
-        &["t", "top_z", "ratio", "max_contact_force", "max_unbalanced_force"],
+        &[
+            "t",
+            "top_z",
+            "ratio",
+            "max_contact_force",
+            "max_unbalanced_force",
+        ],
     )?;
     let mut cfd = cfds.start(Stage::Settle)?;
     let mut ex = Exchange::new(cc, cfd.layout(), setup);
@@ -173,7 +184,13 @@ fn coupled_stages(
         let t = dem.time() - t_settle0;
         if fluid_steps % cc.run.series_interval == 0 {
             let top = top_particle(dem);
-            settle_csv.row(&[t, dem.positions()[top].z, st.ratio(), st.max_contact_force, st.max_unbalanced_force])?;
+            settle_csv.row(&[
+                t,
+                dem.positions()[top].z,
+                st.ratio(),
+                st.max_contact_force,
+                st.max_unbalanced_force,
+            ])?;
             progress.set(t);
         }
         if t >= cc.settle.min_time && st.ratio() < cc.settle.tolerance {
@@ -234,7 +251,10 @@ fn coupled_stages(
     )?;
     let mut top_csv = SeriesWriter::create(&out.file("top_particle.csv"), &["t", "z"])?;
     let mut settle_out = if consolidation {
-        Some(SeriesWriter::create(&out.file("settlement.csv"), &["t", "settlement"])?)
+        Some(SeriesWriter::create(
+            &out.file("settlement.csv"),
+            &["t", "settlement"],
+        )?)
     } else {
         None
     };
@@ -246,6 +266,7 @@ fn coupled_stages(
     let mut p_col = vec![0.0; zc.len()];
     let t0 = dem.time();
     let mut quick_time: Option<f64> = None;
+    let mut quick_since: Option<f64> = None;
     let mut p_bottom = 0.0;
     let mut step = 0u64;
     loop {
@@ -293,11 +314,18 @@ fn coupled_stages(
             }
             next_profile += 1;
         }
-        if quick_time.is_none() && st.max_contact_force < cc.run.quick_epsilon * mean_buoyant_weight {
-            quick_time = Some(t);
-            if cc.run.stop_when_quick {
-                break;
+        let contacts_lost = st.max_contact_force < cc.run.quick_epsilon * mean_buoyant_weight;
+        let base_unloaded = p_bottom >= cc.run.quick_pressure_fraction * quick_pressure;
+        if contacts_lost || base_unloaded {
+            let since = *quick_since.get_or_insert(t);
+            if quick_time.is_none() && t - since >= cc.run.quick_hold_time {
+                quick_time = Some(since);
+                if cc.run.stop_when_quick {
+                    break;
+                }
             }
+        } else {
+            quick_since = None;
         }
     }
     progress.finish();
@@ -312,6 +340,7 @@ fn coupled_stages(
     let z_top = dem.positions()[top].z;
     results["bottom_excess_pressure_pa"] = json!(p_bottom);
     results["quick_condition"] = json!(quick_time.is_some());
+    results["quick_pressure_pa"] = json!(quick_pressure);
     results["quick_time_s"] = json!(quick_time);
     results["column_height_m"] = json!(z_top + setup.particles[top].radius - cc.column_base);
     if consolidation {
@@ -326,8 +355,8 @@ fn coupled_stages(
 }
 
 /// Particles → cells, one fluid step, fluid fields kept in the exchange.
-fn fluid_step<'a>(
-    ex: &'a mut Exchange,
+fn fluid_step(
+    ex: &mut Exchange,
     cfd: &mut dyn CfdBackend,
     dem: &dyn DemBackend,
     step: u64,
@@ -335,7 +364,6 @@ fn fluid_step<'a>(
     dt: f64,
 ) -> Result<FluidStepInfo, RunError> {
     ex.bin(dem.positions(), dem.velocities(), dem.radii());
-    ex.update_beta();
     let input = FluidInput {
         step,
         time,
@@ -357,4 +385,45 @@ fn fluid_step<'a>(
 struct FluidStepInfo {
     continuity_error: f64,
     max_courant: f64,
+}
+
+/// Fluid engines of the native solver, one fresh instance per stage.
+pub struct NativeCfdFactory<'a> {
+    pub case: &'a CoupledCase,
+}
+
+impl CfdFactory for NativeCfdFactory<'_> {
+    fn start(&mut self, stage: Stage) -> Result<Box<dyn CfdBackend>, BackendError> {
+        let cfd = self.case.cfd_for_stage(stage == Stage::Load);
+        let engine =
+            crate::backends::native_cfd::NativeCfd::new(&self.case.fluid, &self.case.mesh, &cfd)
+                .map_err(|e| BackendError::Other(format!("native fluid solver: {e}")))?;
+        Ok(Box::new(engine))
+    }
+}
+
+/// Run a coupled case with the native DEM and the native fluid solver into `dir`.
+pub fn run_native(case: &LoadedCase, dir: &std::path::Path) -> Result<CoupledRun, RunError> {
+    let cc = case.coupled.as_ref().ok_or_else(|| {
+        RunError::Backend(BackendError::Other(format!(
+            "`{}` is not a coupled case",
+            case.case.name
+        )))
+    })?;
+    let run = RunDir::create(Some(dir), &case.case.name)?;
+    let mut dem = crate::dem::NativeDem::new(case.dem.clone());
+    let mut cfds = NativeCfdFactory { case: cc };
+    run_coupled(case, cc, &mut dem, &mut cfds, &run, "native")
+}
+
+/// Run the named reference case (`reference/<name>/case.toml`) natively with `sets`
+/// overrides into `dir`; returns the loaded case.
+pub fn run_reference_native(
+    name: &str,
+    sets: &[String],
+    dir: &std::path::Path,
+) -> anyhow::Result<LoadedCase> {
+    let case = crate::verify::cases::load_reference(name, sets)?;
+    run_native(&case, dir)?;
+    Ok(case)
 }

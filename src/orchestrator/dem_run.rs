@@ -106,10 +106,11 @@ pub fn run_dem(
     record(dem, &mut traj, &mut traj_csv)?;
 
     let dt = setup.dt;
-    let total = (case.case.dem.duration / dt).round() as u64;
+    let duration = case.case.dem.duration.unwrap_or(0.0);
+    let total = (duration / dt).round() as u64;
     let every = case.case.output.interval;
     let zeros = vec![Vector3::zeros(); n];
-    let progress = Progress::new(case.case.dem.duration, &case.case.name);
+    let progress = Progress::new(duration, &case.case.name);
     let mut done = 0u64;
     let result = (|| -> Result<(), RunError> {
         while done < total {
@@ -149,7 +150,7 @@ pub fn run_dem(
             setup.particles[0].position.z,
         ),
         CaseKind::TwoParticle => two_particle_results(&traj),
-        CaseKind::Dem => json!({ "final_z": traj.z.last() }),
+        _ => json!({ "final_z": traj.z.last() }),
     };
     summary.status = "completed".into();
     summary.write(&out.file("summary.json"))?;

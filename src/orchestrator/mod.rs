@@ -5,5 +5,7 @@
 //! A loop never knows which engine it drives: it only sees the `DemBackend` /
 //! `CfdBackend` traits, so every backend combination runs the same code.
 
+pub mod coupled;
 pub mod dem_run;
+pub mod exchange;
 pub mod progress;

@@ -1,0 +1,168 @@
+//! The per-step data exchange between a DEM engine and a fluid engine, on top of the
+//! coupling physics of `crate::coupling` (which exists once and serves every backend
+//! combination): particles → cells (n, Ū_p, β, Ksl), fluid → particles (f_D + f_B).
+//! Buffers are allocated once; nothing is allocated per exchange.
+
+use nalgebra::Vector3;
+
+use crate::backends::{CellLayout, FluidOutput};
+use crate::case::CoupledCase;
+use crate::coupling::{CellGrid, CouplingConfig, ExchangeFields, Fluid, ParticleView};
+use crate::dem::setup::DemSetup;
+
+/// Exchange state: the coupling model, the grid, per-cell fields and the last fluid fields.
+pub struct Exchange {
+    cfg: CouplingConfig,
+    grid: CellGrid,
+    fluid: Fluid,
+    gravity: Vector3<f64>,
+    fields: ExchangeFields,
+    porosity_old: Vec<f64>,
+    u: Vec<Vector3<f64>>,
+    p: Vec<f64>,
+    grad_p: Vec<Vector3<f64>>,
+    drag: Vec<Vector3<f64>>,
+    buoyancy: Vec<Vector3<f64>>,
+    column: Vec<usize>,
+    column_z: Vec<f64>,
+}
+
+impl Exchange {
+    /// Buffers for the fluid `layout` and the particles of `setup`.
+    pub fn new(cc: &CoupledCase, layout: &CellLayout, setup: &DemSetup) -> Self {
+        let grid = CellGrid {
+            origin: layout.origin,
+            spacing: layout.spacing,
+            dims: layout.dims,
+        };
+        let nc = grid.n_cells();
+        let np = setup.particles.len();
+        let column: Vec<usize> = (0..layout.dims[2]).map(|k| grid.index(0, 0, k)).collect();
+        let column_z = column.iter().map(|&c| grid.centre(c).z).collect();
+        Exchange {
+            cfg: cc.coupling.config(),
+            grid,
+            fluid: Fluid {
+                density: cc.fluid.density,
+                viscosity: cc.fluid.viscosity,
+            },
+            gravity: setup.gravity,
+            fields: ExchangeFields::new(nc),
+            porosity_old: vec![1.0; nc],
+            u: vec![Vector3::zeros(); nc],
+            p: vec![0.0; nc],
+            grad_p: vec![Vector3::zeros(); nc],
+            drag: vec![Vector3::zeros(); np],
+            buoyancy: vec![Vector3::zeros(); np],
+            column,
+            column_z,
+        }
+    }
+
+    /// Particles → cells: porosity, mean velocity and diameter, and β with the stored
+    /// (previous) fluid velocity (SPEC §2.2 step 1).
+    pub fn bin(&mut self, positions: &[Vector3<f64>], velocities: &[Vector3<f64>], radii: &[f64]) {
+        let view = ParticleView {
+            positions,
+            velocities,
+            radii,
+        };
+        self.cfg
+            .exchange_fields(&self.grid, &view, &self.u, &self.fluid, &mut self.fields)
+            .expect("exchange buffers are sized at construction");
+    }
+
+    /// nᵒ ← n (after the fluid step that used n).
+    pub fn roll(&mut self) {
+        self.porosity_old
+            .copy_from_slice(&self.fields.cells.porosity);
+    }
+
+    /// Keep the fluid fields of the last step.
+    pub fn store_fluid(&mut self, out: &FluidOutput) {
+        self.u.copy_from_slice(&out.velocity);
+        self.p.copy_from_slice(&out.pressure);
+        self.grad_p.copy_from_slice(&out.pressure_gradient);
+    }
+
+    /// A fluid at rest with p = 0 (start of a stage).
+    pub fn reset_fluid(&mut self) {
+        self.u.fill(Vector3::zeros());
+        self.p.fill(0.0);
+        self.grad_p.fill(Vector3::zeros());
+    }
+
+    /// Fluid → particles: f_D + f_B per particle into `out` (SPEC §1.5).
+    pub fn particle_forces(
+        &mut self,
+        positions: &[Vector3<f64>],
+        velocities: &[Vector3<f64>],
+        radii: &[f64],
+        out: &mut [Vector3<f64>],
+    ) {
+        let view = ParticleView {
+            positions,
+            velocities,
+            radii,
+        };
+        self.cfg
+            .particle_forces(
+                &self.grid,
+                &view,
+                &self.fields,
+                &self.u,
+                &self.grad_p,
+                &self.fluid,
+                &self.gravity,
+                &mut self.drag,
+                &mut self.buoyancy,
+            )
+            .expect("exchange buffers are sized at construction");
+        for ((o, d), b) in out.iter_mut().zip(&self.drag).zip(&self.buoyancy) {
+            *o = d + b;
+        }
+    }
+
+    pub fn porosity(&self) -> &[f64] {
+        &self.fields.cells.porosity
+    }
+    pub fn porosity_old(&self) -> &[f64] {
+        &self.porosity_old
+    }
+    pub fn ksl(&self) -> &[f64] {
+        &self.fields.ksl
+    }
+    pub fn particle_velocity(&self) -> &[Vector3<f64>] {
+        &self.fields.cells.mean_velocity
+    }
+    pub fn pressure(&self) -> &[f64] {
+        &self.p
+    }
+    pub fn velocity(&self) -> &[Vector3<f64>] {
+        &self.u
+    }
+
+    /// Heights of the cell centres of the first column (i = j = 0), bottom to top [m].
+    pub fn cell_z(&self) -> &[f64] {
+        &self.column_z
+    }
+
+    /// Cell index of the k-th cell of the first column.
+    pub fn column_cell(&self, k: usize) -> usize {
+        self.column[k]
+    }
+
+    /// Mean porosity of the cells that hold particles.
+    pub fn mean_porosity_of_occupied_cells(&self) -> f64 {
+        let c = &self.fields.cells;
+        let occ: Vec<f64> = (0..c.n_cells())
+            .filter(|&i| c.occupied(i))
+            .map(|i| c.porosity[i])
+            .collect();
+        if occ.is_empty() {
+            1.0
+        } else {
+            occ.iter().sum::<f64>() / occ.len() as f64
+        }
+    }
+}
