@@ -114,7 +114,7 @@ fn pcg_matches_dense_solve() {
         let b: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
         let exact = dense_solution(&m, &b);
         for pc in PRECONDITIONERS {
-            let mut solver = Pcg::new(n, pc);
+            let mut solver = Pcg::new(&addr, pc);
             let mut x = vec![0.0; n];
             let c = controls(1e-13, pc);
             let perf = solver.solve(&m, &mut x, &b, &c);
@@ -153,7 +153,7 @@ fn pbicgstab_matches_dense_solve() {
         let b: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
         let exact = dense_solution(&m, &b);
         for pc in PRECONDITIONERS {
-            let mut solver = PBiCgStab::new(n, pc);
+            let mut solver = PBiCgStab::new(&addr, pc);
             let mut x: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
             let perf = solver.solve(&m, &mut x, &b, &controls(1e-13, pc));
             // Same bound as for PCG: strictly diagonally dominant rows.
@@ -188,9 +188,9 @@ fn incomplete_factorisation_is_exact_on_a_chain() {
         };
         let mut x = vec![0.0; n];
         let perf = if sym {
-            Pcg::new(n, Preconditioner::Incomplete).solve(&m, &mut x, &b, &c)
+            Pcg::new(&addr, Preconditioner::Incomplete).solve(&m, &mut x, &b, &c)
         } else {
-            PBiCgStab::new(n, Preconditioner::Incomplete).solve(&m, &mut x, &b, &c)
+            PBiCgStab::new(&addr, Preconditioner::Incomplete).solve(&m, &mut x, &b, &c)
         };
         assert_eq!(perf.iterations, 1, "symmetric {sym}: {perf:?}");
         // Exact factorisation: error at round-off level (1e-12 for n = 12, cond < 100).
@@ -214,7 +214,7 @@ fn stopping_rules_follow_openfoam() {
     let exact = dense_solution(&m, &b);
     // Already converged initial guess: no iteration.
     let mut x: Vec<f64> = exact.iter().copied().collect();
-    let perf = Pcg::new(n, Preconditioner::Incomplete).solve(
+    let perf = Pcg::new(&addr, Preconditioner::Incomplete).solve(
         &m,
         &mut x,
         &b,
@@ -231,10 +231,10 @@ fn stopping_rules_follow_openfoam() {
             preconditioner: pc,
         };
         let mut x = vec![0.0; n];
-        let perf = Pcg::new(n, pc).solve(&m, &mut x, &b, &c);
+        let perf = Pcg::new(&addr, pc).solve(&m, &mut x, &b, &c);
         assert!(perf.converged && perf.final_residual < 0.1 * perf.initial_residual);
         let mut x = vec![0.0; n];
-        let perf2 = Pcg::new(n, pc).solve(
+        let perf2 = Pcg::new(&addr, pc).solve(
             &m,
             &mut x,
             &b,
@@ -253,7 +253,7 @@ fn stopping_rules_follow_openfoam() {
         max_iterations: 3,
         preconditioner: Preconditioner::None,
     };
-    let perf = Pcg::new(n, Preconditioner::None).solve(&m, &mut x, &b, &c);
+    let perf = Pcg::new(&addr, Preconditioner::None).solve(&m, &mut x, &b, &c);
     assert_eq!(perf.iterations, 3);
     assert!(!perf.converged);
 }

@@ -146,8 +146,8 @@ fn run_to_steady(rhie_chow: bool, p_kb: f64) -> SteadyPile {
         assert!(state.phi[s.face] > 0.0);
     }
     // The pressure lies between the two heads and drops across the pile.
-    for c in 0..nc {
-        assert!(p[c] > 0.0 && p[c] < p_kb, "cell {c}: {}", p[c]);
+    for (c, pc) in p.iter().enumerate() {
+        assert!(*pc > 0.0 && *pc < p_kb, "cell {c}: {pc}");
     }
     for (up_cell, down_cell) in [(41, 42), (53, 54), (65, 66)] {
         assert!(p[up_cell] > p[down_cell] + 0.05 * p_kb);

@@ -26,6 +26,9 @@
 //! p = { type = "fixed_value", value = 0.0 }
 //! ```
 
+// Numerical kernels loop over several parallel per-cell / per-face arrays by index.
+#![allow(clippy::needless_range_loop)]
+
 use serde::{Deserialize, Serialize};
 
 use super::error::check;

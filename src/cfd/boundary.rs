@@ -10,6 +10,9 @@
 //! the case schema in [`Boundary::new`], and give it its value (`velocity_value`), its
 //! per-component matrix behaviour (`component_fixed`) and its flux rule in `piso.rs`.
 
+// Numerical kernels loop over several parallel per-cell / per-face arrays by index.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::Vector3;
 
 use super::mesh::StructuredMesh;

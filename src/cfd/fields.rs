@@ -1,8 +1,9 @@
 //! The fluid solver state as plain data.
 //!
 //! [`FlowState`] is everything that carries over from one fluid step to the next; the
-//! solver itself holds only scratch buffers. It (de)serialises with serde, and f64 values
-//! round-trip exactly through serde_json, so a checkpoint restores the run bitwise.
+//! solver itself holds only scratch buffers. It (de)serialises with serde; with a format
+//! that round-trips f64 exactly (TOML, binary formats, or serde_json with its
+//! `float_roundtrip` feature) a checkpoint restores the run bitwise.
 //! A new transported quantity would be added here as another per-cell vector.
 
 use nalgebra::Vector3;

@@ -19,6 +19,9 @@
 //! give it a struct with its work vectors and a `solve(&mut self, &LduMatrix, x, b, controls)`
 //! returning a [`SolverPerformance`].
 
+// Numerical kernels loop over several parallel per-cell / per-face arrays by index.
+#![allow(clippy::needless_range_loop)]
+
 pub use crate::case::fluid::{Preconditioner, SolverControls};
 
 /// Below this a scalar product is treated as zero (OpenFOAM `solverPerformance::vsmall_`).
@@ -91,13 +94,13 @@ pub struct LduMatrix<'a> {
 impl LduMatrix<'_> {
     /// y = A x.
     pub fn amul(&self, x: &[f64], y: &mut [f64]) {
-        for c in 0..self.diag.len() {
-            y[c] = self.diag[c] * x[c];
+        for ((y, d), x) in y.iter_mut().zip(self.diag).zip(x) {
+            *y = d * x;
         }
-        let (l, u) = (&self.addr.l, &self.addr.u);
-        for f in 0..l.len() {
-            y[u[f]] += self.lower[f] * x[l[f]];
-            y[l[f]] += self.upper[f] * x[u[f]];
+        let faces = self.addr.l.iter().zip(&self.addr.u);
+        for ((&l, &u), (lo, up)) in faces.zip(self.lower.iter().zip(self.upper)) {
+            y[u] += lo * x[l];
+            y[l] += up * x[u];
         }
     }
 
@@ -151,18 +154,28 @@ impl SolverPerformance {
     }
 }
 
-/// Preconditioner state: reciprocal of the factorised diagonal.
+/// Preconditioner state: reciprocal of the factorised diagonal and, for the incomplete
+/// factorisations, the sweep coefficients rD[u]·lower and rD[l]·upper per face.
 #[derive(Debug, Clone)]
 struct Precon {
     kind: Preconditioner,
     r_d: Vec<f64>,
+    fwd: Vec<f64>,
+    bwd: Vec<f64>,
 }
 
 impl Precon {
-    fn new(n: usize, kind: Preconditioner) -> Self {
+    fn new(addr: &LduAddressing, kind: Preconditioner) -> Self {
+        let nf = if kind == Preconditioner::Incomplete {
+            addr.n_faces()
+        } else {
+            0
+        };
         Precon {
             kind,
-            r_d: vec![0.0; n],
+            r_d: vec![0.0; addr.n_cells()],
+            fwd: vec![0.0; nf],
+            bwd: vec![0.0; nf],
         }
     }
 
@@ -185,30 +198,34 @@ impl Precon {
                 for r in self.r_d.iter_mut() {
                     *r = 1.0 / *r;
                 }
+                for f in 0..l.len() {
+                    self.fwd[f] = self.r_d[u[f]] * m.lower[f];
+                    self.bwd[f] = self.r_d[l[f]] * m.upper[f];
+                }
             }
         }
     }
 
-    /// w = M⁻¹ r.
+    /// w = M⁻¹ r: w = rD·r, then the forward sweep w[u] −= rD[u]·lower·w[l] and the
+    /// backward sweep w[l] −= rD[l]·upper·w[u].
     fn apply(&self, m: &LduMatrix, r: &[f64], w: &mut [f64]) {
         match self.kind {
             Preconditioner::None => w.copy_from_slice(r),
             Preconditioner::Jacobi => {
-                for c in 0..r.len() {
-                    w[c] = self.r_d[c] * r[c];
+                for ((w, rd), r) in w.iter_mut().zip(&self.r_d).zip(r) {
+                    *w = rd * r;
                 }
             }
             Preconditioner::Incomplete => {
-                let rd = &self.r_d;
-                for c in 0..r.len() {
-                    w[c] = rd[c] * r[c];
+                for ((w, rd), r) in w.iter_mut().zip(&self.r_d).zip(r) {
+                    *w = rd * r;
                 }
                 let (l, u) = (&m.addr.l, &m.addr.u);
-                for f in 0..l.len() {
-                    w[u[f]] -= rd[u[f]] * m.lower[f] * w[l[f]];
+                for ((&l, &u), c) in l.iter().zip(u).zip(&self.fwd) {
+                    w[u] -= c * w[l];
                 }
-                for f in (0..l.len()).rev() {
-                    w[l[f]] -= rd[l[f]] * m.upper[f] * w[u[f]];
+                for ((&l, &u), c) in l.iter().zip(u).zip(&self.bwd).rev() {
+                    w[l] -= c * w[u];
                 }
             }
         }
@@ -247,10 +264,11 @@ pub struct Pcg {
 }
 
 impl Pcg {
-    /// Workspace for `n` unknowns.
-    pub fn new(n: usize, preconditioner: Preconditioner) -> Self {
+    /// Workspace for matrices with addressing `addr`.
+    pub fn new(addr: &LduAddressing, preconditioner: Preconditioner) -> Self {
+        let n = addr.n_cells();
         Pcg {
-            precon: Precon::new(n, preconditioner),
+            precon: Precon::new(addr, preconditioner),
             w: vec![0.0; n],
             r: vec![0.0; n],
             p: vec![0.0; n],
@@ -289,8 +307,8 @@ impl Pcg {
                 self.p.copy_from_slice(&self.w);
             } else {
                 let beta = w_r / w_r_old;
-                for c in 0..n {
-                    self.p[c] = self.w[c] + beta * self.p[c];
+                for (p, w) in self.p.iter_mut().zip(&self.w) {
+                    *p = w + beta * *p;
                 }
             }
             m.amul(&self.p, &mut self.w);
@@ -300,9 +318,11 @@ impl Pcg {
                 break;
             }
             let alpha = w_r / w_p;
-            for c in 0..n {
-                x[c] += alpha * self.p[c];
-                self.r[c] -= alpha * self.w[c];
+            for (x, p) in x.iter_mut().zip(&self.p) {
+                *x += alpha * p;
+            }
+            for (r, w) in self.r.iter_mut().zip(&self.w) {
+                *r -= alpha * w;
             }
             perf.final_residual = sum_mag(&self.r) / nf;
             perf.iterations += 1;
@@ -330,11 +350,11 @@ pub struct PBiCgStab {
 }
 
 impl PBiCgStab {
-    /// Workspace for `n` unknowns.
-    pub fn new(n: usize, preconditioner: Preconditioner) -> Self {
-        let v = vec![0.0; n];
+    /// Workspace for matrices with addressing `addr`.
+    pub fn new(addr: &LduAddressing, preconditioner: Preconditioner) -> Self {
+        let v = vec![0.0; addr.n_cells()];
         PBiCgStab {
-            precon: Precon::new(n, preconditioner),
+            precon: Precon::new(addr, preconditioner),
             r: v.clone(),
             r0: v.clone(),
             p: v.clone(),

@@ -13,6 +13,9 @@
 //! A graded or unstructured mesh would replace this type; the solver only uses the
 //! accessors below (and assumes orthogonality: no non-orthogonal correction, SPEC §2.1).
 
+// Numerical kernels loop over several parallel per-cell / per-face arrays by index.
+#![allow(clippy::needless_range_loop)]
+
 use std::ops::Range;
 
 use nalgebra::Vector3;
@@ -141,6 +144,17 @@ impl StructuredMesh {
             boundary_cell,
             patch_start,
             cell_faces,
+        }
+    }
+
+    /// The `[mesh]` section describing this mesh.
+    pub fn to_section(&self) -> MeshSection {
+        MeshSection {
+            origin: self.origin.iter().copied().collect(),
+            cells: self.cells.to_vec(),
+            lengths: (0..3)
+                .map(|a| self.spacing[a] * self.cells[a] as f64)
+                .collect(),
         }
     }
 

@@ -35,6 +35,9 @@
 //! `PisoSolver::assemble_momentum` (cell part into `diag`/`source`, face part into
 //! `upper`/`lower`, boundary part into `side_ic`/`side_bc`).
 
+// Numerical kernels loop over several parallel per-cell / per-face arrays by index.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{Matrix3, Vector3};
 
 use super::boundary::{Boundary, Side, SidePressure, SideVelocity};
@@ -152,21 +155,18 @@ impl PisoSolver {
         mesh: &MeshSection,
         cfd: &CfdSection,
     ) -> Result<Self, CfdError> {
-        fluid.validate()?;
-        mesh.validate()?;
-        cfd.validate(mesh)?;
         let m = StructuredMesh::from_section(mesh)?;
         Self::new(m, fluid, cfd)
     }
 
-    /// Build a solver on `mesh` (which must match the mesh section `cfd` was validated
-    /// against).
+    /// Build a solver on `mesh`; `fluid` and `cfd` are validated (against `mesh`) here.
     pub fn new(
         mesh: StructuredMesh,
         fluid: &FluidSection,
         cfd: &CfdSection,
     ) -> Result<Self, CfdError> {
         fluid.validate()?;
+        cfd.validate(&mesh.to_section())?;
         let boundary = Boundary::new(&mesh, cfd, fluid.density)?;
         let av = &cfd.artificial_viscosity;
         let settings = Settings {
@@ -235,8 +235,8 @@ impl PisoSolver {
             p_off: vec![0.0; nf],
             p_rhs: vec![0.0; nc],
             side_gamma: vec![0.0; ns],
-            pcg: Pcg::new(nc, settings.p_controls.preconditioner),
-            bicg: PBiCgStab::new(nc, settings.u_controls.preconditioner),
+            pcg: Pcg::new(&addr, settings.p_controls.preconditioner),
+            bicg: PBiCgStab::new(&addr, settings.u_controls.preconditioner),
             mesh,
             boundary,
             settings,
@@ -878,7 +878,7 @@ impl PisoSolver {
         let lim = self.settings.max_velocity;
         for (c, v) in u.iter().enumerate() {
             let m = v.norm();
-            if !(m <= lim) {
+            if m.is_nan() || m > lim {
                 let value = v.iter().copied().find(|x| !x.is_finite()).unwrap_or(m);
                 return Err(CfdError::Diverged {
                     step,
