@@ -132,7 +132,7 @@ pub struct CfdSection {
     pub convection: Convection,
     /// How the drag −Ksl·(U − Ū_p) enters the momentum equation (SPEC §1.6).
     pub drag_treatment: DragTreatment,
-    /// Add the ddtPhiCorr-like (Rhie–Chow type) flux correction to phiHbyA (SPEC §2.3 [U]).
+    /// Add the ddtPhiCorr-like (Rhie–Chow type) flux correction to phiHbyA (SPEC §2.3 \[U\]).
     pub rhie_chow: bool,
     /// Velocity magnitude in m/s above which a step is declared diverged; > 0.
     pub max_velocity: f64,
@@ -228,9 +228,9 @@ impl ArtificialViscosity {
 pub enum ArtificialViscosityKind {
     /// Off.
     None,
-    /// Extra implicit Laplacian −∇·(ν_art ∇U) (SPEC §1.8, Eq. 6.37 [R]).
+    /// Extra implicit Laplacian −∇·(ν_art ∇U) (SPEC §1.8, Eq. 6.37 \[R\]).
     ImplicitLaplacian,
-    /// Explicit tensor form −∇·Q_art of Stone & Norman (SPEC §1.8, Eq. 6.36 [R]).
+    /// Explicit tensor form −∇·Q_art of Stone & Norman (SPEC §1.8, Eq. 6.36 \[R\]).
     Explicit,
 }
 
@@ -244,7 +244,7 @@ pub enum ArtificialViscosityScale {
     AbsDivU,
 }
 
-/// Meaning of `l2` (SPEC §1.8 [T/U]).
+/// Meaning of `l2` (SPEC §1.8 \[T/U\]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum L2Meaning {
@@ -399,7 +399,7 @@ pub enum VelocityBc {
         value: Vec<f64>,
     },
     /// Prescribed superficial (Darcy) velocity u* in m/s (3 entries); flux φ = u*·S
-    /// directly, boundary value U_b = u*/n_P (SPEC §2.6 [U]).
+    /// directly, boundary value U_b = u*/n_P (SPEC §2.6 \[U\]).
     SuperficialInlet {
         /// m/s
         value: Vec<f64>,

@@ -4,7 +4,7 @@
 //!
 //! * [`LduAddressing`]: one entry per matrix face, `l[f] < u[f]`, faces in upper-triangular
 //!   order (ascending `l`, then ascending `u`); [`LduMatrix`] holds `diag` per cell and, per
-//!   face, `upper` (coefficient of x[u] in row l) and `lower` (coefficient of x[l] in row u).
+//!   face, `upper` (coefficient of `x[u]` in row `l`) and `lower` (coefficient of `x[l]` in row `u`).
 //! * [`Pcg`]: preconditioned conjugate gradients for the symmetric positive-definite pressure
 //!   equation (OpenFOAM `PCG`), [`PBiCgStab`]: preconditioned BiCGStab for the asymmetric
 //!   momentum equation (OpenFOAM `PBiCGStab`). Both follow OpenFOAM's iteration, stopping
@@ -38,7 +38,7 @@ pub struct LduAddressing {
 }
 
 impl LduAddressing {
-    /// Addressing of `n_cells` rows with off-diagonal pairs (l[f], u[f]).
+    /// Addressing of `n_cells` rows with off-diagonal pairs (`l[f]`, `u[f]`).
     ///
     /// # Panics
     /// Unless every `l[f] < u[f] < n_cells` and the faces are in upper-triangular order.
@@ -85,9 +85,9 @@ pub struct LduMatrix<'a> {
     pub addr: &'a LduAddressing,
     /// Diagonal, per cell.
     pub diag: &'a [f64],
-    /// Coefficient of x[u[f]] in row l[f].
+    /// Coefficient of `x[u[f]]` in row `l[f]`.
     pub upper: &'a [f64],
-    /// Coefficient of x[l[f]] in row u[f].
+    /// Coefficient of `x[l[f]]` in row `u[f]`.
     pub lower: &'a [f64],
 }
 

@@ -25,7 +25,7 @@
 //! Components along empty directions are not solved and are held at zero.
 //!
 //! The ddtCorr option (`rhie_chow`) is the porous analogue of OpenFOAM's
-//! `fvc::interpolate(rAU)*fvc::ddtCorr(U, phi)` [U]: it adds
+//! `fvc::interpolate(rAU)*fvc::ddtCorr(U, phi)` \[U\]: it adds
 //! `c_f · interpolate(n rAU)/Δt · (φᵒ − interpolate(nᵒ Uᵒ)·S)` with OpenFOAM's coupling
 //! coefficient `c_f = 1 − min(|φ_corr|/(|φᵒ| + 1e-15), 1)`, zero on fixed-velocity sides.
 //!
@@ -550,7 +550,8 @@ impl PisoSolver {
             };
         }
         let u_old = &self.u_old;
-        // Cell terms: Euler ddt(n, U) and drag.
+        // Cell terms. Euler ddt(n, U): (n U − nᵒ Uᵒ) V/Δt (SPEC §1.3, §2.1 Eq. 3.A.1; m⁴/s²
+        // per unit U). Drag f_P = Ksl (Ū_p − U), Ksl = β/ρ_f in 1/s (SPEC §1.3, §1.6).
         for c in 0..self.diag.len() {
             let n = input.porosity[c];
             let n0 = input.porosity_old[c];
@@ -567,7 +568,8 @@ impl PisoSolver {
                 }
             }
         }
-        // Face terms: convection div(φᵒ, U) and −laplacian(ν + ν_art, U).
+        // Face terms: convection div(φᵒ, U) with the superficial flux φ (m³/s, SPEC §1.7,
+        // §2.1) and −laplacian(ν + ν_art, U), ν = μ/ρ_f in m²/s (SPEC §1.3, §1.8).
         let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
         for mf in 0..self.mface.len() {
             let (o, n) = (l[mf], r[mf]);
@@ -711,7 +713,8 @@ impl PisoSolver {
     }
 
     /// Assemble and solve −laplacian(interpolate(n² rAU), p̃) = −(div φ_HbyA + (n − nᵒ)/Δt)
-    /// (the negated form is symmetric positive definite).
+    /// (SPEC §2.2 Eq. 3.A.10 / 3.A.21, continuity SPEC §1.2 Eq. 3.1; the negated form is
+    /// symmetric positive definite). p̃ in m²/s², rAU in s, fluxes in m³/s.
     fn solve_pressure(
         &mut self,
         state: &mut FlowState,
