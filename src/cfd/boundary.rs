@@ -132,9 +132,11 @@ pub struct Boundary {
 }
 
 impl Boundary {
-    /// Resolve the conditions of `cfd` (validated against the mesh section that built
-    /// `mesh`) with fluid density `density` (kg/m³) to convert pressures to kinematic.
+    /// Resolve the conditions of `cfd` (validated here against `mesh`) with fluid density
+    /// `density` (kg/m³) to convert pressures to kinematic.
     pub fn new(mesh: &StructuredMesh, cfd: &CfdSection, density: f64) -> Result<Self, CaseError> {
+        cfd.validate(&mesh.to_section())?;
+        crate::case::error::check::positive("fluid.density", density)?;
         let mut patch_names: Vec<String> = BOX_FACE_NAMES.iter().map(|s| s.to_string()).collect();
         let mut empty_axis = [false; 3];
         let mut sides = Vec::new();

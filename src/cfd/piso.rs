@@ -166,7 +166,6 @@ impl PisoSolver {
         cfd: &CfdSection,
     ) -> Result<Self, CfdError> {
         fluid.validate()?;
-        cfd.validate(&mesh.to_section())?;
         let boundary = Boundary::new(&mesh, cfd, fluid.density)?;
         let av = &cfd.artificial_viscosity;
         let settings = Settings {
