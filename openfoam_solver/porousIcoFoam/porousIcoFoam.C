@@ -24,12 +24,18 @@ Description
     Stand-alone mode: n, nOld, Ksl, Up come from the start time folder and stay fixed; after
     the first step nOld is set to n (the porosity does not change any more).
 
+    Coupled mode (coupling { mode fifo; ... } in system/controlDict, or -fifo <dir>): the
+    solver sends a MESH frame, then per step reads n, nOld, Ksl, Up, time and dt from an INPUT
+    frame, runs one PISO step and sends U, p, grad(p) in an OUTPUT frame, until an END frame
+    (FRAMES.md, fifoChannel.H, coupledLoop.H).
+
     The unmodified icoFoam is the special case n = nOld = 1, Ksl = 0.
 
 \*---------------------------------------------------------------------------*/
 
 #include "fvCFD.H"
 #include "pisoControl.H"
+#include "fifoChannel.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -39,6 +45,13 @@ int main(int argc, char *argv[])
     (
         "Transient PISO solver for incompressible laminar flow through a porous"
         " medium of porosity n with interphase drag Ksl (Up - U)."
+    );
+    argList::addOption
+    (
+        "fifo",
+        "dir",
+        "Coupled mode: read INPUT/END frames from <dir>/input and write MESH/OUTPUT frames"
+        " to <dir>/output (two existing FIFOs; see FRAMES.md)"
     );
 
     #include "addCheckCaseOptions.H"
@@ -50,28 +63,29 @@ int main(int argc, char *argv[])
 
     #include "createFields.H"
 
-    Info<< "\nStarting time loop\n" << endl;
+    #include "readCouplingControls.H"
 
-    while (runTime.loop())
+    if (coupledMode)
     {
-        Info<< "Time = " << runTime.timeName() << nl << endl;
+        #include "coupledLoop.H"
+    }
+    else
+    {
+        Info<< "\nStarting time loop\n" << endl;
 
-        // Old-time porosity used by the Euler ddt(n, U) and ddtCorr(n, U, phi).
-        n.oldTime().primitiveFieldRef() = nOld.primitiveField();
-        n.oldTime().correctBoundaryConditions();
+        while (runTime.loop())
+        {
+            Info<< "Time = " << runTime.timeName() << nl << endl;
 
-        const volScalarField dndt("dndt", (n - nOld)/runTime.deltaT());
+            #include "porousStep.H"
 
-        #include "UEqn.H"
-        #include "pEqn.H"
-        #include "porousDiagnostics.H"
+            // The porosity is constant in stand-alone runs after the first step.
+            nOld == n;
 
-        // The porosity is constant in stand-alone runs after the first step.
-        nOld == n;
+            runTime.write();
 
-        runTime.write();
-
-        runTime.printExecutionTime(Info);
+            runTime.printExecutionTime(Info);
+        }
     }
 
     Info<< "End\n" << endl;

@@ -1,0 +1,14 @@
+// One porous PISO step at the current time level (runTime already advanced). Expects n, nOld,
+// Ksl and Up to hold this step's values.
+{
+    // Old-time porosity used by the Euler ddt(n, U) and ddtCorr(n, U, phi).
+    n.oldTime().primitiveFieldRef() = nOld.primitiveField();
+    n.oldTime().correctBoundaryConditions();
+
+    // Continuity source (n - nOld)/dt of the pressure equation (SPEC section 1.2).
+    const volScalarField dndt("dndt", (n - nOld)/runTime.deltaT());
+
+    #include "UEqn.H"
+    #include "pEqn.H"
+    #include "porousDiagnostics.H"
+}
