@@ -203,6 +203,7 @@ fn column_values(drag: &str, ddt_corr: bool) -> BTreeMap<String, String> {
     set("COUPLING_MODE", "none".into());
     set("COUPLING_INPUT", String::new());
     set("COUPLING_OUTPUT", String::new());
+    set("COUPLING_LOG_INTERVAL", "1".into());
     set("DIV_SCHEME", "upwind".into());
     set("MOMENTUM_PREDICTOR", "yes".into());
     set("N_CORRECTORS", "2".into());

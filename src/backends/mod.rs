@@ -6,6 +6,8 @@
 //! integrates its own equations. To add an engine, implement the trait in a new folder
 //! and add its name to [`DemKind`] / [`CfdKind`].
 
+pub mod openfoam;
+
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
