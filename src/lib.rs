@@ -14,8 +14,10 @@
 pub mod backends;
 pub mod bench;
 pub mod case;
+pub mod cfd;
 pub mod cli;
 pub mod compare;
+pub mod coupling;
 pub mod dem;
 pub mod orchestrator;
 pub mod output;
