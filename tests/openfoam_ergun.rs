@@ -213,6 +213,14 @@ fn column_values(drag: &str, ddt_corr: bool) -> BTreeMap<String, String> {
     set("ART_VISC_TYPE", "none".into());
     set("ART_VISC_C", "0".into());
     set("ART_VISC_SCALE", "constant".into());
+    // Linear solvers: tight absolute tolerances (small mesh), no relative tolerance.
+    for f in ["P", "U"] {
+        set(&format!("{f}_TOLERANCE"), "1e-12".into());
+        set(&format!("{f}_REL_TOL"), "0".into());
+        set(&format!("{f}_MAX_ITER"), "2000".into());
+    }
+    set("P_PRECONDITIONER", "DIC".into());
+    set("U_PRECONDITIONER", "DILU".into());
     set("U_INTERNAL", "uniform (0 0 0)".into());
     set("U_INLET", format!("{U_STAR:e}"));
     set("P_INTERNAL", "uniform 0".into());

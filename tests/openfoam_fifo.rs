@@ -106,6 +106,7 @@ fn column_case(end_time: f64) -> FoamCase {
             ..FoamInitial::default()
         },
         log_interval: 50,
+        max_velocity: 1e3,
     }
 }
 

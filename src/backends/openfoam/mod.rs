@@ -234,6 +234,7 @@ pub fn open_fifo_writer(path: &Path, child: &mut Child, deadline: Instant) -> io
 pub struct OpenFoamBackend {
     layout: CellLayout,
     density: f64,
+    max_velocity: f64,
     n_cells: usize,
     case_dir: PathBuf,
     log_path: PathBuf,
@@ -295,6 +296,7 @@ impl OpenFoamBackend {
         let mut backend = OpenFoamBackend {
             layout: case.layout.clone(),
             density: case.density,
+            max_velocity: case.max_velocity,
             n_cells,
             case_dir,
             log_path,
@@ -507,6 +509,21 @@ impl CfdBackend for OpenFoamBackend {
             return Err(BackendError::Diverged {
                 step: input.step,
                 detail: format!("non-finite U or p from {PROGRAM}"),
+            });
+        }
+        if let Some((cell, u)) = f
+            .velocity
+            .iter()
+            .enumerate()
+            .find(|(_, u)| u.norm() > self.max_velocity)
+        {
+            return Err(BackendError::Diverged {
+                step: input.step,
+                detail: format!(
+                    "|U| = {:e} m/s in cell {cell} exceeds {:e} m/s",
+                    u.norm(),
+                    self.max_velocity
+                ),
             });
         }
         let rho = self.density;

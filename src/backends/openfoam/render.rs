@@ -18,6 +18,10 @@ use nalgebra::Vector3;
 use thiserror::Error;
 
 use crate::backends::CellLayout;
+use crate::case::fluid::{
+    self, ArtificialViscosityKind, CfdSection, FluidSection, MeshSection, Preconditioner, Solvers,
+};
+pub use crate::case::fluid::{ArtificialViscosityScale, Convection, DragTreatment};
 
 /// The `box` template: (path inside the case, text).
 pub const BOX_TEMPLATE: &[(&str, &str)] = &[
@@ -85,33 +89,6 @@ pub enum RenderError {
     },
 }
 
-/// Interpolation of U in `div(phi,U)` (SPEC §1.7).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Convection {
-    /// `Gauss upwind`.
-    Upwind,
-    /// `Gauss linear` (central differencing).
-    Linear,
-}
-
-/// How the exchange term Ksl (Up − U) enters the momentum equation (SPEC §1.6).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum DragTreatment {
-    /// `fvm::Sp(Ksl, U)` on the diagonal, Ksl·Up on the right.
-    Implicit,
-    /// Ksl·(Up − U_old) on the right.
-    Explicit,
-}
-
-/// Scaling of the implicit artificial viscosity (SPEC §1.8).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ArtificialViscosityScale {
-    /// ν_art = c, c in m²/s.
-    Constant,
-    /// ν_art = c·|∇·U| with the start-of-step U, c in m².
-    AbsDivU,
-}
-
 /// Artificial viscosity of the momentum equation (SPEC §1.8, implicit form only).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ArtificialViscosity {
@@ -123,7 +100,7 @@ pub enum ArtificialViscosity {
 }
 
 /// Numerics of the porous PISO step (SPEC §2.2, §2.3).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct FoamNumerics {
     /// PISO correctors (2).
     pub n_correctors: usize,
@@ -133,6 +110,8 @@ pub struct FoamNumerics {
     /// Rhie–Chow-type `ddtCorr(n, U, phi)` on the predicted flux.
     pub ddt_corr: bool,
     pub artificial_viscosity: ArtificialViscosity,
+    /// Linear solvers of p (PCG) and U (PBiCGStab).
+    pub solvers: Solvers,
 }
 
 impl Default for FoamNumerics {
@@ -144,6 +123,7 @@ impl Default for FoamNumerics {
             drag_treatment: DragTreatment::Implicit,
             ddt_corr: false,
             artificial_viscosity: ArtificialViscosity::None,
+            solvers: Solvers::default(),
         }
     }
 }
@@ -162,6 +142,8 @@ pub enum VelocityBc {
     SuperficialInlet(Vector3<f64>),
     /// ∂U/∂n = 0.
     ZeroGradient,
+    /// No normal velocity (no flux), tangential components zero gradient (OpenFOAM `slip`).
+    Slip,
 }
 
 /// Pressure condition of a box side.
@@ -260,6 +242,8 @@ pub struct FoamCase {
     pub initial: FoamInitial,
     /// Print the solver's step log every N coupled steps.
     pub log_interval: u64,
+    /// Velocity magnitude [m/s] above which the backend reports a diverged step.
+    pub max_velocity: f64,
 }
 
 impl FoamCase {
@@ -310,6 +294,22 @@ impl FoamCase {
         {
             if !(c >= 0.0 && c.is_finite()) {
                 return bad(format!("artificial viscosity c = {c}, must be >= 0"));
+            }
+        }
+        if !(self.max_velocity > 0.0) {
+            return bad(format!("max_velocity = {}, must be > 0", self.max_velocity));
+        }
+        for (name, c) in [
+            ("p", &self.numerics.solvers.p),
+            ("U", &self.numerics.solvers.u),
+        ] {
+            if !(0.0..1.0).contains(&c.tolerance)
+                || !(0.0..1.0).contains(&c.rel_tol)
+                || c.max_iterations < 1
+            {
+                return bad(format!(
+                    "{name} solver: tolerance and rel_tol in [0, 1), max_iterations >= 1"
+                ));
             }
         }
         if self.log_interval == 0 {
@@ -384,6 +384,106 @@ impl FoamCase {
             }
         }
         Ok(())
+    }
+}
+
+impl FoamCase {
+    /// The OpenFOAM case of the fluid sections of a case file (`[fluid]`, `[mesh]`, `[cfd]`,
+    /// validated by `crate::case`), starting from `initial`. Sides without a table are walls.
+    /// Not supported yet (error): sub-patches (`parts`), baffles, the explicit artificial
+    /// viscosity.
+    pub fn from_sections(
+        fluid: &FluidSection,
+        mesh: &MeshSection,
+        cfd: &CfdSection,
+        dt: f64,
+        end_time: f64,
+        write: WriteControl,
+        initial: FoamInitial,
+    ) -> Result<FoamCase, RenderError> {
+        let unsupported = |what: String| {
+            Err(RenderError::Invalid(format!(
+                "{what} is not supported by the OpenFOAM backend yet"
+            )))
+        };
+        if mesh.origin.len() != 3 || mesh.cells.len() != 3 || mesh.lengths.len() != 3 {
+            return Err(RenderError::Invalid(
+                "mesh.origin, mesh.cells and mesh.lengths need 3 entries".into(),
+            ));
+        }
+        if !cfd.baffles.is_empty() {
+            return unsupported("cfd.baffles".into());
+        }
+        let artificial_viscosity = match cfd.artificial_viscosity.kind {
+            ArtificialViscosityKind::None => ArtificialViscosity::None,
+            ArtificialViscosityKind::ImplicitLaplacian => ArtificialViscosity::ImplicitLaplacian {
+                c: cfd.artificial_viscosity.c,
+                scale: cfd.artificial_viscosity.scale,
+            },
+            ArtificialViscosityKind::Explicit => {
+                return unsupported("cfd.artificial_viscosity.kind = \"explicit\"".into())
+            }
+        };
+        let vec3 = |v: &[f64]| Vector3::new(v[0], v[1], v[2]);
+        let mut patches = [FoamPatch::WALL; 6];
+        for (side, patch) in patches.iter_mut().enumerate() {
+            let Some(p) = cfd.patches.get(side) else {
+                continue;
+            };
+            if !p.parts.is_empty() {
+                return unsupported(format!("cfd.patches.{}.parts", SIDES[side]));
+            }
+            let u = match &p.u {
+                fluid::VelocityBc::FixedValue { value } if value.iter().all(|v| *v == 0.0) => {
+                    VelocityBc::Wall
+                }
+                fluid::VelocityBc::FixedValue { value } => VelocityBc::FixedValue(vec3(value)),
+                fluid::VelocityBc::SuperficialInlet { value } => {
+                    VelocityBc::SuperficialInlet(vec3(value))
+                }
+                fluid::VelocityBc::ZeroGradient => VelocityBc::ZeroGradient,
+                fluid::VelocityBc::Slip => VelocityBc::Slip,
+                fluid::VelocityBc::Empty => VelocityBc::Empty,
+            };
+            let pbc = match p.p {
+                fluid::PressureBc::FixedValue { value } => PressureBc::FixedValue(value),
+                fluid::PressureBc::ZeroGradient => PressureBc::ZeroGradient,
+                fluid::PressureBc::Empty => PressureBc::Empty,
+            };
+            *patch = FoamPatch { u, p: pbc };
+        }
+        let dims = [mesh.cells[0], mesh.cells[1], mesh.cells[2]];
+        let case = FoamCase {
+            layout: CellLayout {
+                origin: vec3(&mesh.origin),
+                spacing: Vector3::new(
+                    mesh.lengths[0] / dims[0].max(1) as f64,
+                    mesh.lengths[1] / dims[1].max(1) as f64,
+                    mesh.lengths[2] / dims[2].max(1) as f64,
+                ),
+                dims,
+            },
+            density: fluid.density,
+            viscosity: fluid.viscosity,
+            numerics: FoamNumerics {
+                n_correctors: cfd.n_correctors,
+                momentum_predictor: cfd.momentum_predictor,
+                convection: cfd.convection,
+                drag_treatment: cfd.drag_treatment,
+                ddt_corr: cfd.rhie_chow,
+                artificial_viscosity,
+                solvers: cfd.solvers.clone(),
+            },
+            dt,
+            end_time,
+            write,
+            patches,
+            initial,
+            log_interval: 1,
+            max_velocity: cfd.max_velocity,
+        };
+        case.validate()?;
+        Ok(case)
     }
 }
 
@@ -483,6 +583,7 @@ fn side_entries(patch: &FoamPatch, rho: f64) -> (&'static str, String, String, S
             "type fixedValue; value uniform 1;".to_string(),
         ),
         VelocityBc::ZeroGradient => ("patch", ZG.to_string(), ZG.to_string()),
+        VelocityBc::Slip => ("patch", "type slip;".to_string(), ZG.to_string()),
     };
     let p = match patch.p {
         PressureBc::Empty => EMPTY.to_string(),
@@ -561,6 +662,17 @@ pub fn box_values(case: &FoamCase) -> Result<BTreeMap<String, String>, RenderErr
     set("ART_VISC_TYPE", avt.into());
     set("ART_VISC_C", foam_scalar(avc));
     set("ART_VISC_SCALE", avs.into());
+    for (key, c, incomplete) in [("P", &num.solvers.p, "DIC"), ("U", &num.solvers.u, "DILU")] {
+        let pre = match c.preconditioner {
+            Preconditioner::Incomplete => incomplete,
+            Preconditioner::Jacobi => "diagonal",
+            Preconditioner::None => "none",
+        };
+        set(&format!("{key}_PRECONDITIONER"), pre.into());
+        set(&format!("{key}_TOLERANCE"), foam_scalar(c.tolerance));
+        set(&format!("{key}_REL_TOL"), foam_scalar(c.rel_tol));
+        set(&format!("{key}_MAX_ITER"), c.max_iterations.to_string());
+    }
     let init = &case.initial;
     set("U_INTERNAL", vector_field(&init.velocity));
     set(
@@ -663,6 +775,7 @@ mod tests {
             patches,
             initial: FoamInitial::default(),
             log_interval: 1,
+            max_velocity: 1e3,
         }
     }
 
@@ -741,5 +854,116 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let e = render_template(&[("a", "x @@NOPE@@ y")], &BTreeMap::new(), dir.path());
         assert!(matches!(e, Err(RenderError::Unreplaced { name, .. }) if name == "NOPE"));
+    }
+}
+
+#[cfg(test)]
+mod section_tests {
+    use super::*;
+
+    fn sections(toml_text: &str) -> (FluidSection, MeshSection, CfdSection) {
+        #[derive(serde::Deserialize)]
+        struct Doc {
+            fluid: FluidSection,
+            mesh: MeshSection,
+            cfd: CfdSection,
+        }
+        let d: Doc = toml::from_str(toml_text).unwrap();
+        (d.fluid, d.mesh, d.cfd)
+    }
+
+    const COLUMN: &str = r#"
+        [fluid]
+        density = 1000.0
+        viscosity = 0.984e-3
+        [mesh]
+        origin = [0.0, 0.0, -0.002]
+        cells = [1, 1, 52]
+        lengths = [0.001, 0.001, 0.104]
+        [cfd]
+        rhie_chow = true
+        convection = "linear"
+        [cfd.solvers.p]
+        tolerance = 1e-9
+        preconditioner = "jacobi"
+        [cfd.patches.xmin]
+        u = { type = "empty" }
+        p = { type = "empty" }
+        [cfd.patches.xmax]
+        u = { type = "empty" }
+        p = { type = "empty" }
+        [cfd.patches.ymin]
+        u = { type = "empty" }
+        p = { type = "empty" }
+        [cfd.patches.ymax]
+        u = { type = "empty" }
+        p = { type = "empty" }
+        [cfd.patches.zmin]
+        u = { type = "superficial_inlet", value = [0.0, 0.0, 0.005] }
+        [cfd.patches.zmax]
+        u = { type = "zero_gradient" }
+        p = { type = "fixed_value", value = 0.0 }
+    "#;
+
+    #[test]
+    fn column_sections_map_to_a_foam_case() {
+        let (f, m, c) = sections(COLUMN);
+        let case = FoamCase::from_sections(
+            &f,
+            &m,
+            &c,
+            1e-5,
+            0.1,
+            WriteControl::RunTime(0.01),
+            FoamInitial::default(),
+        )
+        .unwrap();
+        assert_eq!(case.layout.dims, [1, 1, 52]);
+        assert!((case.layout.spacing.z - 0.002).abs() < 1e-15);
+        assert_eq!(case.patches[0], FoamPatch::EMPTY);
+        assert_eq!(
+            case.patches[4].u,
+            VelocityBc::SuperficialInlet(Vector3::new(0.0, 0.0, 0.005))
+        );
+        assert_eq!(case.patches[4].p, PressureBc::ZeroGradient);
+        assert_eq!(case.patches[5].p, PressureBc::FixedValue(0.0));
+        assert!(case.numerics.ddt_corr);
+        let v = box_values(&case).unwrap();
+        assert_eq!(v["DIV_SCHEME"], "linear");
+        assert_eq!(v["DDT_CORR"], "yes");
+        assert_eq!(v["P_PRECONDITIONER"], "diagonal");
+        assert_eq!(v["P_TOLERANCE"], "1e-9");
+        assert_eq!(v["U_PRECONDITIONER"], "DILU");
+    }
+
+    #[test]
+    fn unlisted_sides_are_walls_and_unsupported_items_are_named() {
+        let (f, m, mut c) = sections(COLUMN);
+        c.patches.ymax = None;
+        c.patches.ymin = None;
+        // A wall needs no minimum cell count across it.
+        let case = FoamCase::from_sections(
+            &f,
+            &m,
+            &c,
+            1e-5,
+            0.1,
+            WriteControl::TimeStep(10),
+            FoamInitial::default(),
+        )
+        .unwrap();
+        assert_eq!(case.patches[2], FoamPatch::WALL);
+        c.artificial_viscosity.kind = ArtificialViscosityKind::Explicit;
+        let e = FoamCase::from_sections(
+            &f,
+            &m,
+            &c,
+            1e-5,
+            0.1,
+            WriteControl::TimeStep(10),
+            FoamInitial::default(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("explicit"), "{e}");
     }
 }
