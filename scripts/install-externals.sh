@@ -193,9 +193,9 @@ else
     fi
 
     step "apt-get source --download-only openfoam=$FOAM_SRC_VERSION"
-    need_root "apt-get update"
     if ! apt-get source --print-uris "openfoam=$FOAM_SRC_VERSION" >/dev/null 2>&1; then
         log "source index not available yet: apt-get update"
+        need_root "apt-get update"
         apt-get update
     fi
     # Download into a scratch folder first so that an interrupted download leaves no tarball.

@@ -412,3 +412,78 @@ fn killed_solver_gives_child_failed() {
         other => panic!("expected ChildFailed, got {:?}", other.map(|_| ())),
     }
 }
+
+#[test]
+fn box_3d_cell_order_and_conditions() {
+    let Some(programs) = programs("box_3d_cell_order_and_conditions") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    // 3 × 2 × 4 cells: the backend checks the solver's cell centres against
+    // index = i + nx·(j + ny·k) at start-up.
+    let mut patches = [FoamPatch::WALL; 6];
+    patches[0].u = VelocityBc::Slip;
+    patches[4] = FoamPatch {
+        u: VelocityBc::SuperficialInlet(Vector3::new(0.0, 0.0, 1e-3)),
+        p: PressureBc::ZeroGradient,
+    };
+    patches[5] = FoamPatch {
+        u: VelocityBc::ZeroGradient,
+        p: PressureBc::FixedValue(0.0),
+    };
+    let case = FoamCase {
+        layout: CellLayout {
+            origin: Vector3::new(-0.01, 0.02, 0.0),
+            spacing: Vector3::new(0.002, 0.003, 0.004),
+            dims: [3, 2, 4],
+        },
+        patches,
+        initial: FoamInitial::default(),
+        write: WriteControl::TimeStep(1000),
+        ..column_case(1.0)
+    };
+    let nc = 24;
+    let mut backend = OpenFoamBackend::start(&programs, &case, &tmp.path().join("b")).unwrap();
+    assert_eq!(backend.mesh().centres.len(), nc);
+    let c5 = backend.mesh().centres[5]; // i = 2, j = 1, k = 0
+    assert!(
+        (c5 - Vector3::new(-0.005, 0.0245, 0.002)).amax() < 1e-12,
+        "{c5:?}"
+    );
+    // A porous layer k = 1..2 with drag, particle-free elsewhere.
+    let n: Vec<f64> = (0..nc)
+        .map(|c| if (6..18).contains(&c) { 0.45 } else { 1.0 })
+        .collect();
+    let k: Vec<f64> = n
+        .iter()
+        .map(|&x| if x < 1.0 { 100.0 } else { 0.0 })
+        .collect();
+    let up = vec![Vector3::zeros(); nc];
+    let mut last = None;
+    for step in 1..=20 {
+        let out = backend
+            .step(&FluidInput {
+                step,
+                time: step as f64 * 1e-4,
+                dt: 1e-4,
+                porosity: &n,
+                porosity_old: &n,
+                ksl: &k,
+                particle_velocity: &up,
+            })
+            .unwrap();
+        // Porous continuity holds to the solver tolerance (1e-10 normalised residual).
+        assert!(
+            out.continuity_error < 1e-12,
+            "step {step}: {}",
+            out.continuity_error
+        );
+        last = Some(out.clone());
+    }
+    backend.finish().unwrap();
+    let out = last.unwrap();
+    // Upward seepage: the pressure falls from the bottom row (k = 0) to the top row (k = 3).
+    let row_mean = |kk: usize| out.pressure[6 * kk..6 * kk + 6].iter().sum::<f64>() / 6.0;
+    assert!(row_mean(0) > row_mean(1) && row_mean(1) > row_mean(2) && row_mean(2) > row_mean(3));
+    assert!(row_mean(0) > 0.0);
+}
