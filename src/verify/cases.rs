@@ -18,7 +18,7 @@ use crate::case::dem::Derived;
 use crate::case::{Case, LoadedCase};
 use crate::dem::NativeDem;
 use crate::orchestrator::dem_run::{run_dem, DemRun};
-use crate::output::plot::{line_plot, Series, Style};
+use crate::output::plot::{line_plot, Series, SeriesStyle as Style};
 use crate::output::RunDir;
 
 /// Verification context: where to write, whether to run the full-length versions.
@@ -387,7 +387,7 @@ fn plot(path: &Path, title: &str, y: &str, series: &[PlotLine]) -> Result<()> {
     let s: Vec<Series> = series
         .iter()
         .map(|(name, pts, style)| Series {
-            name: name.clone(),
+            name,
             points: pts,
             style: *style,
         })
