@@ -7,6 +7,7 @@
 //! and add its name to [`DemKind`] / [`CfdKind`].
 
 pub mod native_cfd;
+pub mod openfoam;
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
