@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use crate::backends::{CfdKind, DemBackend, DemKind};
 use crate::case::{Case, CoupledCase};
 use crate::dem::NativeDem;
-use crate::orchestrator::coupled::{run_coupled, CfdFactory, NativeCfdFactory};
+use crate::orchestrator::coupled::{run_coupled, CfdFactory, NativeCfdFactory, OpenFoamCfdFactory};
 use crate::orchestrator::dem_run::run_dem;
 use crate::output::RunDir;
 
@@ -57,14 +57,12 @@ fn cfd_name(kind: CfdKind) -> &'static str {
 pub fn start_cfd<'a>(
     kind: CfdKind,
     cc: &'a CoupledCase,
+    dem_dt: f64,
     run: &RunDir,
 ) -> Result<Box<dyn CfdFactory + 'a>> {
     match kind {
         CfdKind::Native => Ok(Box::new(NativeCfdFactory { case: cc })),
-        CfdKind::Openfoam => {
-            let _ = run;
-            bail!("the OpenFOAM fluid backend is not available in this build yet")
-        }
+        CfdKind::Openfoam => Ok(Box::new(OpenFoamCfdFactory::new(cc, dem_dt, &run.path)?)),
     }
 }
 
@@ -84,7 +82,7 @@ pub fn run(
     let result = match &loaded.coupled {
         None => run_dem(&loaded, engine.as_mut(), &run_dir, "none").map(|r| r.summary),
         Some(cc) => {
-            let mut factory = start_cfd(cfd, cc, &run_dir)?;
+            let mut factory = start_cfd(cfd, cc, loaded.dem.dt, &run_dir)?;
             run_coupled(
                 &loaded,
                 cc,

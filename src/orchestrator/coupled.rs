@@ -427,3 +427,59 @@ pub fn run_reference_native(
     run_native(&case, dir)?;
     Ok(case)
 }
+
+/// Fluid engines of the project's porousIcoFoam (OpenFOAM v1912), one solver process per
+/// stage, each in its own case folder under the run folder (`openfoam-settle/`,
+/// `openfoam-load/`), so every stage can be opened in ParaView.
+pub struct OpenFoamCfdFactory<'a> {
+    pub case: &'a CoupledCase,
+    pub dt_fluid: f64,
+    pub run_dir: std::path::PathBuf,
+    pub programs: crate::backends::openfoam::OpenFoamPrograms,
+}
+
+impl<'a> OpenFoamCfdFactory<'a> {
+    /// Locate the OpenFOAM programs (error with an install hint when missing).
+    pub fn new(
+        case: &'a CoupledCase,
+        dem_dt: f64,
+        run_dir: &std::path::Path,
+    ) -> Result<Self, BackendError> {
+        Ok(OpenFoamCfdFactory {
+            case,
+            dt_fluid: case.coupling.ndf as f64 * dem_dt,
+            run_dir: run_dir.to_path_buf(),
+            programs: crate::backends::openfoam::OpenFoamPrograms::locate()?,
+        })
+    }
+}
+
+impl CfdFactory for OpenFoamCfdFactory<'_> {
+    fn start(&mut self, stage: Stage) -> Result<Box<dyn CfdBackend>, BackendError> {
+        use crate::backends::openfoam::render::{FoamCase, FoamInitial, WriteControl};
+        let cfd = self.case.cfd_for_stage(stage == Stage::Load);
+        let end = match stage {
+            Stage::Settle => self.case.settle.max_time,
+            Stage::Load => self.case.run.duration,
+        };
+        // Time folders at the profile cadence (at most ~20 per stage).
+        let every = ((end / self.dt_fluid) / 20.0).ceil().max(1.0) as u64;
+        let foam = FoamCase::from_sections(
+            &self.case.fluid,
+            &self.case.mesh,
+            &cfd,
+            self.dt_fluid,
+            end + 10.0 * self.dt_fluid,
+            WriteControl::TimeStep(every),
+            FoamInitial::default(),
+        )
+        .map_err(|e| BackendError::Other(format!("OpenFOAM case: {e}")))?;
+        let dir = self.run_dir.join(match stage {
+            Stage::Settle => "openfoam-settle",
+            Stage::Load => "openfoam-load",
+        });
+        let engine =
+            crate::backends::openfoam::OpenFoamBackend::start(&self.programs, &foam, &dir)?;
+        Ok(Box::new(engine))
+    }
+}
