@@ -17,6 +17,7 @@
 //! tests in `tests/verify_*.rs` that reproduce the SPEC numbers to the printed digits.
 
 pub mod cases;
+pub mod cross;
 pub mod free_fall;
 pub mod ode;
 pub mod report;

@@ -1,0 +1,72 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Whether an external program family is usable. With `CI=true` a missing program is a
+/// test failure; otherwise the test is skipped with a loud message.
+pub fn externals_available(what: &str, probe: impl FnOnce() -> Result<(), String>) -> bool {
+    match probe() {
+        Ok(()) => true,
+        Err(why) => {
+            if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
+                panic!("{what} is required when CI=true but is not available: {why}");
+            }
+            eprintln!("\n==============================================================");
+            eprintln!("SKIPPED: {what} is not available ({why});");
+            eprintln!("run `bash scripts/install-externals.sh` to install it.");
+            eprintln!("==============================================================\n");
+            false
+        }
+    }
+}
+
+/// OpenFOAM (porousIcoFoam, blockMesh) available?
+pub fn openfoam() -> bool {
+    externals_available("OpenFOAM (porousIcoFoam)", || {
+        yadefoam::backends::openfoam::OpenFoamPrograms::locate()
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    })
+}
+
+/// YADE importable from /usr/bin/python3?
+pub fn yade() -> bool {
+    externals_available("YADE", || {
+        let out = Command::new("/usr/bin/python3")
+            .args([
+                "-c",
+                "import sys; sys.path.insert(0, '/usr/lib/x86_64-linux-gnu/yade-double/py'); import yade",
+            ])
+            .output()
+            .map_err(|e| e.to_string())?;
+        if out.status.success() {
+            Ok(())
+        } else {
+            Err(String::from_utf8_lossy(&out.stderr)
+                .lines()
+                .last()
+                .unwrap_or("import failed")
+                .to_string())
+        }
+    })
+}
+
+/// Run `yadefoam run CASE ...` and return the run folder; panics with stderr on failure.
+pub fn run(case: &str, dem: &str, cfd: &str, sets: &[&str], out: &Path) -> PathBuf {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_yadefoam"));
+    cmd.current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["run", case, "--dem", dem, "--cfd", cfd, "--out"])
+        .arg(out);
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    let o = cmd.output().expect("run yadefoam");
+    assert!(
+        o.status.success(),
+        "yadefoam run {case} --dem {dem} --cfd {cfd} {sets:?} failed:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out.to_path_buf()
+}

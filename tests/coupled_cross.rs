@@ -1,0 +1,107 @@
+//! Cross-validation of the backend combinations on the 1D column cases (upward seepage at
+//! u* = 0.005 and 0.010 m/s, consolidation): each combination against native/native,
+//! with the tolerances (2 % on displacement, bottom pressure, settlement; profile
+//! RMS within 0.02 of the pressure scale), see `yadefoam::verify::cross`.
+
+mod common;
+
+use std::path::Path;
+
+use yadefoam::verify::cross::compare_column_runs;
+
+fn cross(case: &str, sets: &[&str], p0: Option<f64>, combos: &[(&str, &str)]) {
+    let dir = tempfile::tempdir().unwrap();
+    let native = common::run(
+        case,
+        "native",
+        "native",
+        sets,
+        &dir.path().join("native-native"),
+    );
+    let mut failed = vec![];
+    for (dem, cfd) in combos {
+        let out = common::run(
+            case,
+            dem,
+            cfd,
+            sets,
+            &dir.path().join(format!("{dem}-{cfd}")),
+        );
+        let report =
+            compare_column_runs(&native, &out, &format!("{case} {sets:?} {dem}/{cfd}"), p0)
+                .unwrap();
+        println!("{report}");
+        if !report.all_passed() {
+            failed.push(report.title.clone());
+        }
+    }
+    assert!(
+        failed.is_empty(),
+        "combinations beyond tolerance: {failed:?}"
+    );
+}
+
+fn openfoam_combos() -> Vec<(&'static str, &'static str)> {
+    let mut v = vec![];
+    if common::openfoam() {
+        v.push(("native", "openfoam"));
+    }
+    v
+}
+
+#[test]
+fn seepage_0_005_native_vs_openfoam() {
+    let combos = openfoam_combos();
+    if !combos.is_empty() {
+        cross(
+            "upward_seepage",
+            &["inlet.superficial_velocity=0.005"],
+            None,
+            &combos,
+        );
+    }
+}
+
+#[test]
+fn seepage_0_010_native_vs_openfoam() {
+    let combos = openfoam_combos();
+    if !combos.is_empty() {
+        cross(
+            "upward_seepage",
+            &["inlet.superficial_velocity=0.010"],
+            None,
+            &combos,
+        );
+    }
+}
+
+#[test]
+fn consolidation_native_vs_openfoam() {
+    let combos = openfoam_combos();
+    if !combos.is_empty() {
+        cross("consolidation", &[], Some(200.0), &combos);
+    }
+}
+
+#[test]
+fn the_comparison_can_fail() {
+    // A run compared with a run of another inlet velocity must fail the 2 % checks.
+    let dir = tempfile::tempdir().unwrap();
+    let a = common::run(
+        "upward_seepage",
+        "native",
+        "native",
+        &["inlet.superficial_velocity=0.005", "run.duration=0.05"],
+        &dir.path().join("a"),
+    );
+    let b = common::run(
+        "upward_seepage",
+        "native",
+        "native",
+        &["inlet.superficial_velocity=0.0055", "run.duration=0.05"],
+        &dir.path().join("b"),
+    );
+    let r = compare_column_runs(&a, &b, "perturbed", None).unwrap();
+    assert!(!r.all_passed(), "a 10 % change of u* went unnoticed:\n{r}");
+    let _ = Path::new("");
+}
