@@ -1,0 +1,581 @@
+//! Supervision of external engine processes (the YADE worker, OpenFOAM solvers).
+//!
+//! Owns: spawning a child in its own process group, draining its log output (stderr, and
+//! stdout when stdout is a log rather than a frame channel) on threads into a bounded
+//! ring of the last lines and optionally a full log file, reading frames from its stdout
+//! while watching that it is still alive, and ending it: the whole process group is
+//! killed and the child reaped on [`ChildProcess::kill`] and on `Drop`, so no engine
+//! process outlives its driver.
+//!
+//! A failure of the child (EOF or a broken pipe on the frame channel, or the child exiting
+//! while a frame is awaited) becomes [`BackendError::ChildFailed`] naming the program, its
+//! exit status or signal, and its last output lines. To supervise a new kind of engine,
+//! build its [`Command`] and call [`ChildProcess::spawn`] with the [`SpawnOptions`] it
+//! needs; nothing here is specific to one engine.
+
+use std::collections::VecDeque;
+use std::fs::File;
+use std::io::{BufRead, BufReader, LineWriter, Read, Write};
+use std::os::fd::AsFd;
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, ChildStdout, Command, ExitStatus, Stdio};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
+use nix::sys::signal::{killpg, Signal};
+use nix::sys::wait::{waitid, Id, WaitPidFlag, WaitStatus};
+use nix::unistd::Pid;
+
+use super::BackendError;
+
+/// Lines kept for error reports by default.
+pub const DEFAULT_RING_LINES: usize = 40;
+
+/// How often a blocked frame read checks that the child is still alive.
+const LIVENESS_POLL: Duration = Duration::from_millis(200);
+
+/// How long to wait for a child that closed its frame channel to exit before it is
+/// reported (and killed) anyway.
+const EXIT_GRACE: Duration = Duration::from_secs(3);
+
+/// What the child's stdout is used for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StdoutUse {
+    /// Binary frames to the driver: read with [`ChildProcess::read_exact`].
+    Frames,
+    /// Log output: drained like stderr.
+    Log,
+}
+
+/// Options of [`ChildProcess::spawn`].
+#[derive(Debug, Clone)]
+pub struct SpawnOptions {
+    pub stdout: StdoutUse,
+    /// Pipe stdin to the driver (frames or commands); otherwise stdin is /dev/null.
+    pub stdin: bool,
+    /// Full log of the child's log output (created or truncated).
+    pub log_file: Option<PathBuf>,
+    /// Number of last log lines kept for error reports.
+    pub ring_lines: usize,
+}
+
+impl Default for SpawnOptions {
+    fn default() -> Self {
+        SpawnOptions {
+            stdout: StdoutUse::Frames,
+            stdin: true,
+            log_file: None,
+            ring_lines: DEFAULT_RING_LINES,
+        }
+    }
+}
+
+/// Last lines of the child's log output, shared with the drain threads.
+#[derive(Debug)]
+struct LogRing {
+    state: Mutex<RingState>,
+    changed: Condvar,
+}
+
+#[derive(Debug)]
+struct RingState {
+    lines: VecDeque<String>,
+    capacity: usize,
+    /// Drain threads still reading.
+    open_streams: usize,
+    file: Option<LineWriter<File>>,
+}
+
+impl LogRing {
+    fn push(&self, line: String) {
+        let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(f) = st.file.as_mut() {
+            // A failing log file must not stop the engine; the ring still has the lines.
+            if writeln!(f, "{line}").is_err() {
+                st.file = None;
+            }
+        }
+        if st.lines.len() == st.capacity {
+            st.lines.pop_front();
+        }
+        st.lines.push_back(line);
+    }
+
+    fn close_stream(&self) {
+        let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        st.open_streams = st.open_streams.saturating_sub(1);
+        if st.open_streams == 0 {
+            if let Some(f) = st.file.as_mut() {
+                let _ = f.flush();
+            }
+        }
+        self.changed.notify_all();
+    }
+
+    /// Wait until every log stream reached EOF, at most `timeout`.
+    fn wait_closed(&self, timeout: Duration) {
+        let deadline = Instant::now() + timeout;
+        let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        while st.open_streams > 0 {
+            let now = Instant::now();
+            if now >= deadline {
+                return;
+            }
+            st = match self.changed.wait_timeout(st, deadline - now) {
+                Ok((g, _)) => g,
+                Err(e) => e.into_inner().0,
+            };
+        }
+    }
+
+    fn text(&self) -> String {
+        let st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        st.lines
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+}
+
+/// A supervised child process (see the module documentation).
+#[derive(Debug)]
+pub struct ChildProcess {
+    program: String,
+    child: Child,
+    stdin: Option<ChildStdin>,
+    frames: Option<ChildStdout>,
+    ring: Arc<LogRing>,
+    drains: Vec<JoinHandle<()>>,
+    /// Exit status once the child has been reaped.
+    status: Option<ExitStatus>,
+}
+
+impl ChildProcess {
+    /// Start `command` in a new process group. `program` names it in errors. A program
+    /// that cannot be started at all is [`BackendError::Unavailable`].
+    pub fn spawn(
+        program: impl Into<String>,
+        mut command: Command,
+        options: &SpawnOptions,
+    ) -> Result<Self, BackendError> {
+        let program = program.into();
+        command
+            .stdin(if options.stdin {
+                Stdio::piped()
+            } else {
+                Stdio::null()
+            })
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .process_group(0);
+        let file = match &options.log_file {
+            Some(p) => Some(LineWriter::new(File::create(p).map_err(|e| {
+                BackendError::Other(format!("cannot create log file {}: {e}", p.display()))
+            })?)),
+            None => None,
+        };
+        let mut child = command.spawn().map_err(|e| BackendError::Unavailable {
+            program: program.clone(),
+            reason: format!("cannot start {:?}: {e}", command.get_program()),
+        })?;
+        let stdout = child.stdout.take();
+        let stderr = child.stderr.take();
+        let (frames, log_stdout) = match options.stdout {
+            StdoutUse::Frames => (stdout, None),
+            StdoutUse::Log => (None, stdout),
+        };
+        let streams = 1 + usize::from(log_stdout.is_some());
+        let ring = Arc::new(LogRing {
+            state: Mutex::new(RingState {
+                lines: VecDeque::with_capacity(options.ring_lines.max(1)),
+                capacity: options.ring_lines.max(1),
+                open_streams: streams,
+                file,
+            }),
+            changed: Condvar::new(),
+        });
+        let mut drains = Vec::new();
+        if let Some(err) = stderr {
+            drains.push(spawn_drain(&program, "stderr", err, Arc::clone(&ring)));
+        }
+        if let Some(out) = log_stdout {
+            drains.push(spawn_drain(&program, "stdout", out, Arc::clone(&ring)));
+        }
+        Ok(ChildProcess {
+            program,
+            stdin: child.stdin.take(),
+            child,
+            frames,
+            ring,
+            drains,
+            status: None,
+        })
+    }
+
+    /// The program name used in errors.
+    pub fn program(&self) -> &str {
+        &self.program
+    }
+
+    /// Process id (also the process-group id) of the child.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// Exit status, once the child has been reaped.
+    pub fn exit_status(&self) -> Option<ExitStatus> {
+        self.status
+    }
+
+    /// The last lines of the child's log output, oldest first.
+    pub fn last_lines(&self) -> String {
+        self.ring.text()
+    }
+
+    /// Write all of `data` to the child's stdin.
+    pub fn write_all(&mut self, data: &[u8]) -> Result<(), BackendError> {
+        let res = match self.stdin.as_mut() {
+            Some(w) => w.write_all(data).and_then(|_| w.flush()),
+            None => {
+                return Err(BackendError::Protocol {
+                    program: self.program.clone(),
+                    reason: "stdin of the child is closed".into(),
+                })
+            }
+        };
+        res.map_err(|e| self.failure(&format!("writing to its stdin failed: {e}")))
+    }
+
+    /// Close the child's stdin (an engine reading commands sees EOF).
+    pub fn close_stdin(&mut self) {
+        self.stdin = None;
+    }
+
+    /// Fill `buf` from the frame channel. Blocks while the child computes, but notices
+    /// within [`LIVENESS_POLL`] when the child has exited, even if a grandchild still
+    /// holds the pipe open.
+    pub fn read_exact(&mut self, buf: &mut [u8]) -> Result<(), BackendError> {
+        let mut filled = 0;
+        while filled < buf.len() {
+            let ready = {
+                let Some(out) = self.frames.as_ref() else {
+                    return Err(BackendError::Protocol {
+                        program: self.program.clone(),
+                        reason: "the child has no frame channel".into(),
+                    });
+                };
+                let mut fds = [PollFd::new(out.as_fd(), PollFlags::POLLIN)];
+                match poll(
+                    &mut fds,
+                    PollTimeout::from(LIVENESS_POLL.as_millis() as u16),
+                ) {
+                    Ok(n) => n > 0,
+                    Err(nix::errno::Errno::EINTR) => false,
+                    Err(e) => return Err(self.failure(&format!("poll on its stdout failed: {e}"))),
+                }
+            };
+            if !ready {
+                if self.has_exited() {
+                    return Err(self.failure("exited while a frame was expected"));
+                }
+                continue;
+            }
+            let out = self.frames.as_mut().expect("frame channel checked above");
+            match out.read(&mut buf[filled..]) {
+                Ok(0) => {
+                    return Err(self.failure(&format!(
+                        "closed its output after {filled} of {} bytes of a frame",
+                        buf.len()
+                    )))
+                }
+                Ok(k) => filled += k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(self.failure(&format!("reading its stdout failed: {e}"))),
+            }
+        }
+        Ok(())
+    }
+
+    /// True once the child has exited (it is not reaped, so its process group stays
+    /// reserved until [`ChildProcess::kill`] or [`ChildProcess::wait_timeout`]).
+    pub fn has_exited(&mut self) -> bool {
+        if self.status.is_some() {
+            return true;
+        }
+        let pid = Pid::from_raw(self.child.id() as i32);
+        match waitid(
+            Id::Pid(pid),
+            WaitPidFlag::WEXITED | WaitPidFlag::WNOHANG | WaitPidFlag::WNOWAIT,
+        ) {
+            Ok(WaitStatus::StillAlive) => false,
+            Ok(_) => true,
+            // ECHILD: already reaped elsewhere; treat as gone.
+            Err(_) => true,
+        }
+    }
+
+    /// Wait up to `timeout` for the child to exit on its own; reaps it (after killing
+    /// what is left of its process group) and returns its status.
+    pub fn wait_timeout(&mut self, timeout: Duration) -> Option<ExitStatus> {
+        if let Some(s) = self.status {
+            return Some(s);
+        }
+        let deadline = Instant::now() + timeout;
+        loop {
+            if self.has_exited() {
+                self.kill_group();
+                return self.reap();
+            }
+            if Instant::now() >= deadline {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// End the child: SIGKILL to its whole process group, then reap it.
+    pub fn kill(&mut self) -> Option<ExitStatus> {
+        if self.status.is_none() {
+            self.kill_group();
+        }
+        self.stdin = None;
+        let status = self.reap();
+        self.ring.wait_closed(Duration::from_millis(500));
+        status
+    }
+
+    /// Build the [`BackendError::ChildFailed`] of a child that stopped answering:
+    /// waits briefly for its exit status (killing it if it does not exit) and for its
+    /// last log lines.
+    pub fn failure(&mut self, what: &str) -> BackendError {
+        let status = match self.wait_timeout(EXIT_GRACE) {
+            Some(s) => describe_status(s),
+            None => {
+                self.kill();
+                "did not exit and was killed".to_string()
+            }
+        };
+        self.ring.wait_closed(Duration::from_secs(1));
+        BackendError::ChildFailed {
+            program: self.program.clone(),
+            reason: format!("{what}; {status}"),
+            last_lines: self.last_lines(),
+        }
+    }
+
+    fn kill_group(&mut self) {
+        if self.status.is_none() {
+            // The child is alive or a zombie, so its process-group id is still ours.
+            let _ = killpg(Pid::from_raw(self.child.id() as i32), Signal::SIGKILL);
+        }
+    }
+
+    fn reap(&mut self) -> Option<ExitStatus> {
+        if self.status.is_none() {
+            self.status = self.child.wait().ok();
+        }
+        self.status
+    }
+}
+
+impl Drop for ChildProcess {
+    fn drop(&mut self) {
+        self.kill();
+        for h in self.drains.drain(..) {
+            if h.is_finished() {
+                let _ = h.join();
+            }
+        }
+    }
+}
+
+fn spawn_drain<R: Read + Send + 'static>(
+    program: &str,
+    stream: &str,
+    reader: R,
+    ring: Arc<LogRing>,
+) -> JoinHandle<()> {
+    let name = format!("{program}-{stream}");
+    let spawned = std::thread::Builder::new().name(name).spawn({
+        let ring = Arc::clone(&ring);
+        move || {
+            let mut r = BufReader::new(reader);
+            let mut buf = Vec::new();
+            loop {
+                buf.clear();
+                match r.read_until(b'\n', &mut buf) {
+                    Ok(0) | Err(_) => break,
+                    Ok(_) => {
+                        while buf.last().is_some_and(|&c| c == b'\n' || c == b'\r') {
+                            buf.pop();
+                        }
+                        ring.push(String::from_utf8_lossy(&buf).into_owned());
+                    }
+                }
+            }
+            ring.close_stream();
+        }
+    });
+    match spawned {
+        Ok(h) => h,
+        Err(_) => {
+            // No thread: the stream is not drained; count it closed so waits end.
+            ring.close_stream();
+            std::thread::spawn(|| {})
+        }
+    }
+}
+
+/// "exited with status 1", "killed by signal 9 (SIGKILL)".
+pub fn describe_status(status: ExitStatus) -> String {
+    if let Some(code) = status.code() {
+        format!("exited with status {code}")
+    } else if let Some(sig) = status.signal() {
+        match Signal::try_from(sig) {
+            Ok(s) => format!("killed by signal {sig} ({})", s.as_str()),
+            Err(_) => format!("killed by signal {sig}"),
+        }
+    } else {
+        format!("ended with {status}")
+    }
+}
+
+/// The hint attached to every missing-engine error.
+pub const INSTALL_HINT: &str = "run scripts/install-externals.sh to install YADE and OpenFOAM";
+
+/// Check that `path` is an executable file; otherwise [`BackendError::Unavailable`].
+pub fn require_executable(program: &str, path: &Path) -> Result<PathBuf, BackendError> {
+    use std::os::unix::fs::PermissionsExt;
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() && m.permissions().mode() & 0o111 != 0 => Ok(path.to_path_buf()),
+        Ok(_) => Err(BackendError::Unavailable {
+            program: program.into(),
+            reason: format!(
+                "{} is not an executable file; {INSTALL_HINT}",
+                path.display()
+            ),
+        }),
+        Err(e) => Err(BackendError::Unavailable {
+            program: program.into(),
+            reason: format!("{}: {e}; {INSTALL_HINT}", path.display()),
+        }),
+    }
+}
+
+/// Find `name` on PATH (or take it as a path when it contains a '/').
+pub fn find_program(name: &str) -> Result<PathBuf, BackendError> {
+    if name.contains('/') {
+        return require_executable(name, Path::new(name));
+    }
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    for dir in std::env::split_paths(&path) {
+        let cand = dir.join(name);
+        if require_executable(name, &cand).is_ok() {
+            return Ok(cand);
+        }
+    }
+    Err(BackendError::Unavailable {
+        program: name.into(),
+        reason: format!("not found on PATH; {INSTALL_HINT}"),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sh(script: &str) -> Command {
+        let mut c = Command::new("/bin/sh");
+        c.arg("-c").arg(script);
+        c
+    }
+
+    #[test]
+    fn ring_keeps_last_lines_and_failure_names_exit_status() {
+        let opts = SpawnOptions {
+            ring_lines: 3,
+            ..Default::default()
+        };
+        let mut p = ChildProcess::spawn(
+            "demo",
+            sh("for i in 1 2 3 4 5; do echo line$i >&2; done; exit 7"),
+            &opts,
+        )
+        .unwrap();
+        let mut buf = [0u8; 4];
+        let err = p.read_exact(&mut buf).unwrap_err();
+        match err {
+            BackendError::ChildFailed {
+                program,
+                reason,
+                last_lines,
+            } => {
+                assert_eq!(program, "demo");
+                assert!(reason.contains("exited with status 7"), "{reason}");
+                assert_eq!(last_lines, "line3\nline4\nline5");
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+
+    #[test]
+    fn frames_pass_and_log_file_gets_everything() {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("child.log");
+        let opts = SpawnOptions {
+            log_file: Some(log.clone()),
+            ..Default::default()
+        };
+        let mut p = ChildProcess::spawn(
+            "demo",
+            sh("echo a >&2; echo b >&2; head -c 5 >/dev/null; printf 'HELLO'"),
+            &opts,
+        )
+        .unwrap();
+        p.write_all(b"12345").unwrap();
+        let mut buf = [0u8; 5];
+        p.read_exact(&mut buf).unwrap();
+        assert_eq!(&buf, b"HELLO");
+        let status = p.wait_timeout(Duration::from_secs(5)).unwrap();
+        assert!(status.success());
+        p.kill();
+        assert_eq!(std::fs::read_to_string(&log).unwrap(), "a\nb\n");
+    }
+
+    #[test]
+    fn exit_is_noticed_while_a_grandchild_holds_the_pipe() {
+        // The shell leaves a sleeping grandchild holding stdout, then is killed: the
+        // read must not wait for the grandchild, and kill() ends the whole group.
+        let mut p = ChildProcess::spawn(
+            "demo",
+            sh("sleep 30 & echo started >&2; kill -9 $$"),
+            &SpawnOptions::default(),
+        )
+        .unwrap();
+        let t0 = Instant::now();
+        let mut buf = [0u8; 1];
+        let err = p.read_exact(&mut buf).unwrap_err();
+        assert!(t0.elapsed() < Duration::from_secs(5));
+        let BackendError::ChildFailed { reason, .. } = err else {
+            panic!("unexpected {err:?}")
+        };
+        assert!(reason.contains("SIGKILL"), "{reason}");
+    }
+
+    #[test]
+    fn missing_program_is_unavailable() {
+        let err = ChildProcess::spawn(
+            "nothing",
+            Command::new("/nonexistent/bin/prog"),
+            &SpawnOptions::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(err, BackendError::Unavailable { .. }), "{err:?}");
+        assert!(find_program("surely-not-a-program-name").is_err());
+        assert!(find_program("sh").is_ok());
+    }
+}
