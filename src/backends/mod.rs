@@ -95,8 +95,7 @@ pub trait DemBackend {
     fn steps_done(&self) -> u64;
     /// Advance `steps` DEM steps with `external_forces` (one per particle, N) held
     /// constant over them; gravity is applied by the engine every step.
-    fn advance(&mut self, steps: u64, external_forces: &[Vector3<f64>])
-        -> Result<(), BackendError>;
+    fn advance(&mut self, steps: u64, external_forces: &[Vector3<f64>]) -> Result<(), BackendError>;
     /// Particle centres [m] after the last advance.
     fn positions(&self) -> &[Vector3<f64>];
     /// Particle velocities [m/s] (the engine's current, half-step-lagged value).
