@@ -120,6 +120,24 @@ def import_yade(py_path):
     return yade
 
 
+def exact_ratio(ks, kn):
+    """A ratio r with r * kn == ks bit for bit (YADE's FrictViscoPhys stores ks as
+    kRatio * kn); the neighbours of ks / kn are searched, the closest is used if none is
+    exact."""
+    if kn == 0.0:
+        return 0.0
+    r = ks / kn
+    best = (abs(r * kn - ks), r)
+    for direction in (math.inf, -math.inf):
+        cand = r
+        for _ in range(8):
+            if cand * kn == ks:
+                return cand
+            best = min(best, (abs(cand * kn - ks), cand))
+            cand = math.nextafter(cand, direction)
+    return best[1]
+
+
 def exact_friction_angle(mu):
     """An angle phi with tan(phi) == mu bit for bit (YADE stores tan(frictionAngle));
     the neighbours of atan(mu) are searched, and the closest is used if none is exact."""
@@ -141,18 +159,19 @@ def exact_friction_angle(mu):
 class Driver:
     def __init__(self, scene):
         import yade
-        from yade import utils
+        from yade import utils, _utils
         from yade.minieigenHP import Vector3, Quaternion
 
         self.yade = yade
         self.Vector3 = Vector3
         self.Quaternion = Quaternion
+        self.coords = _utils.coordsAndDisplacements
         self.O = yade.Omega()
         O = self.O
         O.reset()
         setup = scene["setup"]
         res = scene["resolved"]
-        self.setup = setup
+        options = scene.get("options", {})
         self.dt = float(setup["dt"])
         self.gravity = [float(c) for c in setup["gravity"]]
         self.first_mode = setup["first_step"]
@@ -163,48 +182,71 @@ class Driver:
         self.clamp_tension = bool(damping["clamp_tension"])
         self.local_alpha = float(damping["local_alpha"])
         self.local_velocity = damping["local_velocity"]
+        self.dashpot_mode = options.get("dashpot", "driver")
         if self.first_mode not in ("yade", "pfc", "leapfrog"):
             raise Unsupported("first_step %r" % self.first_mode)
         if self.viscous_mass not in ("equivalent", "particle"):
             raise Unsupported("viscous_mass %r" % self.viscous_mass)
         if self.local_velocity not in ("predicted", "lagged"):
             raise Unsupported("local_velocity %r" % self.local_velocity)
+        if self.dashpot_mode not in ("driver", "frict_visco"):
+            raise Unsupported("dashpot %r" % self.dashpot_mode)
+        # YADE's own viscous law (FrictViscoPhys): dashpot in C++, only for what it can
+        # express (see README.md: it scales the sphere-sphere normal velocity).
+        self.frict_visco = self.dashpot_mode == "frict_visco" and self.viscous_ratio != 0.0
+        if self.frict_visco:
+            for what, bad in (("clamp_tension", self.clamp_tension),
+                              ("viscous_tangential", self.viscous_tangential),
+                              ("viscous_mass = particle", self.viscous_mass != "equivalent")):
+                if bad:
+                    raise Unsupported("%s with the frict_visco dashpot" % what)
 
         particles = setup["particles"]
         walls = setup["walls"]
-        self.n = len(particles)
+        n = self.n = len(particles)
         nclass = len(res["classes"])
         masses = res["masses"]
         inertia = res["inertia"]
-        if len(masses) != self.n or len(inertia) != self.n or len(res["particle_class"]) != self.n:
+        if len(masses) != n or len(inertia) != n or len(res["particle_class"]) != n:
             raise ValueError("resolved table does not match the particle count")
         if len(res["wall_class"]) != len(walls):
             raise ValueError("resolved table does not match the wall count")
 
         # One YADE material per contact class (particle classes first, then wall
         # classes). Stiffness and friction come from the pair table through
-        # MatchMakers, so the material's own young/poisson are never used.
+        # MatchMakers, so the materials' own moduli are never used.
         for k, c in enumerate(res["classes"]):
-            mid = O.materials.append(
-                yade.FrictMat(density=float(c["density"]), young=1.0, poisson=1.0,
-                              frictionAngle=0.0, label="class%d" % k))
+            if self.frict_visco:
+                mat = yade.FrictViscoMat(density=float(c["density"]), young=1.0, poisson=1.0,
+                                         frictionAngle=0.0, betan=self.viscous_ratio,
+                                         label="class%d" % k)
+            else:
+                mat = yade.FrictMat(density=float(c["density"]), young=1.0, poisson=1.0,
+                                    frictionAngle=0.0, label="class%d" % k)
+            mid = O.materials.append(mat)
             if mid != k:
                 raise RuntimeError("material id %d for class %d" % (mid, k))
-        kn_matches, ks_matches, fa_matches = [], [], []
+        kn_matches, ks_matches, kr_matches, fa_matches = [], [], [], []
+        self.pair_k = {}
         inexact = []
+        self.any_friction = False
         for p in res["pairs"]:
             a, b = int(p["a"]), int(p["b"])
             if not (0 <= a < nclass and 0 <= b < nclass):
                 raise ValueError("pair (%d, %d) names an unknown class" % (a, b))
-            kn_matches.append((a, b, float(p["kn"])))
-            ks_matches.append((a, b, float(p["ks"])))
-            phi, exact = exact_friction_angle(float(p["friction"]))
+            kn, ks, mu = float(p["kn"]), float(p["ks"]), float(p["friction"])
+            kn_matches.append((a, b, kn))
+            ks_matches.append((a, b, ks))
+            kr_matches.append((a, b, exact_ratio(ks, kn)))
+            phi, exact = exact_friction_angle(mu)
             if not exact:
-                inexact.append(p["friction"])
+                inexact.append(mu)
             fa_matches.append((a, b, phi))
+            self.pair_k[(a, b)] = self.pair_k[(b, a)] = (kn, ks)
+            self.any_friction = self.any_friction or mu != 0.0
         if inexact:
-            log("friction coefficients not representable as tan(angle) exactly: %s "
-                "(off by one ulp)" % sorted(set(inexact)))
+            log("friction coefficients without an exact tan(angle): %s (one ulp off)"
+                % sorted(set(inexact)))
 
         # Bodies: particles get ids 0..N-1, walls N..N+W-1.
         blocked = setup["blocked_dofs"]
@@ -223,12 +265,31 @@ class Driver:
                 b.state.vel = Vector3(*[float(c) for c in p["velocity"]])
                 b.state.blockedDOFs = blocked
             bodies.append(b)
+        self.planes = {}
         for k, w in enumerate(walls):
-            bodies.append(self.make_wall(utils, w, int(res["wall_class"][k]), k))
+            bodies.append(self.make_wall(utils, w, int(res["wall_class"][k]), n + k))
         ids = O.bodies.append(bodies)
         if list(ids) != list(range(len(bodies))):
             raise RuntimeError("unexpected body ids")
 
+        if self.frict_visco:
+            ip2 = yade.Ip2_FrictViscoMat_FrictViscoMat_FrictViscoPhys(
+                kn=yade.MatchMaker(matches=kn_matches),
+                kRatio=yade.MatchMaker(matches=kr_matches),
+                frictAngle=yade.MatchMaker(matches=fa_matches))
+            law = yade.Law2_ScGeom_FrictViscoPhys_CundallStrackVisco(sphericalBodies=False)
+            # The wall's "radius" only enters the normal-velocity rescaling
+            # (r1 + r2)/(r1 + r2 - delta) here; `hertzian` makes it 1e8 r, so the
+            # rescaling is 1 + delta/(1e8 r) for walls.
+            ig2_wall = yade.Ig2_Wall_Sphere_ScGeom(noRatch=False, hertzian=True)
+        else:
+            ip2 = yade.Ip2_FrictMat_FrictMat_FrictPhys(
+                kn=yade.MatchMaker(matches=kn_matches),
+                ks=yade.MatchMaker(matches=ks_matches),
+                frictAngle=yade.MatchMaker(matches=fa_matches))
+            # forces act at the contact point (torque arms as in the native engine)
+            law = yade.Law2_ScGeom_FrictPhys_CundallStrack(sphericalBodies=False)
+            ig2_wall = yade.Ig2_Wall_Sphere_ScGeom(noRatch=False)
         self.newton = yade.NewtonIntegrator(
             damping=self.local_alpha if self.local_velocity == "predicted" else 0.0,
             gravity=Vector3(*self.gravity), label="newton")
@@ -238,22 +299,18 @@ class Driver:
                 [yade.Bo1_Sphere_Aabb(), yade.Bo1_Wall_Aabb(), yade.Bo1_Box_Aabb()],
                 label="collider"),
             yade.InteractionLoop(
-                # Shear increments from the relative velocity at the contact point
-                # (no "ratcheting" rescaling of the translational part).
-                [yade.Ig2_Sphere_Sphere_ScGeom(avoidGranularRatcheting=False),
-                 yade.Ig2_Wall_Sphere_ScGeom(noRatch=False),
+                # shear increments from the relative velocity at the contact point
+                # (no "ratcheting" rescaling of the translational part)
+                [yade.Ig2_Sphere_Sphere_ScGeom(avoidGranularRatcheting=False), ig2_wall,
                  yade.Ig2_Box_Sphere_ScGeom()],
-                [yade.Ip2_FrictMat_FrictMat_FrictPhys(
-                    kn=yade.MatchMaker(matches=kn_matches),
-                    ks=yade.MatchMaker(matches=ks_matches),
-                    frictAngle=yade.MatchMaker(matches=fa_matches))],
-                [yade.Law2_ScGeom_FrictPhys_CundallStrack()]),
+                [ip2], [law]),
         ]
         # Driver-side forces inside the step (after the contact law, before the
         # integrator): the unclamped dashpot and Cundall damping on the lagged velocity.
+        self.driver_dashpot = self.viscous_ratio != 0.0 and not self.frict_visco
         self.lagged_local = self.local_alpha != 0.0 and self.local_velocity == "lagged"
         self.runner = None
-        if self.viscous_ratio != 0.0 or self.lagged_local:
+        if self.driver_dashpot or self.lagged_local:
             import __main__
             __main__._yadefoam_in_step = self.in_step
             self.runner = yade.PyRunner(command="_yadefoam_in_step()", iterPeriod=1,
@@ -263,25 +320,29 @@ class Driver:
         O.engines = engines
         O.dt = self.dt
 
-        self.bodies = O.bodies
         self.forces = O.forces
         self.states = [b.state for b in O.bodies]
+        self.radius = [float(p["radius"]) for p in particles] + [0.0] * len(walls)
         self.mass = [float(m) for m in masses] + [0.0] * len(walls)
+        self.cls = [int(c) for c in res["particle_class"]] + [int(c) for c in res["wall_class"]]
         self.dynamic = [not p["fixed"] for p in particles] + [False] * len(walls)
-        self.free = [i for i in range(self.n) if self.dynamic[i]]
+        self.free = [i for i in range(n) if self.dynamic[i]]
         mask = [0.0 if ax in blocked else 1.0 for ax in "xyz"]
         self.free_mask = mask
         self.gravity_free = [g * m for g, m in zip(self.gravity, mask)]
         self.forces_set = False
         self.step_error = None
+        self.damping_suppressed = False
         self.dashpot = {}
         self.unbalanced_in_step = None
-        log("scene: %d particles, %d walls, %d contact classes, dt=%g, threads=%d" % (
-            self.n, len(walls), nclass, self.dt, O.numThreads))
+        log("scene: %d particles, %d walls, %d contact classes, dt=%g, threads=%d, dashpot=%s"
+            % (n, len(walls), nclass, self.dt, O.numThreads,
+               "none" if self.viscous_ratio == 0.0 else self.dashpot_mode))
 
-    def make_wall(self, utils, w, cls, k):
+    def make_wall(self, utils, w, cls, body_id):
         shape = w["shape"]
         kind = shape["kind"]
+        k = body_id - self.n
         if kind == "plane":
             normal = [float(c) for c in shape["normal"]]
             axes = [a for a in range(3) if normal[a] != 0.0]
@@ -289,8 +350,10 @@ class Driver:
                 raise Unsupported("wall %d: plane with normal %s is not axis-aligned; the YADE "
                                   "backend supports axis-aligned planes only" % (k, normal))
             ax = axes[0]
-            sense = 1 if normal[ax] > 0 else -1
-            return utils.wall(float(shape["point"][ax]), axis=ax, sense=sense, material=cls)
+            sense = 1.0 if normal[ax] > 0 else -1.0
+            pos = float(shape["point"][ax])
+            self.planes[body_id] = (ax, sense, pos)
+            return utils.wall(pos, axis=ax, sense=int(sense), material=cls)
         if kind == "box":
             lo = [float(c) for c in shape["min"]]
             hi = [float(c) for c in shape["max"]]
@@ -310,67 +373,132 @@ class Driver:
             self.dashpot = {}
             if self.damping_suppressed:
                 return
-            if self.viscous_ratio != 0.0:
+            if self.driver_dashpot:
                 self.add_dashpots()
             if self.lagged_local:
                 self.add_lagged_local_damping()
         except Exception:
             self.step_error = traceback.format_exc()
 
-    damping_suppressed = False
-
     def add_dashpots(self):
-        """Normal dashpot in parallel with the spring (SPEC §3.4): F_d = -c v_rel,n with
-        c = ratio 2 sqrt(m_eq kn), v_rel from the current (half-step lagged) velocities,
-        acting while the contact exists, without a tension clamp unless requested."""
+        """Dashpot in parallel with each contact spring (SPEC §3.4), as the native engine
+        evaluates it: F_d = -c v_n along the normal n (from the first body to the second,
+        |x_b - x_a|-normalised), v_n = n.(v_b - v_a) from the current half-step lagged
+        velocities, c = ratio 2 sqrt(m_eq kn); active while the contact exists, no tension
+        clamp unless requested (then spring + dashpot >= 0). The forces are summed per
+        body and added once per body."""
+        n = self.n
         states = self.states
         mass = self.mass
         dyn = self.dynamic
-        forces = self.forces
+        radius = self.radius
+        cls = self.cls
+        pair_k = self.pair_k
+        planes = self.planes
         ratio2 = 2.0 * self.viscous_ratio
         equivalent = self.viscous_mass == "equivalent"
         clamp = self.clamp_tension
         tangential = self.viscous_tangential
+        sqrt = math.sqrt
+        X = self.coords(0)[0]
+        Y = self.coords(1)[0]
+        Z = self.coords(2)[0]
+        vel = {}
+        acc = {}
         store = {}
         for I in self.O.interactions:
-            id1 = I.id1
-            id2 = I.id2
-            g = I.geom
-            phys = I.phys
-            n = g.normal
-            s1 = states[id1]
-            s2 = states[id2]
-            v1 = s1.vel
-            v2 = s2.vel
-            vn = n[0] * (v2[0] - v1[0]) + n[1] * (v2[1] - v1[1]) + n[2] * (v2[2] - v1[2])
-            m1 = mass[id1]
-            m2 = mass[id2]
-            if dyn[id1] and dyn[id2]:
-                meq = m1 * m2 / (m1 + m2) if equivalent else min(m1, m2)
+            a = I.id1
+            b = I.id2
+            if a >= n or (b < n and b < a):
+                a, b = b, a
+            va = vel.get(a)
+            if va is None:
+                v = states[a].vel
+                va = vel[a] = (v[0], v[1], v[2])
+            kn, ks = pair_k[(cls[a], cls[b])]
+            ma = mass[a]
+            if b < n:
+                vb = vel.get(b)
+                if vb is None:
+                    v = states[b].vel
+                    vb = vel[b] = (v[0], v[1], v[2])
+                dx = X[b] - X[a]
+                dy = Y[b] - Y[a]
+                dz = Z[b] - Z[a]
+                dist = sqrt(dx * dx + dy * dy + dz * dz)
+                nx = dx / dist
+                ny = dy / dist
+                nz = dz / dist
+                delta = (radius[a] + radius[b]) - dist
+                vn = nx * (vb[0] - va[0]) + ny * (vb[1] - va[1]) + nz * (vb[2] - va[2])
+                mb = mass[b]
+                if dyn[a] and dyn[b]:
+                    meq = ma * mb / (ma + mb) if equivalent else min(ma, mb)
+                else:
+                    meq = ma if dyn[a] else mb
+            elif b in planes:
+                # sphere -> wall normal is minus the wall normal; the wall is at rest
+                ax, sense, pos = planes[b]
+                nx = ny = nz = 0.0
+                if ax == 0:
+                    nx = -sense
+                elif ax == 1:
+                    ny = -sense
+                else:
+                    nz = -sense
+                xa = (X[a], Y[a], Z[a])[ax]
+                delta = radius[a] - (xa - pos) * sense
+                vn = nx * -va[0] + ny * -va[1] + nz * -va[2]
+                meq = ma
             else:
-                meq = m1 if dyn[id1] else m2
-            kn = phys.kn
-            fd = -ratio2 * math.sqrt(meq * kn) * vn
-            if clamp:
-                fs = kn * g.penetrationDepth
-                if fs + fd < 0.0:
-                    fd = -fs
-            f = n * fd
-            forces.addF(id2, f)
-            forces.addF(id1, -f)
+                # box: YADE's contact geometry (normal from id1 to id2)
+                g = I.geom
+                gn = g.normal
+                sgn = 1.0 if I.id1 == a else -1.0
+                nx, ny, nz = sgn * gn[0], sgn * gn[1], sgn * gn[2]
+                delta = g.penetrationDepth
+                vn = nx * -va[0] + ny * -va[1] + nz * -va[2]
+                meq = ma
+            fd = -ratio2 * sqrt(meq * kn) * vn
+            if clamp and kn * delta + fd < 0.0:
+                fd = -kn * delta
+            store[(a, b)] = fd
+            if fd != 0.0:
+                fa = acc.get(a)
+                if fa is None:
+                    fa = acc[a] = [0.0, 0.0, 0.0]
+                fa[0] -= fd * nx
+                fa[1] -= fd * ny
+                fa[2] -= fd * nz
+                if b < n:
+                    fb = acc.get(b)
+                    if fb is None:
+                        fb = acc[b] = [0.0, 0.0, 0.0]
+                    fb[0] += fd * nx
+                    fb[1] += fd * ny
+                    fb[2] += fd * nz
             if tangential:
-                ct = ratio2 * math.sqrt(meq * phys.ks)
-                # relative velocity at the contact point, tangential part
-                rv = g.incidentVel(I, False)
-                rvn = n.dot(rv)
-                ft = (rv - n * rvn) * (-ct)
-                cp = g.contactPoint
-                forces.addF(id2, ft)
-                forces.addF(id1, -ft)
-                forces.addT(id2, (cp - s2.pos).cross(ft))
-                forces.addT(id1, (cp - s1.pos).cross(-ft))
-            store[(id1, id2)] = fd
+                self.add_tangential_dashpot(I, ratio2 * sqrt(meq * ks))
+        Vector3 = self.Vector3
+        addF = self.forces.addF
+        for i, f in acc.items():
+            addF(i, Vector3(f[0], f[1], f[2]))
         self.dashpot = store
+
+    def add_tangential_dashpot(self, I, ct):
+        """Tangential dashpot -c_t v_t at the contact point (optional, SPEC §3.4)."""
+        g = I.geom
+        n = g.normal
+        rv = g.incidentVel(I, False)  # v2 - v1 at the contact point, rotations included
+        ft = (rv - n * n.dot(rv)) * (-ct)  # on body 2
+        cp = g.contactPoint
+        s1 = self.states[I.id1]
+        s2 = self.states[I.id2]
+        forces = self.forces
+        forces.addF(I.id2, ft)
+        forces.addF(I.id1, -ft)
+        forces.addT(I.id2, (cp - s2.pos).cross(ft))
+        forces.addT(I.id1, (cp - s1.pos).cross(-ft))
 
     def add_lagged_local_damping(self):
         """Cundall local damping on the lagged velocity v(t - dt/2) (SPEC §3.5):
@@ -428,14 +556,7 @@ class Driver:
             self.step()
         elif mode == "pfc":
             # full kick, every damping force suppressed in step 1
-            damping = self.newton.damping
-            self.newton.damping = 0.0
-            self.damping_suppressed = True
-            try:
-                self.step()
-            finally:
-                self.newton.damping = damping
-                self.damping_suppressed = False
+            self.suppressed_step()
         else:
             # 2009 YADE: half kick v1 = v0 + a dt/2, x1 = x0 + v1 dt, damping applied.
             # YADE 2023 makes a full kick; the step is redone from the saved state
@@ -462,6 +583,51 @@ class Driver:
                     st.ori = q
                 else:
                     st.ori = q0
+
+    def suppressed_step(self):
+        """One step without any damping force (local, dashpot)."""
+        damping = self.newton.damping
+        self.newton.damping = 0.0
+        self.damping_suppressed = True
+        saved = []
+        if self.frict_visco:
+            # contacts existing now keep their dashpot for later steps; new ones get
+            # theirs from the materials, which are undamped during this step
+            for I in self.O.interactions:
+                saved.append((I.id1, I.id2, I.phys.cn))
+                I.phys.cn = 0.0
+            for m in self.O.materials:
+                m.betan = 0.0
+        try:
+            self.step()
+        finally:
+            self.newton.damping = damping
+            self.damping_suppressed = False
+            if self.frict_visco:
+                for m in self.O.materials:
+                    m.betan = self.viscous_ratio
+                restored = {(a, b): cn for a, b, cn in saved}
+                for I in self.O.interactions:
+                    cn = restored.get((I.id1, I.id2))
+                    phys = I.phys
+                    if cn is None:
+                        cn = self.frict_visco_cn(I)
+                    phys.cn = cn
+
+    def frict_visco_cn(self, I):
+        """cn of FrictViscoPhys for a contact created without damping, computed exactly
+        as Ip2_FrictViscoMat_FrictViscoMat_FrictViscoPhys does: 2 sqrt(mbar kn) betan."""
+        a, b = I.id1, I.id2
+        ma, mb = self.mass[a], self.mass[b]
+        if not self.dynamic[a] and self.dynamic[b]:
+            mbar = mb
+        elif not self.dynamic[b] and self.dynamic[a]:
+            mbar = ma
+        else:
+            mbar = ma * mb / (ma + mb)
+        crit = 2.0 * math.sqrt(mbar * I.phys.kn)
+        I.phys.cn_crit = crit
+        return crit * self.viscous_ratio
 
     def run(self, nsteps):
         k = 0
@@ -494,16 +660,17 @@ class Driver:
         O = self.O
         n = self.n
         states = self.states
+        X = self.coords(0)[0]
+        Y = self.coords(1)[0]
+        Z = self.coords(2)[0]
         pos = [0.0] * (3 * n)
+        pos[0::3] = X[:n]
+        pos[1::3] = Y[:n]
+        pos[2::3] = Z[:n]
         vel = [0.0] * (3 * n)
         for i in range(n):
-            st = states[i]
-            p = st.pos
-            v = st.vel
+            v = states[i].vel
             j = 3 * i
-            pos[j] = p[0]
-            pos[j + 1] = p[1]
-            pos[j + 2] = p[2]
             vel[j] = v[0]
             vel[j + 1] = v[1]
             vel[j + 2] = v[2]
@@ -531,38 +698,43 @@ class Driver:
                 u = math.sqrt(fx * fx + fy * fy + fz * fz)
                 if u > fmax:
                     fmax = u
-        # contacts
+        # contacts: normal force (spring + dashpot, compression positive) and shear
         cmax = 0.0
         nc = 0
-        clist = []
+        records = []
         dash = self.dashpot
+        signed = self.frict_visco
+        shear = self.any_friction
+        sqrt = math.sqrt
         for I in O.interactions:
             phys = I.phys
-            fn_vec = phys.normalForce
-            fn = fn_vec.norm()
-            fd = dash.get((I.id1, I.id2), 0.0)
-            total_n = fn + fd
-            n_vec = I.geom.normal
-            fs = phys.shearForce
-            if fd != 0.0:
-                ftot = n_vec * total_n + fs
+            fnv = phys.normalForce
+            if signed:
+                # FrictViscoPhys: normalForce holds spring and dashpot along the normal
+                total = fnv.dot(I.geom.normal)
             else:
-                ftot = fn_vec + fs
-            mag = ftot.norm()
+                total = fnv.norm()
+            a = I.id1
+            b = I.id2
+            if a >= n or (b < n and b < a):
+                a, b = b, a
+            if dash:
+                total += dash.get((a, b), 0.0)
+            if shear:
+                mag = sqrt(total * total + phys.shearForce.squaredNorm())
+            else:
+                mag = abs(total)
             if mag > cmax:
                 cmax = mag
             nc += 1
             if with_contacts:
-                a, b = I.id1, I.id2
-                if a >= n and b < n:
-                    a, b = b, a
-                clist.append((a, b, total_n))
-        head = MAGIC_STATE + struct.pack("<QdQ", O.iter, O.time, n)
-        parts = [head, f64_bytes(pos), f64_bytes(vel),
+                records.append(struct.pack("<QQd", a, b, total))
+        parts = [MAGIC_STATE + struct.pack("<QdQ", O.iter, O.time, n),
+                 f64_bytes(pos), f64_bytes(vel),
                  struct.pack("<ddQd", cmax, fmax, nc, ke)]
         if with_contacts:
-            parts.append(struct.pack("<Q", len(clist)))
-            parts.append(b"".join(struct.pack("<QQd", a, b, f) for a, b, f in clist))
+            parts.append(struct.pack("<Q", len(records)))
+            parts.extend(records)
         return b"".join(parts)
 
 

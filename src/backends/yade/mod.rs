@@ -28,7 +28,7 @@ use serde::Serialize;
 
 use super::process::{ChildProcess, SpawnOptions, StdoutUse, INSTALL_HINT};
 use super::{BackendError, ContactForce, DemBackend, DemStats};
-use crate::dem::setup::{DemSetup, StiffnessRule, WallShape};
+use crate::dem::setup::{DampingMass, DemSetup, StiffnessRule, WallShape};
 
 /// The worker script, written into the run folder at start.
 pub const WORKER_SCRIPT: &str = include_str!("../../../yade_scripts/worker.py");
@@ -51,6 +51,22 @@ const EXIT_UNAVAILABLE: i32 = 3;
 /// Worker exit status: the scene uses something YADE cannot represent.
 const EXIT_UNSUPPORTED: i32 = 4;
 
+/// Who evaluates the viscous contact dashpot (SPEC §3.4) in a YADE run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum YadeDashpot {
+    /// The worker adds F_d = −c v_n inside each step, exactly as the native engine
+    /// (no tension clamp unless asked): equal to the native result to rounding, but a
+    /// few µs of Python per contact and step.
+    #[default]
+    Driver,
+    /// YADE's own `Law2_ScGeom_FrictViscoPhys_CundallStrackVisco` (C++): fast, but it
+    /// multiplies the sphere–sphere normal velocity by (r_a + r_b)/(r_a + r_b − δ), so
+    /// the dashpot is stronger by δ/(2r) relative (walls are exact). Equivalent mass
+    /// only, no tension clamp option, no tangential dashpot.
+    FrictVisco,
+}
+
 /// How to run the worker.
 #[derive(Debug, Clone, PartialEq)]
 pub struct YadeOptions {
@@ -67,6 +83,8 @@ pub struct YadeOptions {
     pub contacts_every_exchange: Option<bool>,
     /// Keep the full worker log in `yade.log` of the run folder.
     pub log_file: bool,
+    /// Dashpot implementation. Env `YADEFOAM_YADE_DASHPOT` = `driver` | `frict_visco`.
+    pub dashpot: YadeDashpot,
 }
 
 impl Default for YadeOptions {
@@ -83,6 +101,10 @@ impl Default for YadeOptions {
                 .unwrap_or(1),
             contacts_every_exchange: None,
             log_file: true,
+            dashpot: match std::env::var("YADEFOAM_YADE_DASHPOT").as_deref() {
+                Ok("frict_visco") => YadeDashpot::FrictVisco,
+                _ => YadeDashpot::Driver,
+            },
         }
     }
 }
@@ -165,6 +187,27 @@ pub struct Resolved {
 
 fn unsupported(what: impl std::fmt::Display) -> BackendError {
     BackendError::Other(format!("{what} is not supported by the YADE backend"))
+}
+
+/// Reject what the chosen dashpot implementation cannot represent.
+pub fn check_dashpot(setup: &DemSetup, dashpot: YadeDashpot) -> Result<(), BackendError> {
+    let d = &setup.damping;
+    if dashpot == YadeDashpot::FrictVisco && d.viscous_ratio != 0.0 {
+        if d.clamp_tension {
+            return Err(unsupported("clamp_tension with the frict_visco dashpot"));
+        }
+        if d.viscous_tangential {
+            return Err(unsupported(
+                "a tangential dashpot with the frict_visco dashpot",
+            ));
+        }
+        if d.viscous_mass != DampingMass::Equivalent {
+            return Err(unsupported(
+                "viscous_mass = particle with the frict_visco dashpot",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Reject what the YADE backend cannot represent (see yade_scripts/README.md).
@@ -276,8 +319,8 @@ pub fn resolve(setup: &DemSetup) -> Result<Resolved, BackendError> {
                 friction: p.friction,
             });
         }
-        for w in nparticle_classes..classes.len() {
-            let mw = &setup.materials[classes[w].material];
+        for (w, wc) in classes.iter().enumerate().skip(nparticle_classes) {
+            let mw = &setup.materials[wc.material];
             let p = setup
                 .stiffness
                 .pair(ra, ma, None, Some(mw), setup.friction_pw);
@@ -311,6 +354,12 @@ pub fn resolve(setup: &DemSetup) -> Result<Resolved, BackendError> {
 struct SceneJson<'a> {
     setup: &'a DemSetup,
     resolved: &'a Resolved,
+    options: WorkerOptions,
+}
+
+#[derive(Serialize)]
+struct WorkerOptions {
+    dashpot: YadeDashpot,
 }
 
 /// The YADE DEM engine (see the module documentation).
@@ -346,6 +395,7 @@ impl YadeDem {
         opts: &YadeOptions,
     ) -> Result<Self, BackendError> {
         let resolved = resolve(setup)?;
+        check_dashpot(setup, opts.dashpot)?;
         check_available(opts)?;
         std::fs::create_dir_all(workdir)?;
         let script = workdir.join("yade_worker.py");
@@ -354,6 +404,9 @@ impl YadeDem {
         let json = serde_json::to_vec(&SceneJson {
             setup,
             resolved: &resolved,
+            options: WorkerOptions {
+                dashpot: opts.dashpot,
+            },
         })
         .map_err(|e| BackendError::Other(format!("cannot encode the YADE scene: {e}")))?;
         std::fs::write(&scene, json)?;
