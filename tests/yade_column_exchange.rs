@@ -73,12 +73,18 @@ fn column(viscous: f64, local: f64, lift: &[f64]) -> DemSetup {
     }
 }
 
+/// Mean wall time of `f` over `reps` calls, the best of three rounds (the machine is
+/// shared, so the minimum is the least disturbed figure).
 fn time_per<F: FnMut()>(reps: u32, mut f: F) -> f64 {
-    let t0 = Instant::now();
-    for _ in 0..reps {
-        f();
-    }
-    t0.elapsed().as_secs_f64() / reps as f64
+    (0..3)
+        .map(|_| {
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                f();
+            }
+            t0.elapsed().as_secs_f64() / reps as f64
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 #[test]
@@ -127,8 +133,8 @@ fn column_settles_to_static_forces_and_exchange_cost() {
     );
 
     // Costs: a long batch gives the step cost; single-step exchanges add the round trip.
-    let per_step = time_per(1, || dem.advance(5_000, &forces).unwrap()) / 5_000.0;
-    let per_exchange_1 = time_per(2_000, || dem.advance(1, &forces).unwrap()) - per_step;
+    let per_step = time_per(1, || dem.advance(2_000, &forces).unwrap()) / 2_000.0;
+    let per_exchange_1 = time_per(1_000, || dem.advance(1, &forces).unwrap()) - per_step;
     dem.finish().unwrap();
 
     // Without the driver-side dashpot (local damping only: no in-step Python).
@@ -140,8 +146,8 @@ fn column_settles_to_static_forces_and_exchange_cost() {
     };
     let mut dem2 = YadeDem::start_with(&setup2, dir2.path(), &opts2).unwrap();
     dem2.advance(1_000, &forces).unwrap();
-    let per_step2 = time_per(1, || dem2.advance(5_000, &forces).unwrap()) / 5_000.0;
-    let per_exchange_2 = time_per(2_000, || dem2.advance(1, &forces).unwrap()) - per_step2;
+    let per_step2 = time_per(1, || dem2.advance(20_000, &forces).unwrap()) / 20_000.0;
+    let per_exchange_2 = time_per(1_000, || dem2.advance(1, &forces).unwrap()) - per_step2;
     dem2.finish().unwrap();
     eprintln!(
         "YADE, {N} spheres, {} contacts: step {:.1} µs with the driver dashpot, {:.1} µs without; \

@@ -324,17 +324,38 @@ impl ChildProcess {
         if let Some(s) = self.status {
             return Some(s);
         }
-        let deadline = Instant::now() + timeout;
+        let deadline = Instant::now().checked_add(timeout);
         loop {
             if self.has_exited() {
                 self.kill_group();
-                return self.reap();
+                let status = self.reap();
+                self.ring.wait_closed(Duration::from_secs(1));
+                return status;
             }
-            if Instant::now() >= deadline {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
                 return None;
             }
             std::thread::sleep(Duration::from_millis(10));
         }
+    }
+
+    /// Wait for the child to exit on its own (no time limit), then end what is left of
+    /// its process group and reap it.
+    pub fn wait(&mut self) -> Option<ExitStatus> {
+        if self.status.is_none() {
+            let pid = Pid::from_raw(self.child.id() as i32);
+            // Block until it exits, without reaping, so the group id stays ours.
+            loop {
+                match waitid(Id::Pid(pid), WaitPidFlag::WEXITED | WaitPidFlag::WNOWAIT) {
+                    Err(nix::errno::Errno::EINTR) => continue,
+                    _ => break,
+                }
+            }
+            self.kill_group();
+        }
+        let status = self.reap();
+        self.ring.wait_closed(Duration::from_secs(1));
+        status
     }
 
     /// End the child: SIGKILL to its whole process group, then reap it.
@@ -564,6 +585,22 @@ mod tests {
             panic!("unexpected {err:?}")
         };
         assert!(reason.contains("SIGKILL"), "{reason}");
+    }
+
+    #[test]
+    fn log_mode_drains_stdout_and_wait_returns_the_status() {
+        let opts = SpawnOptions {
+            stdout: StdoutUse::Log,
+            stdin: false,
+            ..Default::default()
+        };
+        let mut p =
+            ChildProcess::spawn("demo", sh("echo out; echo err >&2; exit 3"), &opts).unwrap();
+        let status = p.wait().unwrap();
+        assert_eq!(status.code(), Some(3));
+        let lines = p.last_lines();
+        assert!(lines.contains("out") && lines.contains("err"), "{lines}");
+        assert_eq!(describe_status(status), "exited with status 3");
     }
 
     #[test]
