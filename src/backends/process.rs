@@ -345,12 +345,9 @@ impl ChildProcess {
         if self.status.is_none() {
             let pid = Pid::from_raw(self.child.id() as i32);
             // Block until it exits, without reaping, so the group id stays ours.
-            loop {
-                match waitid(Id::Pid(pid), WaitPidFlag::WEXITED | WaitPidFlag::WNOWAIT) {
-                    Err(nix::errno::Errno::EINTR) => continue,
-                    _ => break,
-                }
-            }
+            while let Err(nix::errno::Errno::EINTR) =
+                waitid(Id::Pid(pid), WaitPidFlag::WEXITED | WaitPidFlag::WNOWAIT)
+            {}
             self.kill_group();
         }
         let status = self.reap();
