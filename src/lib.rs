@@ -14,6 +14,7 @@
 pub mod backends;
 pub mod bench;
 pub mod case;
+pub mod cfd;
 pub mod cli;
 pub mod compare;
 pub mod coupling;
