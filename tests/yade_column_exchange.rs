@@ -3,8 +3,9 @@
 //! is damped, so the contact forces must stay at the static values
 //! F(k−1, k) = Σ_{j≥k} (m g − f_j) (F(0, wall) for k = 0): any mix-up in the
 //! per-particle force layout of the STEP frame or in the contact list of the STATE frame
-//! would move the column to another equilibrium, off by a fraction of the loads. The test also measures the cost of one DEM step and of one exchange
-//! (STEP/STATE round trip) for 100 particles and prints them.
+//! would move the column to another equilibrium, off by a fraction of the loads.
+//! The test also measures the cost of one DEM step and of one exchange (STEP/STATE round
+//! trip) for 100 particles and prints them.
 
 mod yade_common;
 
@@ -110,24 +111,26 @@ fn column_settles_to_static_forces_and_exchange_cost() {
     let scale = N as f64 * m * G;
     let mut worst = 0.0f64;
     for c in &contacts {
-        let (k, want) = if c.b == N {
-            (c.a, (0..N).map(|j| m * G - lift[j]).sum::<f64>())
+        let first = if c.b == N {
+            assert_eq!(c.a, 0, "wall contact {c:?}");
+            0
         } else {
             assert_eq!(c.b, c.a + 1, "chain contact {c:?}");
-            (c.b, (c.b..N).map(|j| m * G - lift[j]).sum::<f64>())
+            c.b
         };
-        let _ = k;
+        let want: f64 = (first..N).map(|j| load(m, &lift, j)).sum();
         worst = worst.max((c.normal_force - want).abs() / scale);
     }
-    // Residual of the settling: the kinetic energy left after 0.4 s is ~1e-20 J,
-    // i.e. forces static to well below 1e-6 of the column weight.
+    // The start is static up to the rounding of the overlaps (~1e-16 m against
+    // δ ~ 1e-7..1e-5 m): forces must stay static to 1e-9 of the column weight, while a
+    // misplaced force of the smallest lift (0.005 m g) would be 5e-5 of it.
     assert!(
-        worst < 1e-6,
+        worst < 1e-9,
         "contact forces off the static values by {worst:e} of the weight"
     );
     let s = dem.stats();
     assert!(
-        s.ratio() < 1e-6,
+        s.ratio() < 1e-9,
         "unbalanced/contact force ratio {}",
         s.ratio()
     );
@@ -137,25 +140,36 @@ fn column_settles_to_static_forces_and_exchange_cost() {
     let per_exchange_1 = time_per(1_000, || dem.advance(1, &forces).unwrap()) - per_step;
     dem.finish().unwrap();
 
-    // Without the driver-side dashpot (local damping only: no in-step Python).
-    let setup2 = column(0.0, 0.7, &lift);
-    let dir2 = tempfile::tempdir().unwrap();
+    // Without the driver-side dashpot: local damping on the predicted velocity (YADE's
+    // NewtonIntegrator, no in-step Python), then on the lagged velocity (in-step Python).
     let opts2 = YadeOptions {
         contacts_every_exchange: Some(false),
         ..opts
     };
-    let mut dem2 = YadeDem::start_with(&setup2, dir2.path(), &opts2).unwrap();
-    dem2.advance(1_000, &forces).unwrap();
-    let per_step2 = time_per(1, || dem2.advance(20_000, &forces).unwrap()) / 20_000.0;
-    let per_exchange_2 = time_per(1_000, || dem2.advance(1, &forces).unwrap()) - per_step2;
-    dem2.finish().unwrap();
+    let mut costs = Vec::new();
+    for lagged in [false, true] {
+        let mut setup2 = column(0.0, 0.7, &lift);
+        if lagged {
+            setup2.damping.local_velocity = yadefoam::dem::setup::LocalDampingVelocity::Lagged;
+        }
+        let dir2 = tempfile::tempdir().unwrap();
+        let mut dem2 = YadeDem::start_with(&setup2, dir2.path(), &opts2).unwrap();
+        dem2.advance(1_000, &forces).unwrap();
+        let steps = if lagged { 2_000 } else { 20_000 };
+        let per_step2 = time_per(1, || dem2.advance(steps, &forces).unwrap()) / steps as f64;
+        let per_exchange_2 = time_per(1_000, || dem2.advance(1, &forces).unwrap()) - per_step2;
+        dem2.finish().unwrap();
+        costs.push((per_step2, per_exchange_2));
+    }
     eprintln!(
-        "YADE, {N} spheres, {} contacts: step {:.1} µs with the driver dashpot, {:.1} µs without; \
-         exchange (forces + state + contact list) {:.1} µs, (forces + state) {:.1} µs",
+        "YADE, {N} spheres, {} contacts: step {:.1} µs with the driver dashpot, {:.1} µs with \
+         predicted local damping only, {:.1} µs with lagged local damping; exchange (forces + \
+         state + contact list) {:.1} µs, (forces + state) {:.1} µs",
         contacts.len(),
         per_step * 1e6,
-        per_step2 * 1e6,
+        costs[0].0 * 1e6,
+        costs[1].0 * 1e6,
         per_exchange_1 * 1e6,
-        per_exchange_2 * 1e6
+        costs[0].1 * 1e6
     );
 }

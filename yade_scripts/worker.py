@@ -329,6 +329,8 @@ class Driver:
         self.free = [i for i in range(n) if self.dynamic[i]]
         mask = [0.0 if ax in blocked else 1.0 for ax in "xyz"]
         self.free_mask = mask
+        # some rotation of the free particles is possible (else torques need no damping)
+        self.rotations_free = not all(ax in blocked for ax in "XYZ")
         self.gravity_free = [g * m for g, m in zip(self.gravity, mask)]
         self.forces_set = False
         self.step_error = None
@@ -513,6 +515,7 @@ class Driver:
         mask = self.free_mask
         mass = self.mass
         sign = _sign
+        rotations = self.rotations_free
         damp = []
         umax = 0.0
         for i in self.free:
@@ -526,16 +529,19 @@ class Driver:
             if u > umax:
                 umax = u
             v = st.vel
-            t = forces.t(i, True)
-            w = st.angVel
-            damp.append((i,
-                         Vector3(-alpha * abs(fx) * sign(v[0]), -alpha * abs(fy) * sign(v[1]),
-                                 -alpha * abs(fz) * sign(v[2])),
-                         Vector3(-alpha * abs(t[0]) * sign(w[0]), -alpha * abs(t[1]) * sign(w[1]),
-                                 -alpha * abs(t[2]) * sign(w[2]))))
+            fd = Vector3(-alpha * abs(fx) * sign(v[0]), -alpha * abs(fy) * sign(v[1]),
+                         -alpha * abs(fz) * sign(v[2]))
+            td = None
+            if rotations:
+                t = forces.t(i, True)
+                w = st.angVel
+                td = Vector3(-alpha * abs(t[0]) * sign(w[0]), -alpha * abs(t[1]) * sign(w[1]),
+                             -alpha * abs(t[2]) * sign(w[2]))
+            damp.append((i, fd, td))
         for i, fd, td in damp:
             forces.addF(i, fd)
-            forces.addT(i, td)
+            if td is not None:
+                forces.addT(i, td)
         self.unbalanced_in_step = umax
 
     # ------------------------------------------------------------- stepping
