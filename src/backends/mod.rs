@@ -8,6 +8,8 @@
 
 pub mod native_cfd;
 pub mod openfoam;
+pub mod process;
+pub mod yade;
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};

@@ -39,10 +39,7 @@ pub fn start_dem(
 ) -> Result<Box<dyn DemBackend>> {
     match kind {
         DemKind::Native => Ok(Box::new(NativeDem::new(loaded.dem.clone()))),
-        DemKind::Yade => {
-            let _ = run;
-            bail!("the YADE DEM backend is not available in this build yet")
-        }
+        DemKind::Yade => Ok(Box::new(crate::backends::yade::YadeDem::start(&loaded.dem, &run.path)?)),
     }
 }
 
