@@ -5,8 +5,6 @@
 
 mod common;
 
-use std::path::Path;
-
 use yadefoam::verify::cross::compare_column_runs;
 
 fn cross(case: &str, sets: &[&str], p0: Option<f64>, combos: &[(&str, &str)]) {
@@ -41,17 +39,25 @@ fn cross(case: &str, sets: &[&str], p0: Option<f64>, combos: &[(&str, &str)]) {
     );
 }
 
-fn openfoam_combos() -> Vec<(&'static str, &'static str)> {
+/// Every combination other than native/native whose programs are available.
+fn combos() -> Vec<(&'static str, &'static str)> {
+    let (of, yade) = (common::openfoam(), common::yade());
     let mut v = vec![];
-    if common::openfoam() {
+    if of {
         v.push(("native", "openfoam"));
+    }
+    if yade {
+        v.push(("yade", "native"));
+    }
+    if of && yade {
+        v.push(("yade", "openfoam"));
     }
     v
 }
 
 #[test]
-fn seepage_0_005_native_vs_openfoam() {
-    let combos = openfoam_combos();
+fn seepage_0_005_all_combinations() {
+    let combos = combos();
     if !combos.is_empty() {
         cross(
             "upward_seepage",
@@ -63,8 +69,8 @@ fn seepage_0_005_native_vs_openfoam() {
 }
 
 #[test]
-fn seepage_0_010_native_vs_openfoam() {
-    let combos = openfoam_combos();
+fn seepage_0_010_all_combinations() {
+    let combos = combos();
     if !combos.is_empty() {
         cross(
             "upward_seepage",
@@ -76,8 +82,8 @@ fn seepage_0_010_native_vs_openfoam() {
 }
 
 #[test]
-fn consolidation_native_vs_openfoam() {
-    let combos = openfoam_combos();
+fn consolidation_all_combinations() {
+    let combos = combos();
     if !combos.is_empty() {
         cross("consolidation", &[], Some(200.0), &combos);
     }
@@ -103,5 +109,4 @@ fn the_comparison_can_fail() {
     );
     let r = compare_column_runs(&a, &b, "perturbed", None).unwrap();
     assert!(!r.all_passed(), "a 10 % change of u* went unnoticed:\n{r}");
-    let _ = Path::new("");
 }

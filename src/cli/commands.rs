@@ -39,7 +39,10 @@ pub fn start_dem(
 ) -> Result<Box<dyn DemBackend>> {
     match kind {
         DemKind::Native => Ok(Box::new(NativeDem::new(loaded.dem.clone()))),
-        DemKind::Yade => Ok(Box::new(crate::backends::yade::YadeDem::start(&loaded.dem, &run.path)?)),
+        DemKind::Yade => Ok(Box::new(crate::backends::yade::YadeDem::start(
+            &loaded.dem,
+            &run.path,
+        )?)),
     }
 }
 

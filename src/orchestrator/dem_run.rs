@@ -170,19 +170,16 @@ fn crossing(t: &[f64], z: &[f64], i: usize, level: f64) -> f64 {
     }
 }
 
-/// Vertex (t, z) of the parabola through three points.
+/// Vertex (t, z) of the parabola through three equally spaced points, in coordinates
+/// centred on the middle point (well conditioned).
 fn parabola_peak(t: &[f64], z: &[f64]) -> (f64, f64) {
-    let (t0, t1, t2) = (t[0], t[1], t[2]);
-    let (z0, z1, z2) = (z[0], z[1], z[2]);
-    let d = (t0 - t1) * (t0 - t2) * (t1 - t2);
-    let a = (t2 * (z1 - z0) + t1 * (z0 - z2) + t0 * (z2 - z1)) / d;
-    let b = (t2 * t2 * (z0 - z1) + t1 * t1 * (z2 - z0) + t0 * t0 * (z1 - z2)) / d;
-    let c = (t1 * t2 * (t1 - t2) * z0 + t2 * t0 * (t2 - t0) * z1 + t0 * t1 * (t0 - t1) * z2) / d;
-    if a >= 0.0 {
-        return (t1, z1);
+    let h = 0.5 * (t[2] - t[0]);
+    let a = (z[0] - 2.0 * z[1] + z[2]) / (2.0 * h * h);
+    let b = (z[2] - z[0]) / (2.0 * h);
+    if a >= 0.0 || h <= 0.0 {
+        return (t[1], z[1]);
     }
-    let tv = -b / (2.0 * a);
-    (tv, c - b * b / (4.0 * a))
+    (t[1] - b / (2.0 * a), z[1] - b * b / (4.0 * a))
 }
 
 /// Events of the single-sphere bounce (SPEC §4.1 / §5) measured on the recorded trajectory.
