@@ -99,6 +99,8 @@ fn column_case(end_time: f64) -> FoamCase {
         end_time,
         write: WriteControl::TimeStep(100),
         patches,
+        parts: vec![],
+        baffles: vec![],
         initial: FoamInitial {
             porosity: CellValues::PerCell(n.clone()),
             porosity_old: CellValues::PerCell(n.clone()),

@@ -15,7 +15,9 @@
 //! To support a new boundary condition or option, extend [`render::FoamCase`] and the
 //! template; the exchange itself needs no change.
 
+pub mod case_folder;
 pub mod frames;
+pub mod mesh_edit;
 pub mod render;
 
 use std::fs::{File, OpenOptions};
@@ -113,20 +115,15 @@ fn log_tail(path: &Path, n: usize) -> String {
     lines[lines.len().saturating_sub(n)..].join("\n")
 }
 
-/// Renders `case` into `case_dir` (which must be absent or empty) and runs `blockMesh` there;
-/// the folder is then ready for `porousIcoFoam -case <case_dir>`.
+/// Renders `case` into `case_dir` (absent, empty, or a case folder of this project, which is
+/// replaced: [`case_folder::claim`]), runs `blockMesh` there and makes the parts and baffles
+/// ([`mesh_edit::apply`]); the folder is then ready for `porousIcoFoam -case <case_dir>`.
 pub fn prepare_case(
     programs: &OpenFoamPrograms,
     case: &FoamCase,
     case_dir: &Path,
 ) -> Result<(), BackendError> {
-    if case_dir.exists() && std::fs::read_dir(case_dir)?.next().is_some() {
-        return Err(BackendError::Other(format!(
-            "OpenFOAM case folder {} is not empty",
-            case_dir.display()
-        )));
-    }
-    std::fs::create_dir_all(case_dir)?;
+    case_folder::claim(case_dir)?;
     render::render_box_case(case, case_dir).map_err(|e| BackendError::Other(e.to_string()))?;
     let log_path = case_dir.join("log.blockMesh");
     let log = File::create(&log_path)?;
@@ -149,7 +146,7 @@ pub fn prepare_case(
             last_lines: log_tail(&log_path, LOG_TAIL_LINES),
         });
     }
-    Ok(())
+    mesh_edit::apply(programs, case, case_dir)
 }
 
 /// `Read` over a FIFO fed by a child process: waits with `poll` and fails (instead of hanging)
