@@ -9,14 +9,17 @@
 //     ddtCorr          yes | no                 (default no)
 //         adds interpolate(n*rAU)*fvc::ddtCorr(n, U, phi) to the predicted flux
 //         (the Rhie-Chow-type ddtPhiCorr of SPEC section 2.3, off unless asked for)
-//     artificialViscosity                       (SPEC section 1.8, implicit form)
+//     artificialViscosity                       (SPEC section 1.8)
 //     {
-//         type   none | implicitLaplacian;       (default none)
+//         type   none | implicitLaplacian | explicit;   (default none)
 //         c      0.04;
-//         scale  constant | absDivU;
-//             constant: extra term -fvm::laplacian(c, U), c in m2/s
-//             absDivU:  extra term -fvm::laplacian(c*|div U|, U), c in m2,
+//         scale  constant | absDivU;                     (implicitLaplacian only)
+//             implicitLaplacian, constant: extra term -fvm::laplacian(c, U), c in m2/s
+//             implicitLaplacian, absDivU:  extra term -fvm::laplacian(c*|div U|, U), c in m2,
 //                       div U evaluated from the velocity at the start of the step
+//             explicit: Stone & Norman tensor, extra term +fvc::div(Qart) on the left with
+//                       Qart = c (div U0) [grad U0 - (div U0) I/3] where div U0 < 0, else 0,
+//                       U0 the velocity at the start of the step, c = l2 in m2 (Eq. 6.36)
 //     }
 //
 // Time folder fields (all read, all written at write times):
@@ -66,7 +69,17 @@ if (transportProperties.found("artificialViscosity"))
 {
     const dictionary& avDict = transportProperties.subDict("artificialViscosity");
     artViscType = avDict.getOrDefault<word>("type", "none");
-    if (artViscType == "implicitLaplacian")
+    if (artViscType == "explicit")
+    {
+        artViscC = avDict.get<scalar>("c");
+        if (artViscC < 0)
+        {
+            FatalIOErrorInFunction(avDict)
+                << "artificialViscosity c must be >= 0, got " << artViscC
+                << exit(FatalIOError);
+        }
+    }
+    else if (artViscType == "implicitLaplacian")
     {
         artViscC = avDict.get<scalar>("c");
         artViscScale = avDict.getOrDefault<word>("scale", "constant");
@@ -87,10 +100,11 @@ if (transportProperties.found("artificialViscosity"))
     {
         FatalIOErrorInFunction(avDict)
             << "artificialViscosity type " << artViscType
-            << " is not one of: none implicitLaplacian" << exit(FatalIOError);
+            << " is not one of: none implicitLaplacian explicit" << exit(FatalIOError);
     }
 }
 const bool artViscOn = (artViscType == "implicitLaplacian");
+const bool artViscExplicit = (artViscType == "explicit");
 
 Info<< "    nu = " << nu.value() << " m2/s, drag " << dragTreatment
     << ", ddtCorr " << (ddtCorrOn ? "on" : "off")
@@ -98,6 +112,10 @@ Info<< "    nu = " << nu.value() << " m2/s, drag " << dragTreatment
 if (artViscOn)
 {
     Info<< " (c = " << artViscC << ", scale " << artViscScale << ")";
+}
+else if (artViscExplicit)
+{
+    Info<< " (l2 = " << artViscC << " m2)";
 }
 Info<< nl << endl;
 

@@ -8,7 +8,7 @@ Description
 
         continuity  dn/dt + div(n U) = 0                                  (Eq. 3.1 / 6.1)
         momentum    d(n U)/dt + div(n U U) - div(nu grad U) [- div(nuArt grad U)]
-                        = -n grad(p) + Ksl (Up - U)                       (Eq. 3.2 / 6.2)
+                        [+ div(Qart)] = -n grad(p) + Ksl (Up - U)         (Eq. 3.2 / 6.2)
 
     U   interstitial velocity [m/s], p kinematic excess pressure p/rho_f [m2/s2],
     n   porosity [-] (nOld: its value at the start of the step),
@@ -34,6 +34,7 @@ Description
 \*---------------------------------------------------------------------------*/
 
 #include "fvCFD.H"
+#include "zeroGradientFvPatchFields.H"
 #include "pisoControl.H"
 #include "fifoChannel.H"
 
