@@ -7,12 +7,14 @@
 //! * [`output`]: run folder, summary, CSV.
 //! * [`verify`]: analytical references and verification of the reference cases.
 //! * [`compare`]: run-to-run comparison.
+//! * [`bench`], [`bench_coupling`]: `yadefoam bench dem` and `yadefoam bench coupling`.
 
 // `!(x > 0.0)` is used on purpose: it rejects NaN together with the out-of-range values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod backends;
 pub mod bench;
+pub mod bench_coupling;
 pub mod case;
 pub mod cfd;
 pub mod cli;

@@ -160,6 +160,11 @@ pub fn bench(what: &str, particles: usize, steps: u64) -> Result<i32> {
             println!("{}", serde_json::to_string_pretty(&r)?);
             Ok(0)
         }
-        other => bail!("unknown benchmark `{other}`; available: dem"),
+        "coupling" => {
+            let r = crate::bench_coupling::coupling(steps)?;
+            println!("{}", serde_json::to_string_pretty(&r)?);
+            Ok(0)
+        }
+        other => bail!("unknown benchmark `{other}`; available: dem, coupling"),
     }
 }

@@ -63,12 +63,13 @@ pub enum Command {
     },
     /// Benchmarks.
     Bench {
-        /// What to time: "dem".
+        /// What to time: "dem" (native DEM packing) or "coupling" (the coupled loop on the
+        /// upward-seepage column against its engines alone, YADE/OpenFOAM and native).
         what: String,
         /// Number of spheres for the DEM packing.
         #[arg(long, default_value_t = 10_000)]
         particles: usize,
-        /// Timed steps.
+        /// Timed steps (DEM steps for "dem", fluid steps for "coupling").
         #[arg(long, default_value_t = 200)]
         steps: u64,
     },

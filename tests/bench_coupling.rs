@@ -1,0 +1,97 @@
+//! `yadefoam bench coupling` runs every part for real and reports consistent figures.
+//!
+//! Timing values are not checked (they depend on the machine's load); what is checked is
+//! that every part ran the requested steps REPEATS times, that the per-step figures and the
+//! overheads follow from the wall times as documented, and that YADE/OpenFOAM was timed
+//! (when CI=true it must be; otherwise a missing engine is reported loudly as SKIPPED).
+
+use std::io::Write;
+use std::process::Command;
+
+use serde_json::Value;
+
+const STEPS: u64 = 10;
+
+fn check_part(part: &Value, name: &str, dem_steps: u64) -> f64 {
+    let wall = part["wall_time_s"].as_f64().unwrap();
+    let samples: Vec<f64> = part["samples_s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(samples.len(), yadefoam::bench_coupling::REPEATS, "{name}");
+    assert!(
+        samples.iter().all(|s| *s > 0.0 && *s >= wall),
+        "{name}: {samples:?}"
+    );
+    assert!(samples.contains(&wall), "{name}: the fastest sample");
+    assert_eq!(part["fluid_steps"], STEPS, "{name}");
+    assert_eq!(part["dem_steps"], dem_steps, "{name}");
+    let per_step = part["per_fluid_step_ms"].as_f64().unwrap();
+    assert!(
+        (per_step - 1e3 * wall / STEPS as f64).abs() <= 1e-12 * per_step,
+        "{name}"
+    );
+    wall
+}
+
+fn check_pair(pair: &Value, ndf: u64) {
+    let c = check_part(&pair["coupled"], "coupled", STEPS * ndf);
+    let d = check_part(&pair["dem_alone"], "dem_alone", STEPS * ndf);
+    let d1 = check_part(
+        &pair["dem_alone_single_advance"],
+        "dem_alone_single_advance",
+        STEPS * ndf,
+    );
+    let f = check_part(&pair["cfd_alone"], "cfd_alone", 0);
+    check_part(
+        &pair["cfd_alone_through_backend"],
+        "cfd_alone_through_backend",
+        0,
+    );
+    check_part(&pair["exchange_alone"], "exchange_alone", 0);
+    let overhead = pair["overhead"].as_f64().unwrap();
+    assert!((overhead - (c / (d + f) - 1.0)).abs() < 1e-12);
+    let o1 = pair["overhead_vs_single_advance"].as_f64().unwrap();
+    assert!((o1 - (c / (d1 + f) - 1.0)).abs() < 1e-12);
+}
+
+#[test]
+fn bench_coupling_times_every_part() {
+    let out = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["bench", "coupling", "--steps", &STEPS.to_string()])
+        .output()
+        .expect("yadefoam runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: Value = serde_json::from_slice(&out.stdout).expect("JSON report");
+    assert_eq!(r["case"], "upward_seepage");
+    assert_eq!(r["particles"], 100);
+    assert_eq!(r["cells"], 52);
+    let ndf = r["ndf"].as_u64().unwrap();
+    assert_eq!(ndf, 1);
+    assert_eq!(r["native_native"]["dem"], "native");
+    check_pair(&r["native_native"], ndf);
+    let ext = &r["yade_openfoam"];
+    if let Some(reason) = ext["not_timed"].as_str() {
+        let msg = format!("bench_coupling_times_every_part: YADE/OpenFOAM not timed: {reason}");
+        if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
+            panic!("{msg}");
+        }
+        let _ = std::io::stderr().write_all(
+            format!("SKIPPED: {msg}\nSKIPPED: ***** YADE/OpenFOAM part did NOT run *****\n")
+                .as_bytes(),
+        );
+        return;
+    }
+    assert_eq!(ext["dem"], "yade");
+    assert_eq!(ext["cfd"], "openfoam");
+    check_pair(ext, ndf);
+    // The OpenFOAM start-up (0-step run) is measured and positive.
+    assert!(ext["cfd_alone"]["startup_s"].as_f64().unwrap() > 0.0);
+}
