@@ -4,7 +4,8 @@
 //!
 //! Parts, each timed with a monotonic clock over N fluid steps (process start-up, blockMesh
 //! and the first MESH/READY frames are outside the timed interval and reported apart), the
-//! whole set [`REPEATS`] times with fresh engines; every figure is the fastest sample:
+//! whole set [`REPEATS`] times ([`NATIVE_REPEATS`] for native/native) with fresh engines;
+//! every figure is the fastest sample:
 //!
 //! * **coupled**: the loading-stage loop body of `orchestrator::coupled` (particles → cells
 //!   with [`Exchange`], one fluid step, fluid → particle forces, NDF DEM steps with those
@@ -14,16 +15,17 @@
 //! * **DEM alone**: a fresh engine from the same initial state doing the same N·NDF DEM
 //!   steps with fixed external forces (the particle forces of the last coupled step),
 //!   (i) in the same chunking, N calls of `advance(NDF)`, and (ii) as one `advance(N·NDF)`.
-//! * **CFD alone**: the fluid solver doing N steps of the same Δt with fixed fields (n, nᵒ,
-//!   Ksl, Ū_p of the last coupled step). OpenFOAM: a file-based `porousIcoFoam` run from
-//!   controlDict (no FIFO), timed as wall(N steps) − wall(0 steps) of the process, so that
-//!   start-up and mesh reading cancel; native: N calls of `step`.
+//! * **CFD alone**: the fluid solver doing N steps of the same Δt from rest with fixed fields
+//!   n = nᵒ, Ksl, Ū_p of the first coupled step, so that it runs the same start-up transient
+//!   (inlet switched on) as the coupled loop. OpenFOAM: a file-based `porousIcoFoam` run
+//!   from controlDict (no FIFO), timed as wall(N steps) − wall(0 steps) of the process, so
+//!   that start-up and mesh reading cancel; native: N calls of `step`.
 //!
 //! overhead = coupled / (DEM alone, same chunking + CFD alone) − 1, for YADE/OpenFOAM and for
 //! native/native; `overhead_vs_single_advance` uses the one-call DEM time instead, so it
 //! also counts the per-step round trips to the DEM engine.
 //!
-//! To time another case or engine pair, call [`run_pair`] with its engines.
+//! To time another case or engine pair, implement [`Engines`] and call [`run_pair`].
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -42,9 +44,13 @@ use crate::case::{CoupledCase, LoadedCase};
 use crate::dem::NativeDem;
 use crate::orchestrator::exchange::Exchange;
 
-/// Repetitions of every part; each figure is the fastest (least disturbed by other load on
-/// the machine), all samples are reported.
+/// Repetitions of every part of the YADE/OpenFOAM pair; each figure is the fastest (least
+/// disturbed by other load on the machine), all samples are reported.
 pub const REPEATS: usize = 3;
+
+/// Repetitions of the native pair (its parts take milliseconds, so one scheduler hiccup
+/// would dominate a single sample).
+pub const NATIVE_REPEATS: usize = 15;
 
 /// Timing of one part.
 #[derive(Debug, Clone, Serialize)]
@@ -121,7 +127,7 @@ pub struct Unavailable {
 #[derive(Debug, Clone, Serialize)]
 #[serde(untagged)]
 pub enum PairOutcome {
-    Timed(PairTiming),
+    Timed(Box<PairTiming>),
     NotTimed(Unavailable),
 }
 
@@ -137,6 +143,9 @@ pub struct CouplingBench {
     /// YADE/OpenFOAM, or why it did not run.
     pub yade_openfoam: PairOutcome,
     pub native_native: PairTiming,
+    /// Diagnostics: YADE with the native fluid solver, and the native DEM with OpenFOAM
+    /// (which engine's neighbour makes the coupled loop slower than its parts).
+    pub mixed: Vec<PairOutcome>,
     /// What each figure covers.
     pub method: Vec<String>,
 }
@@ -149,8 +158,8 @@ pub trait Engines {
     fn dem(&mut self, label: &str) -> Result<Box<dyn DemBackend>>;
     /// A fresh fluid engine (loading stage, fluid at rest) for coupled stepping.
     fn cfd(&mut self, label: &str) -> Result<Box<dyn CfdBackend>>;
-    /// Time `steps` fluid steps of the fluid alone with the fixed fields of `ex`: (wall of
-    /// the steps [s], untimed start-up [s]).
+    /// Time `steps` fluid steps of the fluid alone, from rest, with the fixed fields of
+    /// `ex` (n = nᵒ, Ksl, Ū_p): (wall of the steps [s], untimed start-up [s]).
     fn cfd_alone(&mut self, ex: &Exchange, steps: u64, dt: f64) -> Result<(f64, Option<f64>)>;
 
     /// Like [`Engines::cfd_alone`], stepping the engine of [`Engines::cfd`].
@@ -232,10 +241,15 @@ fn coupled_steps(
 }
 
 /// Times the coupled loop, the DEM alone (both chunkings) and the fluid alone for one pair,
-/// [`REPEATS`] times (each time with fresh engines).
-pub fn run_pair(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Result<PairTiming> {
+/// `repeats` times (each time with fresh engines).
+pub fn run_pair(
+    case: &LoadedCase,
+    engines: &mut dyn Engines,
+    steps: u64,
+    repeats: usize,
+) -> Result<PairTiming> {
     let mut best = run_pair_once(case, engines, steps)?;
-    for _ in 1..REPEATS {
+    for _ in 1..repeats {
         let next = run_pair_once(case, engines, steps)?;
         best.coupled.merge(&next.coupled);
         best.dem_alone.merge(&next.dem_alone);
@@ -268,6 +282,11 @@ fn run_pair_once(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Re
     let mut cfd = engines.cfd("coupled-cfd")?;
     let startup = t.elapsed().as_secs_f64();
     let mut ex = Exchange::new(cc, cfd.layout(), &case.dem);
+    // The inputs of the first coupled fluid step (initial column, fluid at rest): the fixed
+    // fields of the fluid alone, which then runs the same start-up transient from rest.
+    let mut ex0 = Exchange::new(cc, cfd.layout(), &case.dem);
+    ex0.bin(dem.positions(), dem.velocities(), dem.radii());
+    ex0.roll();
     let mut forces = vec![Vector3::zeros(); n];
     let wall = coupled_steps(
         cc,
@@ -314,9 +333,9 @@ fn run_pair_once(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Re
     let dem_chunked = timings.pop().expect("two timings");
 
     // Fluid alone.
-    let (wall, startup) = engines.cfd_alone(&ex, steps, dt_f)?;
+    let (wall, startup) = engines.cfd_alone(&ex0, steps, dt_f)?;
     let cfd_alone = PartTiming::new(wall, steps, 0, startup);
-    let (wall, startup) = engines.cfd_alone_through_backend(&ex, steps, dt_f)?;
+    let (wall, startup) = engines.cfd_alone_through_backend(&ex0, steps, dt_f)?;
     let cfd_backend = PartTiming::new(wall, steps, 0, startup);
 
     // Exchange alone, on the last coupled state (particles at rest in time).
@@ -347,6 +366,30 @@ fn run_pair_once(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Re
         overhead,
         overhead_vs_single_advance: overhead_single,
     })
+}
+
+/// The DEM engine of one pair with the fluid engine of another.
+pub struct Mixed<'a> {
+    pub dem_side: &'a mut dyn Engines,
+    pub cfd_side: &'a mut dyn Engines,
+}
+
+impl Engines for Mixed<'_> {
+    fn dem_name(&self) -> &'static str {
+        self.dem_side.dem_name()
+    }
+    fn cfd_name(&self) -> &'static str {
+        self.cfd_side.cfd_name()
+    }
+    fn dem(&mut self, label: &str) -> Result<Box<dyn DemBackend>> {
+        self.dem_side.dem(label)
+    }
+    fn cfd(&mut self, label: &str) -> Result<Box<dyn CfdBackend>> {
+        self.cfd_side.cfd(label)
+    }
+    fn cfd_alone(&mut self, ex: &Exchange, steps: u64, dt: f64) -> Result<(f64, Option<f64>)> {
+        self.cfd_side.cfd_alone(ex, steps, dt)
+    }
 }
 
 /// The native DEM and the native fluid solver.
@@ -450,12 +493,11 @@ impl Engines for ExternalEngines<'_> {
     }
     fn cfd_alone(&mut self, ex: &Exchange, steps: u64, dt: f64) -> Result<(f64, Option<f64>)> {
         let initial = FoamInitial {
-            velocity: CellValues::PerCell(ex.velocity().to_vec()),
-            pressure: CellValues::PerCell(ex.pressure().to_vec()),
             porosity: CellValues::PerCell(ex.porosity().to_vec()),
             porosity_old: CellValues::PerCell(ex.porosity().to_vec()),
             ksl: CellValues::PerCell(ex.ksl().to_vec()),
             particle_velocity: CellValues::PerCell(ex.particle_velocity().to_vec()),
+            ..FoamInitial::default()
         };
         // The same case twice: N steps, and 0 steps (start-up, mesh and field reading only).
         let mut walls = Vec::new();
@@ -488,26 +530,65 @@ pub fn coupling(steps: u64) -> Result<CouplingBench> {
             coupled: cc,
         },
         steps,
+        NATIVE_REPEATS,
     )?;
     let unavailable = |reason: String| Unavailable {
         dem: "yade".into(),
         cfd: "openfoam".into(),
         not_timed: reason,
     };
-    let yade_openfoam = match OpenFoamPrograms::locate() {
-        Err(e) => PairOutcome::NotTimed(unavailable(e.to_string())),
+    let outcome = |r: Result<PairTiming>, dem: &str, cfd: &str| match r {
+        Ok(t) => PairOutcome::Timed(Box::new(t)),
+        Err(e) => PairOutcome::NotTimed(Unavailable {
+            dem: dem.into(),
+            cfd: cfd.into(),
+            not_timed: format!("{e:#}"),
+        }),
+    };
+    let mut native = NativeEngines {
+        case: &case,
+        coupled: cc,
+    };
+    let (yade_openfoam, mixed) = match OpenFoamPrograms::locate() {
+        Err(e) => (
+            PairOutcome::NotTimed(unavailable(e.to_string())),
+            Vec::new(),
+        ),
         Ok(programs) => {
-            let mut engines = ExternalEngines {
+            let mut external = ExternalEngines {
                 case: &case,
                 coupled: cc,
                 programs,
                 dir: tmp.path(),
                 steps,
             };
-            match run_pair(&case, &mut engines, steps) {
-                Ok(t) => PairOutcome::Timed(t),
-                Err(e) => PairOutcome::NotTimed(unavailable(format!("{e:#}"))),
+            let both = outcome(
+                run_pair(&case, &mut external, steps, REPEATS),
+                "yade",
+                "openfoam",
+            );
+            let mut mixed = Vec::new();
+            if matches!(both, PairOutcome::Timed(_)) {
+                let mut yade_native = Mixed {
+                    dem_side: &mut external,
+                    cfd_side: &mut native,
+                };
+                mixed.push(outcome(
+                    run_pair(&case, &mut yade_native, steps, REPEATS),
+                    "yade",
+                    "native",
+                ));
+                let mut native_openfoam = Mixed {
+                    dem_side: &mut native,
+                    cfd_side: &mut external,
+                };
+                mixed.push(outcome(
+                    run_pair(&case, &mut native_openfoam, steps, REPEATS),
+                    "native",
+                    "openfoam",
+                ));
             }
+            (both, mixed)
         }
     };
     let cells = cc.mesh.cells.iter().product();
@@ -520,6 +601,7 @@ pub fn coupling(steps: u64) -> Result<CouplingBench> {
         fluid_steps: steps,
         yade_openfoam,
         native_native,
+        mixed,
         method: vec![
             "coupled: the loading-stage loop body of the coupled runner (bin, fluid step, \
              forces, advance(NDF), roll, stats) without CSV output, from the initial column \
@@ -528,7 +610,8 @@ pub fn coupling(steps: u64) -> Result<CouplingBench> {
             "dem_alone: a fresh engine, the same N*NDF steps with the last coupled forces \
              held, N calls of advance(NDF); dem_alone_single_advance: one advance(N*NDF)"
                 .into(),
-            "cfd_alone: N steps with the last coupled fields held; OpenFOAM as a file-based \
+            "cfd_alone: N steps from rest with the fields of the first coupled step held; \
+             OpenFOAM as a file-based \
              porousIcoFoam run (controlDict, no FIFO), wall(N steps) - wall(0 steps); \
              native: N calls of step"
                 .into(),
@@ -537,8 +620,8 @@ pub fn coupling(steps: u64) -> Result<CouplingBench> {
              both diagnostics, not in the overhead"
                 .into(),
             format!(
-                "every part {REPEATS} times with fresh engines; wall_time_s is the fastest \
-                 sample, samples_s lists all"
+                "every part {REPEATS} times (native: {NATIVE_REPEATS}) with fresh engines; \
+                 wall_time_s is the fastest sample, samples_s lists all"
             ),
             "overhead = coupled / (dem_alone + cfd_alone) - 1".into(),
         ],
