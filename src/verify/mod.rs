@@ -10,6 +10,8 @@
 //! * [`two_particle`]: two stacked spheres between two walls (SPEC §4.2).
 //! * [`soil`]: Ergun, Kozeny–Carman, quick condition, Terzaghi consolidation and the seepage
 //!   transient of the 1D column (SPEC §4.3), plus a Crank–Nicolson solver of the same PDE.
+//! * [`column`]: the 1D column runs (upward seepage, consolidation) against [`soil`], read from
+//!   the files of a coupled run folder.
 //! * [`report`]: the verification table printed and saved by every check.
 //!
 //! To add a reference: create a file with a parameter struct (validated in a `new` returning
@@ -17,6 +19,7 @@
 //! tests in `tests/verify_*.rs` that reproduce the SPEC numbers to the printed digits.
 
 pub mod cases;
+pub mod column;
 pub mod free_fall;
 pub mod ode;
 pub mod report;

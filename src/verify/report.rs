@@ -3,8 +3,9 @@
 //! Every verification run collects [`Check`]s into a [`Report`], prints it as an aligned table
 //! (quantity, reference, computed, relative error, tolerance, unit, PASS/FAIL) and saves it as
 //! JSON next to the run's outputs. A tolerance is either relative (|c − r| ≤ tol·|r|) or
-//! absolute (|c − r| ≤ tol, in the quantity's unit); always say why a tolerance has its value
-//! in the `note`.
+//! absolute (|c − r| ≤ tol, in the quantity's unit), a lower bound (c ≥ r) or informational
+//! (reported, never fails); always say why a tolerance has its value (or why there is none) in
+//! the `note`.
 
 use std::fmt;
 use std::path::Path;
@@ -21,6 +22,9 @@ pub enum Tolerance {
     Absolute(f64),
     /// computed ≥ reference (a lower bound, e.g. a convergence ratio).
     AtLeast,
+    /// Reported for information only (no acceptance criterion; always passes). The note says
+    /// why the quantity has no tolerance.
+    Info,
 }
 
 impl fmt::Display for Tolerance {
@@ -29,6 +33,7 @@ impl fmt::Display for Tolerance {
             Tolerance::Relative(v) => write!(f, "rel {v:.1e}"),
             Tolerance::Absolute(v) => write!(f, "abs {v:.1e}"),
             Tolerance::AtLeast => write!(f, ">= ref"),
+            Tolerance::Info => write!(f, "info"),
         }
     }
 }
@@ -85,6 +90,16 @@ impl Check {
             Tolerance::Relative(tol),
             unit,
         )
+    }
+
+    /// An informational entry (no tolerance, never fails).
+    pub fn info(
+        quantity: impl Into<String>,
+        reference: f64,
+        computed: f64,
+        unit: impl Into<String>,
+    ) -> Self {
+        Check::new(quantity, reference, computed, Tolerance::Info, unit)
     }
 
     /// A check with an absolute tolerance.
@@ -147,6 +162,7 @@ impl Check {
             Tolerance::Relative(t) => e <= t * self.reference.abs(),
             Tolerance::Absolute(t) => e <= t,
             Tolerance::AtLeast => self.computed >= self.reference,
+            Tolerance::Info => true,
         }
     }
 }
@@ -248,7 +264,11 @@ impl fmt::Display for Report {
                 c.rel_error(),
                 c.tolerance.to_string(),
                 c.unit,
-                if c.passed() { "PASS" } else { "FAIL" }
+                match (c.tolerance, c.passed()) {
+                    (Tolerance::Info, _) => "info",
+                    (_, true) => "PASS",
+                    (_, false) => "FAIL",
+                }
             )?;
         }
         let failed = self.failures().len();
@@ -273,6 +293,10 @@ mod tests {
         r.push(Check::absolute("b", 0.0, 0.2, 0.1, "Pa"));
         r.push(Check::printed("c", 0.42835, 0.428354, 5, "s"));
         r.push(Check::relative("nan", 1.0, f64::NAN, 1.0, "-"));
+        r.push(Check::info("i", 1.0, 5.0, "-"));
+        assert!(r.checks[4].passed());
+        assert!(r.to_string().contains("info"));
+        r.checks.pop();
         assert!(r.checks[0].passed());
         assert!(!r.checks[1].passed());
         assert!(r.checks[2].passed());

@@ -15,8 +15,8 @@
 //!   (drained top, no-flux or flux bottom) to check the series.
 //!
 //! ζ is the depth below the drained column top, H the drainage length; M = (2m+1)π/2. All
-//! series are summed until M²T_v > 40 (remaining terms < e⁻⁴⁰ ≈ 4e-18 relative); T_v = 0 returns
-//! the exact initial value. Units: SI (Pa, m, s, m/s, m²/N, m²/s).
+//! series are summed until M²T_v > 40 (remaining terms < e⁻⁴⁰ ≈ 4e-18 relative; at most 1e5
+//! terms, which only truncates T_v < 4e-9); T_v = 0 returns the exact initial value. Units: SI (Pa, m, s, m/s, m²/N, m²/s).
 //!
 //! To add a law: a pure function with its equation number and units, and a test in
 //! `tests/verify_soil.rs` against a SPEC [C] number.
@@ -208,7 +208,12 @@ pub fn time_factor(cv: f64, t: f64, h: f64) -> f64 {
     cv * t / (h * h)
 }
 
-/// Sum Σ_m f(M) e^{−M² T} over M = (2m+1)π/2 until M²T > 40.
+/// Most terms of a series. M²T > 40 needs about √(40/T)/π terms, so the cap only acts for
+/// T < 4e-9, where the solution differs from the initial state only in a boundary layer of
+/// width ~√T·H < 1e-4·H; the truncated sum is used there.
+const MAX_TERMS: usize = 100_000;
+
+/// Sum Σ_m f(M) e^{−M² T} over M = (2m+1)π/2 until M²T > 40 (at most [`MAX_TERMS`] terms).
 fn series(tv: f64, f: impl Fn(usize, f64) -> f64) -> f64 {
     let mut sum = 0.0;
     let mut m = 0usize;
@@ -216,7 +221,7 @@ fn series(tv: f64, f: impl Fn(usize, f64) -> f64) -> f64 {
         let big_m = (2 * m + 1) as f64 * PI / 2.0;
         let e = big_m * big_m * tv;
         sum += f(m, big_m) * (-e).exp();
-        if e > 40.0 {
+        if e > 40.0 || m + 1 >= MAX_TERMS {
             break;
         }
         m += 1;
