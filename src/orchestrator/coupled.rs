@@ -191,7 +191,7 @@ fn coupled_stages(
                 st.max_contact_force,
                 st.max_unbalanced_force,
             ])?;
-            progress.set(t);
+            progress.set_fluid(t, fluid_steps);
         }
         if t >= cc.settle.min_time && st.ratio() < cc.settle.tolerance {
             break Some(t);
@@ -204,7 +204,8 @@ fn coupled_stages(
     cfd.finish()?;
     let Some(settle_time) = settled else {
         return Err(RunError::Backend(BackendError::Other(format!(
-            "settling did not converge: R = {:.3e} >= settle.tolerance = {:.1e} after settle.max_time = {} s",
+            "settling did not converge: R = {:.3e} >= settle.tolerance = {:.1e} after settle.max_time = {} s \
+             (a very viscous fluid settles slowly: raise settle.max_time or loosen settle.tolerance)",
             dem.stats().ratio(),
             cc.settle.tolerance,
             cc.settle.max_time
@@ -306,7 +307,7 @@ fn coupled_stages(
             if let Some(s) = settle_out.as_mut() {
                 s.row(&[t, top_z0 - z_top])?;
             }
-            progress.set(settle_time.min(cc.settle.max_time) + t);
+            progress.set_fluid(settle_time.min(cc.settle.max_time) + t, fluid_steps);
         }
         while next_profile < times.len() && t >= times[next_profile] - 0.5 * dt_f {
             for (k, z) in zc.iter().enumerate() {

@@ -6,6 +6,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 pub struct Progress {
     bar: ProgressBar,
     end: f64,
+    start: std::time::Instant,
 }
 
 impl Progress {
@@ -23,13 +24,24 @@ impl Progress {
             .progress_chars("=> "),
         );
         bar.set_prefix(what.to_string());
-        Progress { bar, end }
+        Progress {
+            bar,
+            end,
+            start: std::time::Instant::now(),
+        }
     }
 
     /// Report simulated time `t` [s].
     pub fn set(&self, t: f64) {
         self.bar.set_position((t.min(self.end) * 1e6) as u64);
-        self.bar.set_message(format!("{t:.6}"));
+        self.bar.set_message(format!("t = {t:.6} s"));
+    }
+
+    /// Report simulated time `t` [s] and the fluid steps done so far.
+    pub fn set_fluid(&self, t: f64, fluid_steps: u64) {
+        let rate = fluid_steps as f64 / self.start.elapsed().as_secs_f64().max(1e-9);
+        self.bar.set_position((t.min(self.end) * 1e6) as u64);
+        self.bar.set_message(format!("t = {t:.6} s, {rate:.0} fluid steps/s"));
     }
 
     pub fn finish(&self) {
