@@ -179,6 +179,7 @@ fn coupled_stages(
         fluid_steps += 1;
         ex.particle_forces(dem.positions(), dem.velocities(), dem.radii(), &mut forces);
         dem.advance(ndf, &forces)?;
+        check_particles(dem, fluid_steps)?;
         ex.roll();
         let st = dem.stats();
         let t = dem.time() - t_settle0;
@@ -284,6 +285,7 @@ fn coupled_stages(
             forces[top] += gravity.normalize() * f;
         }
         dem.advance(ndf, &forces)?;
+        check_particles(dem, fluid_steps)?;
         ex.roll();
         let t = dem.time() - t0;
         let st = dem.stats();
@@ -353,6 +355,23 @@ fn coupled_stages(
     results["dt_fluid_s"] = json!(dt_f);
     results["ndf"] = json!(ndf);
     Ok(())
+}
+
+/// A particle with a non-finite position or velocity ends the run (never written out).
+fn check_particles(dem: &dyn DemBackend, fluid_step: u64) -> Result<(), RunError> {
+    let bad = dem
+        .positions()
+        .iter()
+        .zip(dem.velocities())
+        .position(|(x, v)| !(x.iter().all(|c| c.is_finite()) && v.iter().all(|c| c.is_finite())));
+    match bad {
+        None => Ok(()),
+        Some(i) => Err(RunError::Backend(BackendError::Other(format!(
+            "the DEM diverged after fluid step {fluid_step}: particle {i} has position {:?} and velocity {:?}",
+            dem.positions()[i].as_slice(),
+            dem.velocities()[i].as_slice()
+        )))),
+    }
 }
 
 /// Particles → cells, one fluid step, fluid fields kept in the exchange.
