@@ -41,7 +41,8 @@ impl Progress {
     pub fn set_fluid(&self, t: f64, fluid_steps: u64) {
         let rate = fluid_steps as f64 / self.start.elapsed().as_secs_f64().max(1e-9);
         self.bar.set_position((t.min(self.end) * 1e6) as u64);
-        self.bar.set_message(format!("t = {t:.6} s, {rate:.0} fluid steps/s"));
+        self.bar
+            .set_message(format!("t = {t:.6} s, {rate:.0} fluid steps/s"));
     }
 
     pub fn finish(&self) {
