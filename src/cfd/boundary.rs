@@ -10,6 +10,9 @@
 //! the case schema in [`Boundary::new`], and give it its value (`velocity_value`), its
 //! per-component matrix behaviour (`component_fixed`) and its flux rule in `piso.rs`.
 
+// Numerical kernels loop over several parallel per-cell / per-face arrays by index.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::Vector3;
 
 use super::mesh::StructuredMesh;
@@ -129,9 +132,11 @@ pub struct Boundary {
 }
 
 impl Boundary {
-    /// Resolve the conditions of `cfd` (validated against the mesh section that built
-    /// `mesh`) with fluid density `density` (kg/m³) to convert pressures to kinematic.
+    /// Resolve the conditions of `cfd` (validated here against `mesh`) with fluid density
+    /// `density` (kg/m³) to convert pressures to kinematic.
     pub fn new(mesh: &StructuredMesh, cfd: &CfdSection, density: f64) -> Result<Self, CaseError> {
+        cfd.validate(&mesh.to_section())?;
+        crate::case::error::check::positive("fluid.density", density)?;
         let mut patch_names: Vec<String> = BOX_FACE_NAMES.iter().map(|s| s.to_string()).collect();
         let mut empty_axis = [false; 3];
         let mut sides = Vec::new();

@@ -25,7 +25,7 @@
 //! Components along empty directions are not solved and are held at zero.
 //!
 //! The ddtCorr option (`rhie_chow`) is the porous analogue of OpenFOAM's
-//! `fvc::interpolate(rAU)*fvc::ddtCorr(U, phi)` [U]: it adds
+//! `fvc::interpolate(rAU)*fvc::ddtCorr(U, phi)` \[U\]: it adds
 //! `c_f · interpolate(n rAU)/Δt · (φᵒ − interpolate(nᵒ Uᵒ)·S)` with OpenFOAM's coupling
 //! coefficient `c_f = 1 − min(|φ_corr|/(|φᵒ| + 1e-15), 1)`, zero on fixed-velocity sides.
 //!
@@ -34,6 +34,9 @@
 //! To add a term to the momentum equation, add its coefficients in
 //! `PisoSolver::assemble_momentum` (cell part into `diag`/`source`, face part into
 //! `upper`/`lower`, boundary part into `side_ic`/`side_bc`).
+
+// Numerical kernels loop over several parallel per-cell / per-face arrays by index.
+#![allow(clippy::needless_range_loop)]
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -152,15 +155,11 @@ impl PisoSolver {
         mesh: &MeshSection,
         cfd: &CfdSection,
     ) -> Result<Self, CfdError> {
-        fluid.validate()?;
-        mesh.validate()?;
-        cfd.validate(mesh)?;
         let m = StructuredMesh::from_section(mesh)?;
         Self::new(m, fluid, cfd)
     }
 
-    /// Build a solver on `mesh` (which must match the mesh section `cfd` was validated
-    /// against).
+    /// Build a solver on `mesh`; `fluid` and `cfd` are validated (against `mesh`) here.
     pub fn new(
         mesh: StructuredMesh,
         fluid: &FluidSection,
@@ -235,8 +234,8 @@ impl PisoSolver {
             p_off: vec![0.0; nf],
             p_rhs: vec![0.0; nc],
             side_gamma: vec![0.0; ns],
-            pcg: Pcg::new(nc, settings.p_controls.preconditioner),
-            bicg: PBiCgStab::new(nc, settings.u_controls.preconditioner),
+            pcg: Pcg::new(&addr, settings.p_controls.preconditioner),
+            bicg: PBiCgStab::new(&addr, settings.u_controls.preconditioner),
             mesh,
             boundary,
             settings,
@@ -550,7 +549,8 @@ impl PisoSolver {
             };
         }
         let u_old = &self.u_old;
-        // Cell terms: Euler ddt(n, U) and drag.
+        // Cell terms. Euler ddt(n, U): (n U − nᵒ Uᵒ) V/Δt (SPEC §1.3, §2.1 Eq. 3.A.1; m⁴/s²
+        // per unit U). Drag f_P = Ksl (Ū_p − U), Ksl = β/ρ_f in 1/s (SPEC §1.3, §1.6).
         for c in 0..self.diag.len() {
             let n = input.porosity[c];
             let n0 = input.porosity_old[c];
@@ -567,7 +567,8 @@ impl PisoSolver {
                 }
             }
         }
-        // Face terms: convection div(φᵒ, U) and −laplacian(ν + ν_art, U).
+        // Face terms: convection div(φᵒ, U) with the superficial flux φ (m³/s, SPEC §1.7,
+        // §2.1) and −laplacian(ν + ν_art, U), ν = μ/ρ_f in m²/s (SPEC §1.3, §1.8).
         let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
         for mf in 0..self.mface.len() {
             let (o, n) = (l[mf], r[mf]);
@@ -711,7 +712,8 @@ impl PisoSolver {
     }
 
     /// Assemble and solve −laplacian(interpolate(n² rAU), p̃) = −(div φ_HbyA + (n − nᵒ)/Δt)
-    /// (the negated form is symmetric positive definite).
+    /// (SPEC §2.2 Eq. 3.A.10 / 3.A.21, continuity SPEC §1.2 Eq. 3.1; the negated form is
+    /// symmetric positive definite). p̃ in m²/s², rAU in s, fluxes in m³/s.
     fn solve_pressure(
         &mut self,
         state: &mut FlowState,
@@ -878,7 +880,7 @@ impl PisoSolver {
         let lim = self.settings.max_velocity;
         for (c, v) in u.iter().enumerate() {
             let m = v.norm();
-            if !(m <= lim) {
+            if m.is_nan() || m > lim {
                 let value = v.iter().copied().find(|x| !x.is_finite()).unwrap_or(m);
                 return Err(CfdError::Diverged {
                     step,

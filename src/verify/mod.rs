@@ -20,6 +20,7 @@
 
 pub mod cases;
 pub mod column;
+pub mod cross;
 pub mod free_fall;
 pub mod ode;
 pub mod report;

@@ -1,0 +1,799 @@
+#!/usr/bin/python3
+"""YADE worker of yadefoam: runs the DEM of one resolved scene (a `DemSetup`) inside
+YADE, used as a Python library, and exchanges states with the Rust driver over stdin and
+stdout in binary little-endian frames.
+
+Run as `/usr/bin/python3 yade_scripts/worker.py SCENE.json`. The `yade` launcher is never
+used: it would open a Python console (TCP 9000) and an XML-RPC server (TCP 21000). This
+script opens no network port at all.
+
+Owns: the mapping of a `DemSetup` (plus the per-pair contact table resolved on the Rust
+side, see `src/backends/yade/mod.rs`) onto YADE bodies, materials and engines, the
+first-step modes, the driver-side viscous dashpot and lagged local damping, and the frame
+protocol. The mapping is documented in yade_scripts/README.md. To support a new model,
+add it to the scene JSON on the Rust side, build it in `build_scene` and, when YADE has
+no exactly equivalent engine, implement it in `Driver.in_step`.
+
+Frames (all little endian; a magic is the 4 ASCII bytes, i.e. a u32):
+  worker -> driver  YRDY u64 nparticles                             (scene built)
+  driver -> worker  STEP u64 nsteps u32 flags [f64 x 3N forces]      (bit0: forces follow,
+                                                                      bit1: send contacts)
+  worker -> driver  STAT u64 iter f64 time u64 N f64[3N] pos f64[3N] vel
+                    f64 max_contact_force f64 max_unbalanced_force u64 ncontacts
+                    f64 kinetic_energy [u64 nc, nc x (u64 a, u64 b, f64 normal_force)]
+  driver -> worker  QUIT                                             (exit 0)
+EOF on stdin ends the worker with status 0; any exception prints a traceback on stderr
+and exits with status 1; a YADE import failure exits with status 3.
+"""
+
+import os
+import sys
+
+# The real stdout carries frames only: keep a private duplicate of it and point fd 1 at
+# stderr, so that anything YADE or Python prints ends up in the log.
+FRAME_FD = os.dup(1)
+os.dup2(2, 1)
+
+import json  # noqa: E402
+import math  # noqa: E402
+import struct  # noqa: E402
+import traceback  # noqa: E402
+from array import array  # noqa: E402
+
+EXIT_UNAVAILABLE = 3
+DEFAULT_YADE_PY = "/usr/lib/x86_64-linux-gnu/yade-double/py"
+
+MAGIC_READY = b"YRDY"
+MAGIC_STEP = b"STEP"
+MAGIC_STATE = b"STAT"
+MAGIC_QUIT = b"QUIT"
+FLAG_FORCES = 1
+FLAG_CONTACTS = 2
+
+LITTLE = sys.byteorder == "little"
+
+
+def log(msg):
+    sys.stderr.write("yade-worker: %s\n" % msg)
+    sys.stderr.flush()
+
+
+class Unsupported(Exception):
+    """A scene feature the YADE backend cannot represent exactly."""
+
+
+# --------------------------------------------------------------------------- I/O
+
+
+def read_exact(n):
+    """n bytes from stdin, or None at a clean EOF before the first byte."""
+    chunks = []
+    got = 0
+    while got < n:
+        b = os.read(0, n - got)
+        if not b:
+            if got == 0:
+                return None
+            raise EOFError("stdin closed in the middle of a frame (%d of %d bytes)" % (got, n))
+        chunks.append(b)
+        got += len(b)
+    return b"".join(chunks)
+
+
+def write_all(data):
+    view = memoryview(data)
+    while view:
+        k = os.write(FRAME_FD, view)
+        view = view[k:]
+
+
+def f64_bytes(values):
+    a = array("d", values)
+    if not LITTLE:
+        a.byteswap()
+    return a.tobytes()
+
+
+def f64_array(data):
+    a = array("d")
+    a.frombytes(data)
+    if not LITTLE:
+        a.byteswap()
+    return a
+
+
+# --------------------------------------------------------------------------- YADE
+
+
+def import_yade(py_path):
+    """Import YADE as a library (no launcher, no servers)."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    sys.path.insert(0, py_path)
+    try:
+        import yade  # noqa: F401
+        import yade.utils  # noqa: F401
+        from yade import minieigenHP  # noqa: F401
+    except Exception as e:  # ImportError, or a broken installation
+        log("cannot import YADE from %s with %s: %s" % (py_path, sys.executable, e))
+        log("install YADE (scripts/install-externals.sh) or set YADEFOAM_YADE_PY")
+        sys.exit(EXIT_UNAVAILABLE)
+    return yade
+
+
+def exact_ratio(ks, kn):
+    """A ratio r with r * kn == ks bit for bit (YADE's FrictViscoPhys stores ks as
+    kRatio * kn); the neighbours of ks / kn are searched, the closest is used if none is
+    exact."""
+    if kn == 0.0:
+        return 0.0
+    r = ks / kn
+    best = (abs(r * kn - ks), r)
+    for direction in (math.inf, -math.inf):
+        cand = r
+        for _ in range(8):
+            if cand * kn == ks:
+                return cand
+            best = min(best, (abs(cand * kn - ks), cand))
+            cand = math.nextafter(cand, direction)
+    return best[1]
+
+
+def exact_friction_angle(mu):
+    """An angle phi with tan(phi) == mu bit for bit (YADE stores tan(frictionAngle));
+    the neighbours of atan(mu) are searched, and the closest is used if none is exact."""
+    if mu == 0.0:
+        return 0.0, True
+    phi = math.atan(mu)
+    best = (abs(math.tan(phi) - mu), phi)
+    cand = phi
+    for direction in (math.inf, -math.inf):
+        cand = phi
+        for _ in range(8):
+            if math.tan(cand) == mu:
+                return cand, True
+            best = min(best, (abs(math.tan(cand) - mu), cand))
+            cand = math.nextafter(cand, direction)
+    return best[1], False
+
+
+class Driver:
+    def __init__(self, scene):
+        import yade
+        from yade import utils, _utils
+        from yade.minieigenHP import Vector3, Quaternion
+
+        self.yade = yade
+        self.Vector3 = Vector3
+        self.Quaternion = Quaternion
+        self.coords = _utils.coordsAndDisplacements
+        self.O = yade.Omega()
+        O = self.O
+        O.reset()
+        setup = scene["setup"]
+        res = scene["resolved"]
+        options = scene.get("options", {})
+        self.dt = float(setup["dt"])
+        self.gravity = [float(c) for c in setup["gravity"]]
+        self.first_mode = setup["first_step"]
+        damping = setup["damping"]
+        self.viscous_ratio = float(damping["viscous_ratio"])
+        self.viscous_mass = damping["viscous_mass"]
+        self.viscous_tangential = bool(damping["viscous_tangential"])
+        self.clamp_tension = bool(damping["clamp_tension"])
+        self.local_alpha = float(damping["local_alpha"])
+        self.local_velocity = damping["local_velocity"]
+        self.dashpot_mode = options.get("dashpot", "driver")
+        if self.first_mode not in ("yade", "pfc", "leapfrog"):
+            raise Unsupported("first_step %r" % self.first_mode)
+        if self.viscous_mass not in ("equivalent", "particle"):
+            raise Unsupported("viscous_mass %r" % self.viscous_mass)
+        if self.local_velocity not in ("predicted", "lagged"):
+            raise Unsupported("local_velocity %r" % self.local_velocity)
+        if self.dashpot_mode not in ("driver", "frict_visco"):
+            raise Unsupported("dashpot %r" % self.dashpot_mode)
+        # YADE's own viscous law (FrictViscoPhys): dashpot in C++, only for what it can
+        # express (see README.md: it scales the sphere-sphere normal velocity).
+        self.frict_visco = self.dashpot_mode == "frict_visco" and self.viscous_ratio != 0.0
+        if self.frict_visco:
+            for what, bad in (("clamp_tension", self.clamp_tension),
+                              ("viscous_tangential", self.viscous_tangential),
+                              ("viscous_mass = particle", self.viscous_mass != "equivalent")):
+                if bad:
+                    raise Unsupported("%s with the frict_visco dashpot" % what)
+
+        particles = setup["particles"]
+        walls = setup["walls"]
+        n = self.n = len(particles)
+        nclass = len(res["classes"])
+        masses = res["masses"]
+        inertia = res["inertia"]
+        if len(masses) != n or len(inertia) != n or len(res["particle_class"]) != n:
+            raise ValueError("resolved table does not match the particle count")
+        if len(res["wall_class"]) != len(walls):
+            raise ValueError("resolved table does not match the wall count")
+
+        # One YADE material per contact class (particle classes first, then wall
+        # classes). Stiffness and friction come from the pair table through
+        # MatchMakers, so the materials' own moduli are never used.
+        for k, c in enumerate(res["classes"]):
+            if self.frict_visco:
+                mat = yade.FrictViscoMat(density=float(c["density"]), young=1.0, poisson=1.0,
+                                         frictionAngle=0.0, betan=self.viscous_ratio,
+                                         label="class%d" % k)
+            else:
+                mat = yade.FrictMat(density=float(c["density"]), young=1.0, poisson=1.0,
+                                    frictionAngle=0.0, label="class%d" % k)
+            mid = O.materials.append(mat)
+            if mid != k:
+                raise RuntimeError("material id %d for class %d" % (mid, k))
+        kn_matches, ks_matches, kr_matches, fa_matches = [], [], [], []
+        self.pair_k = {}
+        inexact = []
+        self.any_friction = False
+        for p in res["pairs"]:
+            a, b = int(p["a"]), int(p["b"])
+            if not (0 <= a < nclass and 0 <= b < nclass):
+                raise ValueError("pair (%d, %d) names an unknown class" % (a, b))
+            kn, ks, mu = float(p["kn"]), float(p["ks"]), float(p["friction"])
+            kn_matches.append((a, b, kn))
+            ks_matches.append((a, b, ks))
+            kr_matches.append((a, b, exact_ratio(ks, kn)))
+            phi, exact = exact_friction_angle(mu)
+            if not exact:
+                inexact.append(mu)
+            fa_matches.append((a, b, phi))
+            self.pair_k[(a, b)] = self.pair_k[(b, a)] = (kn, ks)
+            self.any_friction = self.any_friction or mu != 0.0
+        if inexact:
+            log("friction coefficients without an exact tan(angle): %s (one ulp off)"
+                % sorted(set(inexact)))
+
+        # Bodies: particles get ids 0..N-1, walls N..N+W-1.
+        blocked = setup["blocked_dofs"]
+        if any(ch not in "xyzXYZ" for ch in blocked):
+            raise Unsupported("blocked_dofs %r (allowed letters: xyzXYZ)" % blocked)
+        bodies = []
+        for i, p in enumerate(particles):
+            b = utils.sphere(tuple(float(c) for c in p["position"]), float(p["radius"]),
+                             material=int(res["particle_class"][i]), fixed=bool(p["fixed"]))
+            b.state.mass = float(masses[i])
+            inert = float(inertia[i])
+            b.state.inertia = Vector3(inert, inert, inert)
+            if p["fixed"]:
+                b.state.vel = Vector3(0, 0, 0)
+            else:
+                b.state.vel = Vector3(*[float(c) for c in p["velocity"]])
+                b.state.blockedDOFs = blocked
+            bodies.append(b)
+        self.planes = {}
+        for k, w in enumerate(walls):
+            bodies.append(self.make_wall(utils, w, int(res["wall_class"][k]), n + k))
+        ids = O.bodies.append(bodies)
+        if list(ids) != list(range(len(bodies))):
+            raise RuntimeError("unexpected body ids")
+
+        if self.frict_visco:
+            ip2 = yade.Ip2_FrictViscoMat_FrictViscoMat_FrictViscoPhys(
+                kn=yade.MatchMaker(matches=kn_matches),
+                kRatio=yade.MatchMaker(matches=kr_matches),
+                frictAngle=yade.MatchMaker(matches=fa_matches))
+            law = yade.Law2_ScGeom_FrictViscoPhys_CundallStrackVisco(sphericalBodies=False)
+            # The wall's "radius" only enters the normal-velocity rescaling
+            # (r1 + r2)/(r1 + r2 - delta) here; `hertzian` makes it 1e8 r, so the
+            # rescaling is 1 + delta/(1e8 r) for walls.
+            ig2_wall = yade.Ig2_Wall_Sphere_ScGeom(noRatch=False, hertzian=True)
+        else:
+            ip2 = yade.Ip2_FrictMat_FrictMat_FrictPhys(
+                kn=yade.MatchMaker(matches=kn_matches),
+                ks=yade.MatchMaker(matches=ks_matches),
+                frictAngle=yade.MatchMaker(matches=fa_matches))
+            # forces act at the contact point (torque arms as in the native engine)
+            law = yade.Law2_ScGeom_FrictPhys_CundallStrack(sphericalBodies=False)
+            ig2_wall = yade.Ig2_Wall_Sphere_ScGeom(noRatch=False)
+        self.newton = yade.NewtonIntegrator(
+            damping=self.local_alpha if self.local_velocity == "predicted" else 0.0,
+            gravity=Vector3(*self.gravity), label="newton")
+        engines = [
+            yade.ForceResetter(),
+            yade.InsertionSortCollider(
+                [yade.Bo1_Sphere_Aabb(), yade.Bo1_Wall_Aabb(), yade.Bo1_Box_Aabb()],
+                label="collider"),
+            yade.InteractionLoop(
+                # shear increments from the relative velocity at the contact point
+                # (no "ratcheting" rescaling of the translational part)
+                [yade.Ig2_Sphere_Sphere_ScGeom(avoidGranularRatcheting=False), ig2_wall,
+                 yade.Ig2_Box_Sphere_ScGeom()],
+                [ip2], [law]),
+        ]
+        # Driver-side forces inside the step (after the contact law, before the
+        # integrator): the unclamped dashpot and Cundall damping on the lagged velocity.
+        self.driver_dashpot = self.viscous_ratio != 0.0 and not self.frict_visco
+        self.lagged_local = self.local_alpha != 0.0 and self.local_velocity == "lagged"
+        self.runner = None
+        if self.driver_dashpot or self.lagged_local:
+            import __main__
+            __main__._yadefoam_in_step = self.in_step
+            self.runner = yade.PyRunner(command="_yadefoam_in_step()", iterPeriod=1,
+                                        updateGlobals=False, label="yadefoam_in_step")
+            engines.append(self.runner)
+        engines.append(self.newton)
+        O.engines = engines
+        O.dt = self.dt
+
+        self.forces = O.forces
+        self.states = [b.state for b in O.bodies]
+        self.radius = [float(p["radius"]) for p in particles] + [0.0] * len(walls)
+        self.mass = [float(m) for m in masses] + [0.0] * len(walls)
+        self.cls = [int(c) for c in res["particle_class"]] + [int(c) for c in res["wall_class"]]
+        self.dynamic = [not p["fixed"] for p in particles] + [False] * len(walls)
+        self.free = [i for i in range(n) if self.dynamic[i]]
+        mask = [0.0 if ax in blocked else 1.0 for ax in "xyz"]
+        self.free_mask = mask
+        # some rotation of the free particles is possible (else torques need no damping)
+        self.rotations_free = not all(ax in blocked for ax in "XYZ")
+        self.gravity_free = [g * m for g, m in zip(self.gravity, mask)]
+        self.forces_set = False
+        self.step_error = None
+        self.damping_suppressed = False
+        self.dashpot = {}
+        self.unbalanced_in_step = None
+        log("scene: %d particles, %d walls, %d contact classes, dt=%g, threads=%d, dashpot=%s"
+            % (n, len(walls), nclass, self.dt, O.numThreads,
+               "none" if self.viscous_ratio == 0.0 else self.dashpot_mode))
+
+    def make_wall(self, utils, w, cls, body_id):
+        shape = w["shape"]
+        kind = shape["kind"]
+        k = body_id - self.n
+        if kind == "plane":
+            normal = [float(c) for c in shape["normal"]]
+            axes = [a for a in range(3) if normal[a] != 0.0]
+            if len(axes) != 1:
+                raise Unsupported("wall %d: plane with normal %s is not axis-aligned; the YADE "
+                                  "backend supports axis-aligned planes only" % (k, normal))
+            ax = axes[0]
+            sense = 1.0 if normal[ax] > 0 else -1.0
+            pos = float(shape["point"][ax])
+            self.planes[body_id] = (ax, sense, pos)
+            return utils.wall(pos, axis=ax, sense=int(sense), material=cls)
+        if kind == "box":
+            lo = [float(c) for c in shape["min"]]
+            hi = [float(c) for c in shape["max"]]
+            if any(h <= l for l, h in zip(lo, hi)):
+                raise Unsupported("wall %d: box with min %s, max %s is empty" % (k, lo, hi))
+            center = tuple(0.5 * (l + h) for l, h in zip(lo, hi))
+            extents = tuple(0.5 * (h - l) for l, h in zip(lo, hi))
+            return utils.box(center, extents, fixed=True, material=cls)
+        raise Unsupported("wall %d: shape %r" % (k, kind))
+
+    # ------------------------------------------------------------- inside a step
+
+    def in_step(self):
+        """Called by the PyRunner between the contact law and the integrator. Errors are
+        kept and raised after the step (a PyRunner would only print them)."""
+        try:
+            self.dashpot = {}
+            if self.damping_suppressed:
+                return
+            if self.driver_dashpot:
+                self.add_dashpots()
+            if self.lagged_local:
+                self.add_lagged_local_damping()
+        except Exception:
+            self.step_error = traceback.format_exc()
+
+    def add_dashpots(self):
+        """Dashpot in parallel with each contact spring (SPEC §3.4), as the native engine
+        evaluates it: F_d = -c v_n along the normal n (from the first body to the second,
+        |x_b - x_a|-normalised), v_n = n.(v_b - v_a) from the current half-step lagged
+        velocities, c = ratio 2 sqrt(m_eq kn); active while the contact exists, no tension
+        clamp unless requested (then spring + dashpot >= 0). The forces are summed per
+        body and added once per body."""
+        n = self.n
+        states = self.states
+        mass = self.mass
+        dyn = self.dynamic
+        radius = self.radius
+        cls = self.cls
+        pair_k = self.pair_k
+        planes = self.planes
+        ratio2 = 2.0 * self.viscous_ratio
+        equivalent = self.viscous_mass == "equivalent"
+        clamp = self.clamp_tension
+        tangential = self.viscous_tangential
+        sqrt = math.sqrt
+        X = self.coords(0)[0]
+        Y = self.coords(1)[0]
+        Z = self.coords(2)[0]
+        vel = {}
+        acc = {}
+        store = {}
+        for I in self.O.interactions:
+            a = I.id1
+            b = I.id2
+            if a >= n or (b < n and b < a):
+                a, b = b, a
+            va = vel.get(a)
+            if va is None:
+                v = states[a].vel
+                va = vel[a] = (v[0], v[1], v[2])
+            kn, ks = pair_k[(cls[a], cls[b])]
+            ma = mass[a]
+            if b < n:
+                vb = vel.get(b)
+                if vb is None:
+                    v = states[b].vel
+                    vb = vel[b] = (v[0], v[1], v[2])
+                dx = X[b] - X[a]
+                dy = Y[b] - Y[a]
+                dz = Z[b] - Z[a]
+                dist = sqrt(dx * dx + dy * dy + dz * dz)
+                nx = dx / dist
+                ny = dy / dist
+                nz = dz / dist
+                delta = (radius[a] + radius[b]) - dist
+                vn = nx * (vb[0] - va[0]) + ny * (vb[1] - va[1]) + nz * (vb[2] - va[2])
+                mb = mass[b]
+                if dyn[a] and dyn[b]:
+                    meq = ma * mb / (ma + mb) if equivalent else min(ma, mb)
+                else:
+                    meq = ma if dyn[a] else mb
+            elif b in planes:
+                # sphere -> wall normal is minus the wall normal; the wall is at rest
+                ax, sense, pos = planes[b]
+                nx = ny = nz = 0.0
+                if ax == 0:
+                    nx = -sense
+                elif ax == 1:
+                    ny = -sense
+                else:
+                    nz = -sense
+                xa = (X[a], Y[a], Z[a])[ax]
+                delta = radius[a] - (xa - pos) * sense
+                vn = nx * -va[0] + ny * -va[1] + nz * -va[2]
+                meq = ma
+            else:
+                # box: YADE's contact geometry (normal from id1 to id2)
+                g = I.geom
+                gn = g.normal
+                sgn = 1.0 if I.id1 == a else -1.0
+                nx, ny, nz = sgn * gn[0], sgn * gn[1], sgn * gn[2]
+                delta = g.penetrationDepth
+                vn = nx * -va[0] + ny * -va[1] + nz * -va[2]
+                meq = ma
+            fd = -ratio2 * sqrt(meq * kn) * vn
+            if clamp and kn * delta + fd < 0.0:
+                fd = -kn * delta
+            store[(a, b)] = fd
+            if fd != 0.0:
+                fa = acc.get(a)
+                if fa is None:
+                    fa = acc[a] = [0.0, 0.0, 0.0]
+                fa[0] -= fd * nx
+                fa[1] -= fd * ny
+                fa[2] -= fd * nz
+                if b < n:
+                    fb = acc.get(b)
+                    if fb is None:
+                        fb = acc[b] = [0.0, 0.0, 0.0]
+                    fb[0] += fd * nx
+                    fb[1] += fd * ny
+                    fb[2] += fd * nz
+            if tangential:
+                self.add_tangential_dashpot(I, ratio2 * sqrt(meq * ks))
+        Vector3 = self.Vector3
+        addF = self.forces.addF
+        for i, f in acc.items():
+            addF(i, Vector3(f[0], f[1], f[2]))
+        self.dashpot = store
+
+    def add_tangential_dashpot(self, I, ct):
+        """Tangential dashpot -c_t v_t at the contact point (optional, SPEC §3.4)."""
+        g = I.geom
+        n = g.normal
+        rv = g.incidentVel(I, False)  # v2 - v1 at the contact point, rotations included
+        ft = (rv - n * n.dot(rv)) * (-ct)  # on body 2
+        cp = g.contactPoint
+        s1 = self.states[I.id1]
+        s2 = self.states[I.id2]
+        forces = self.forces
+        forces.addF(I.id2, ft)
+        forces.addF(I.id1, -ft)
+        forces.addT(I.id2, (cp - s2.pos).cross(ft))
+        forces.addT(I.id1, (cp - s1.pos).cross(-ft))
+
+    def add_lagged_local_damping(self):
+        """Cundall local damping on the lagged velocity v(t - dt/2) (SPEC §3.5):
+        F_damp,j = -alpha |F_unbal,j| sgn(v_j), per component, also for moments;
+        F_unbal includes gravity. All forces are read before any is added, so the
+        force container is synchronised once."""
+        alpha = self.local_alpha
+        forces = self.forces
+        states = self.states
+        Vector3 = self.Vector3
+        g = self.gravity_free
+        mask = self.free_mask
+        mass = self.mass
+        sign = _sign
+        rotations = self.rotations_free
+        damp = []
+        umax = 0.0
+        for i in self.free:
+            st = states[i]
+            f = forces.f(i, True)
+            m = mass[i]
+            fx = f[0] * mask[0] + m * g[0]
+            fy = f[1] * mask[1] + m * g[1]
+            fz = f[2] * mask[2] + m * g[2]
+            u = math.sqrt(fx * fx + fy * fy + fz * fz)
+            if u > umax:
+                umax = u
+            v = st.vel
+            fd = Vector3(-alpha * abs(fx) * sign(v[0]), -alpha * abs(fy) * sign(v[1]),
+                         -alpha * abs(fz) * sign(v[2]))
+            td = None
+            if rotations:
+                t = forces.t(i, True)
+                w = st.angVel
+                td = Vector3(-alpha * abs(t[0]) * sign(w[0]), -alpha * abs(t[1]) * sign(w[1]),
+                             -alpha * abs(t[2]) * sign(w[2]))
+            damp.append((i, fd, td))
+        for i, fd, td in damp:
+            forces.addF(i, fd)
+            if td is not None:
+                forces.addT(i, td)
+        self.unbalanced_in_step = umax
+
+    # ------------------------------------------------------------- stepping
+
+    def step(self):
+        self.unbalanced_in_step = None
+        self.O.step()
+        if self.step_error is not None:
+            msg = self.step_error
+            self.step_error = None
+            raise RuntimeError("error inside step %d:\n%s" % (self.O.iter, msg))
+
+    def first_step(self):
+        """Step 1 according to FirstStepMode (SPEC §3.6)."""
+        mode = self.first_mode
+        if mode == "leapfrog":
+            # YADE 2023 NewtonIntegrator: full kick, damping on.
+            self.step()
+        elif mode == "pfc":
+            # full kick, every damping force suppressed in step 1
+            self.suppressed_step()
+        else:
+            # 2009 YADE: half kick v1 = v0 + a dt/2, x1 = x0 + v1 dt, damping applied.
+            # YADE 2023 makes a full kick; the step is redone from the saved state
+            # with half of YADE's velocity increment (a dt = v1 - v0).
+            Vector3 = self.Vector3
+            saved = []
+            for i in self.free:
+                st = self.states[i]
+                saved.append((i, Vector3(st.pos), Vector3(st.vel), Vector3(st.angVel),
+                              self.Quaternion(st.ori)))
+            self.step()
+            dt = self.dt
+            for i, x0, v0, w0, q0 in saved:
+                st = self.states[i]
+                v = v0 + (st.vel - v0) * 0.5
+                w = w0 + (st.angVel - w0) * 0.5
+                st.vel = v
+                st.pos = x0 + v * dt
+                st.angVel = w
+                angle = w.norm() * dt
+                if angle != 0.0:
+                    q = self.Quaternion(w / w.norm(), angle) * q0
+                    q.normalize()
+                    st.ori = q
+                else:
+                    st.ori = q0
+
+    def suppressed_step(self):
+        """One step without any damping force (local, dashpot)."""
+        damping = self.newton.damping
+        self.newton.damping = 0.0
+        self.damping_suppressed = True
+        saved = []
+        if self.frict_visco:
+            # contacts existing now keep their dashpot for later steps; new ones get
+            # theirs from the materials, which are undamped during this step
+            for I in self.O.interactions:
+                saved.append((I.id1, I.id2, I.phys.cn))
+                I.phys.cn = 0.0
+            for m in self.O.materials:
+                m.betan = 0.0
+        try:
+            self.step()
+        finally:
+            self.newton.damping = damping
+            self.damping_suppressed = False
+            if self.frict_visco:
+                for m in self.O.materials:
+                    m.betan = self.viscous_ratio
+                restored = {(a, b): cn for a, b, cn in saved}
+                for I in self.O.interactions:
+                    cn = restored.get((I.id1, I.id2))
+                    phys = I.phys
+                    if cn is None:
+                        cn = self.frict_visco_cn(I)
+                    phys.cn = cn
+
+    def frict_visco_cn(self, I):
+        """cn of FrictViscoPhys for a contact created without damping, computed exactly
+        as Ip2_FrictViscoMat_FrictViscoMat_FrictViscoPhys does: 2 sqrt(mbar kn) betan."""
+        a, b = I.id1, I.id2
+        ma, mb = self.mass[a], self.mass[b]
+        if not self.dynamic[a] and self.dynamic[b]:
+            mbar = mb
+        elif not self.dynamic[b] and self.dynamic[a]:
+            mbar = ma
+        else:
+            mbar = ma * mb / (ma + mb)
+        crit = 2.0 * math.sqrt(mbar * I.phys.kn)
+        I.phys.cn_crit = crit
+        return crit * self.viscous_ratio
+
+    def run(self, nsteps):
+        k = 0
+        if nsteps > 0 and self.O.iter == 0:
+            self.first_step()
+            k = 1
+        step = self.step
+        while k < nsteps:
+            step()
+            k += 1
+
+    def set_forces(self, values):
+        setPermF = self.forces.setPermF
+        Vector3 = self.Vector3
+        for i in range(self.n):
+            j = 3 * i
+            setPermF(i, Vector3(values[j], values[j + 1], values[j + 2]))
+        self.forces_set = True
+
+    def clear_forces(self):
+        if self.forces_set:
+            zero = self.Vector3(0, 0, 0)
+            for i in range(self.n):
+                self.forces.setPermF(i, zero)
+            self.forces_set = False
+
+    # ------------------------------------------------------------- state frame
+
+    def state_frame(self, with_contacts):
+        O = self.O
+        n = self.n
+        states = self.states
+        X = self.coords(0)[0]
+        Y = self.coords(1)[0]
+        Z = self.coords(2)[0]
+        pos = [0.0] * (3 * n)
+        pos[0::3] = X[:n]
+        pos[1::3] = Y[:n]
+        pos[2::3] = Z[:n]
+        vel = [0.0] * (3 * n)
+        for i in range(n):
+            v = states[i].vel
+            j = 3 * i
+            vel[j] = v[0]
+            vel[j + 1] = v[1]
+            vel[j + 2] = v[2]
+        ke = 0.0
+        mass = self.mass
+        for i in self.free:
+            j = 3 * i
+            ke += 0.5 * mass[i] * (vel[j] * vel[j] + vel[j + 1] * vel[j + 1] + vel[j + 2] * vel[j + 2])
+        # unbalanced force: everything but damping, gravity included, free DOFs only
+        fmax = 0.0
+        if self.unbalanced_in_step is not None:
+            # the container also holds the lagged damping force: use the value
+            # recorded before it was added
+            fmax = self.unbalanced_in_step
+        elif O.iter > 0:
+            forces = self.forces
+            g = self.gravity_free
+            mask = self.free_mask
+            for i in self.free:
+                f = forces.f(i, True)
+                m = mass[i]
+                fx = f[0] * mask[0] + m * g[0]
+                fy = f[1] * mask[1] + m * g[1]
+                fz = f[2] * mask[2] + m * g[2]
+                u = math.sqrt(fx * fx + fy * fy + fz * fz)
+                if u > fmax:
+                    fmax = u
+        # contacts: normal force (spring + dashpot, compression positive) and shear
+        cmax = 0.0
+        nc = 0
+        records = []
+        dash = self.dashpot
+        signed = self.frict_visco
+        shear = self.any_friction
+        sqrt = math.sqrt
+        for I in O.interactions:
+            phys = I.phys
+            fnv = phys.normalForce
+            if signed:
+                # FrictViscoPhys: normalForce holds spring and dashpot along the normal
+                total = fnv.dot(I.geom.normal)
+            else:
+                total = fnv.norm()
+            a = I.id1
+            b = I.id2
+            if a >= n or (b < n and b < a):
+                a, b = b, a
+            if dash:
+                total += dash.get((a, b), 0.0)
+            if shear:
+                mag = sqrt(total * total + phys.shearForce.squaredNorm())
+            else:
+                mag = abs(total)
+            if mag > cmax:
+                cmax = mag
+            nc += 1
+            if with_contacts:
+                records.append(struct.pack("<QQd", a, b, total))
+        parts = [MAGIC_STATE + struct.pack("<QdQ", O.iter, O.time, n),
+                 f64_bytes(pos), f64_bytes(vel),
+                 struct.pack("<ddQd", cmax, fmax, nc, ke)]
+        if with_contacts:
+            parts.append(struct.pack("<Q", len(records)))
+            parts.extend(records)
+        return b"".join(parts)
+
+
+def _sign(x):
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+def serve(driver):
+    write_all(MAGIC_READY + struct.pack("<Q", driver.n))
+    n = driver.n
+    while True:
+        magic = read_exact(4)
+        if magic is None:
+            log("stdin closed, exiting")
+            return
+        if magic == MAGIC_STEP:
+            nsteps, flags = struct.unpack("<QI", read_exact(12))
+            if flags & FLAG_FORCES:
+                driver.set_forces(f64_array(read_exact(24 * n)))
+            else:
+                driver.clear_forces()
+            driver.run(nsteps)
+            write_all(driver.state_frame(bool(flags & FLAG_CONTACTS)))
+        elif magic == MAGIC_QUIT:
+            log("quit")
+            return
+        else:
+            raise RuntimeError("unknown command frame %r" % magic)
+
+
+def main():
+    if len(sys.argv) != 2:
+        log("usage: worker.py SCENE.json")
+        sys.exit(2)
+    with open(sys.argv[1]) as fh:
+        scene = json.load(fh)
+    import_yade(os.environ.get("YADEFOAM_YADE_PY", DEFAULT_YADE_PY))
+    try:
+        driver = Driver(scene)
+    except Unsupported as e:
+        log("not supported by the YADE backend: %s" % e)
+        sys.exit(4)
+    serve(driver)
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except SystemExit:
+        raise
+    except BaseException:
+        traceback.print_exc(file=sys.stderr)
+        sys.stderr.flush()
+        os._exit(1)
+    sys.stderr.flush()
+    os._exit(0)
