@@ -11,12 +11,14 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
+use super::column;
 use super::free_fall::{Damping, FreeFall, FreeFallParams};
 use super::report::{Check, Report};
 use super::two_particle::{TwoParticle, TwoParticleParams};
 use crate::case::dem::Derived;
 use crate::case::{Case, LoadedCase};
 use crate::dem::NativeDem;
+use crate::orchestrator::coupled::run_reference_native;
 use crate::orchestrator::dem_run::{run_dem, DemRun};
 use crate::output::plot::{line_plot, Series, SeriesStyle as Style};
 use crate::output::RunDir;
@@ -33,7 +35,12 @@ type CaseFn = fn(&Ctx) -> Result<Vec<Report>>;
 type PlotLine = (String, Vec<(f64, f64)>, Style);
 
 /// The verifiable reference cases.
-pub const CASES: &[(&str, CaseFn)] = &[("free_fall", free_fall), ("two_particle", two_particle)];
+pub const CASES: &[(&str, CaseFn)] = &[
+    ("free_fall", free_fall),
+    ("two_particle", two_particle),
+    ("upward_seepage", upward_seepage),
+    ("consolidation", consolidation),
+];
 
 /// Entry point of `yadefoam verify`.
 pub fn run_cli(cases: &[String], full: bool, out: Option<&Path>) -> Result<i32> {
@@ -394,4 +401,74 @@ fn plot(path: &Path, title: &str, y: &str, series: &[PlotLine]) -> Result<()> {
         .collect();
     line_plot(path, title, "t [s]", y, &s)
         .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Superficial velocities of the upward-seepage verification (SPEC §4.3(a)): two steady runs
+/// (Table 6.2) and one above the critical 0.0165 m/s (quick condition).
+pub const SEEPAGE_VELOCITIES: [f64; 3] = [0.005, 0.010, 0.018];
+
+/// Loading-stage length of the CI seepage runs [s]: T_v = 3.2 at the slowest C_v (u* = 0.010,
+/// 0.216 m²/s), above the T_v = 2.81 at which the transient is below 1e-3 (checked in the run).
+/// The full version runs the case's 0.3 s (SPEC: steady by ~0.3 s).
+pub const SEEPAGE_CI_DURATION: f64 = 0.15;
+
+/// Loading-stage length of the CI consolidation run [s]: T_v ≈ 1.2 at the end with the
+/// build-up near 0.0055 s, past the last compared T_v = 0.75 (checked in the run). The full
+/// version runs the case's duration (0.1 s, U_z > 0.99).
+pub const CONSOLIDATION_CI_DURATION: f64 = 0.05;
+
+/// `run.profile_times` override of the consolidation verification: every 0.5 ms up to
+/// `duration`. This contains the SPEC's build-up outputs (0.0005…0.0055 s) and 0.0155, 0.0255,
+/// 0.0355 s, and keeps the profiles ΔT_v ≈ 0.013 apart, below the 0.02 interpolation limit
+/// of [`column::MAX_PROFILE_GAP_TV`].
+pub fn consolidation_profile_times(duration: f64) -> String {
+    let n = (duration / 5e-4 + 1e-9).floor() as usize;
+    let t: Vec<String> = (1..=n).map(|k| format!("{:.4}", k as f64 * 5e-4)).collect();
+    format!("run.profile_times=[{}]", t.join(", "))
+}
+
+/// SPEC §4.3(a) verification: native coupled runs at [`SEEPAGE_VELOCITIES`].
+fn upward_seepage(ctx: &Ctx) -> Result<Vec<Report>> {
+    let mut reports = Vec::new();
+    for u in SEEPAGE_VELOCITIES {
+        let tag = format!("u{u}");
+        let dir = ctx.out.join(&tag);
+        let mut sets = vec![format!("inlet.superficial_velocity={u}")];
+        if !ctx.full {
+            sets.push(format!("run.duration={SEEPAGE_CI_DURATION}"));
+            let times: Vec<String> = column::SEEPAGE_TIMES
+                .iter()
+                .filter(|t| **t <= SEEPAGE_CI_DURATION)
+                .map(|t| t.to_string())
+                .collect();
+            sets.push(format!("run.profile_times=[{}]", times.join(", ")));
+        }
+        let case = run_reference_native("upward_seepage", &sets, &dir)?;
+        reports.push(column::verify_seepage(&dir, &case)?);
+        column::plot_seepage(&dir, &case, &ctx.out, &format!("upward_seepage_{tag}_"))?;
+    }
+    Ok(reports)
+}
+
+/// SPEC §4.3(b) verification: a native coupled consolidation run.
+fn consolidation(ctx: &Ctx) -> Result<Vec<Report>> {
+    let dir = ctx.out.join("run");
+    let duration = if ctx.full {
+        load_reference("consolidation", &[])?
+            .case
+            .run
+            .as_ref()
+            .map(|r| r.duration)
+            .context("the consolidation case has no [run]")?
+    } else {
+        CONSOLIDATION_CI_DURATION
+    };
+    let sets = vec![
+        format!("run.duration={duration}"),
+        consolidation_profile_times(duration),
+    ];
+    let case = run_reference_native("consolidation", &sets, &dir)?;
+    let report = column::verify_consolidation(&dir, &case)?;
+    column::plot_consolidation(&dir, &case, &ctx.out, "consolidation_")?;
+    Ok(vec![report])
 }

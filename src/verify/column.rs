@@ -13,8 +13,9 @@
 //! **Which column height.** The fluid sees the soil only through the porosity of the cells that
 //! hold particles; the drained boundary is the top face of the topmost such cell (the cell above
 //! is particle-free and has no resistance) and the impermeable/inlet boundary is the wall at
-//! z = 0. With the mean porosity n̄ of those cells, solid-volume conservation gives their total
-//! height exactly: H = N·V_p/((1 − n̄)·A) ([`soil::column_height`]). Every law here (Ergun Δp,
+//! z = 0. With the mean porosity n̄ of those cells (the cells of the hydrostatic porosity profile
+//! between the wall and the settled top), solid-volume conservation gives
+//! their total height: H = N·V_p/((1 − n̄)·A) ([`soil::column_height`]). Every law here (Ergun Δp,
 //! chain m_v, C_v, T_v, ζ = H − z) uses this H and n̄, so the references are evaluated at the
 //! run's own porosity (SPEC §4.3: the printed analytical values assume n ≈ 0.4713). The physical
 //! height of the settled chain (top of the top sphere, `column_height_m`) is reported for
@@ -54,17 +55,14 @@ pub const SEEPAGE_FRACTIONS_SPEC: [(f64, f64); 6] = [
 /// Time factors of the consolidation comparison (SPEC §4.3(b)).
 pub const CONSOLIDATION_TV: [f64; 3] = [0.25, 0.5, 0.75];
 
-/// Build-up time of the source's run, the origin of its T_v (SPEC §4.3(b)) [s].
+/// Build-up time of the source's run, the origin of T_v (SPEC §4.3(b): T_v = C_v (t − 0.0055 s)/H²)
+/// [s].
 pub const SOURCE_BUILDUP_TIME: f64 = 0.0055;
 
 /// Largest gap in T_v between the two profiles a profile is interpolated from. The excess
 /// pressure varies on the scale ΔT_v ~ 1, so linear interpolation over ΔT_v = 0.02 errs by
 /// about ΔT_v²/8·|∂²p/∂T_v²| < 1e-4·P0, far below the 0.05·P0 tolerance.
 pub const MAX_PROFILE_GAP_TV: f64 = 0.02;
-
-/// Largest spacing, in T_v, of the output profiles around the build-up time t0 (t0 is one of
-/// them): an error of half of it in t0 changes U_z(0.25) by at most 1.13 × 0.0025 ≈ 0.003.
-pub const MAX_T0_RESOLUTION_TV: f64 = 0.005;
 
 /// Steady-state requirement of the seepage checks: the remaining transient (1 − s/s_∞ and
 /// 1 − p_bottom/Δp) must be below a tenth of the 1 % tolerance at the end of the run.
@@ -103,6 +101,8 @@ pub struct RunFiles {
     pub series: TimeSeries,
     /// `settlement.csv` (t, settlement positive downward), consolidation runs only.
     pub settlement: Option<(Vec<f64>, Vec<f64>)>,
+    /// `porosity_profile.csv` (cell-centre z, n) of the hydrostatic state, if written.
+    pub porosity: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// Read named columns of a CSV file with a header row.
@@ -149,8 +149,7 @@ impl RunFiles {
         .with_context(|| format!("{} is not valid JSON", sp.display()))?;
         let c = read_columns(&dir.join("pressure_profiles.csv"), &["t", "z", "p"])?;
         let mut profiles: Vec<Profile> = Vec::new();
-        for k in 0..c[0].len() {
-            let (t, z, p) = (c[0][k], c[1][k], c[2][k]);
+        for ((&t, &z), &p) in c[0].iter().zip(&c[1]).zip(&c[2]) {
             match profiles.last_mut() {
                 Some(pr) if pr.t == t => {
                     pr.z.push(z);
@@ -177,11 +176,19 @@ impl RunFiles {
         } else {
             None
         };
+        let pf = dir.join("porosity_profile.csv");
+        let porosity = if pf.is_file() {
+            let mut c = read_columns(&pf, &["z", "n"])?.into_iter();
+            Some((c.next().unwrap_or_default(), c.next().unwrap_or_default()))
+        } else {
+            None
+        };
         Ok(RunFiles {
             summary,
             profiles,
             series,
             settlement,
+            porosity,
         })
     }
 
@@ -272,6 +279,28 @@ pub struct ColumnModel {
     pub height_physical: f64,
 }
 
+/// Mean porosity of the column cells of the hydrostatic state: the cells of
+/// `porosity_profile.csv` whose centre lies between the wall (z = 0) and the top of the settled
+/// top sphere `top`. Without the profile (or the top), `results.mean_porosity` of the summary.
+///
+/// The summary's value averages every cell with any solid volume; with the volume-divided
+/// porosity model that includes the dummy cell below the wall, which the bottom sphere enters
+/// by its wall overlap (N·W′/k ≈ 8 µm, solid fraction ~1e-4), and would raise the mean by ~0.01.
+fn column_porosity(run: &RunFiles, top: Option<f64>) -> Result<f64> {
+    if let (Some((z, n)), Some(top)) = (&run.porosity, top) {
+        let cells: Vec<f64> = z
+            .iter()
+            .zip(n)
+            .filter(|(z, _)| **z > 0.0 && **z < top)
+            .map(|(_, n)| *n)
+            .collect();
+        if !cells.is_empty() {
+            return Ok(cells.iter().sum::<f64>() / cells.len() as f64);
+        }
+    }
+    run.result("mean_porosity")
+}
+
 /// Resolved-case values: the loaded case first, then `summary.json` `parameters`.
 struct Params {
     case: Value,
@@ -323,7 +352,13 @@ impl ColumnModel {
         let lx = prm.f64("mesh.lengths.0")?;
         let ly = prm.f64("mesh.lengths.1")?;
         let area = lx * ly;
-        let n_mean = run.result("mean_porosity")?;
+        let base = setup
+            .particles
+            .iter()
+            .map(|p| p.position.z - p.radius)
+            .fold(f64::INFINITY, f64::min);
+        let top = run.result("settling.top_z_m").ok().map(|z| z + r - base);
+        let n_mean = column_porosity(run, top)?;
         let n = setup.particles.len();
         let v_p = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
         let soil = ColumnParams {
@@ -364,7 +399,7 @@ impl ColumnModel {
     }
 
     /// The checks every column verification starts with.
-    fn common_checks(&self, report: &mut Report) {
+    fn common_checks(&self, report: &mut Report, run: &RunFiles) {
         let s = &self.soil;
         report.push(
             Check::relative(
@@ -376,8 +411,12 @@ impl ColumnModel {
             )
             .with_note("the chain formulas of SPEC 4.3 assume one k_n for every contact"),
         );
-        report.push(Check::info("mean porosity n of the occupied cells", 1.0 - std::f64::consts::PI / 6.0, s.porosity, "-")
-            .with_note("reference: two centres per 2 mm cell (SPEC 4.3 [C]); the analytical references below use the run's n"));
+        report.push(Check::info("mean porosity n of the column cells", 1.0 - std::f64::consts::PI / 6.0, s.porosity, "-")
+            .with_note("cells with centres between the wall and the settled top; reference: two centres per 2 mm cell (SPEC 4.3 [C]); the references below use the run's n"));
+        report.push(
+            Check::info("summary mean_porosity vs the column cells' mean", s.porosity, run.result("mean_porosity").unwrap_or(f64::NAN), "-")
+                .with_note("the summary averages every cell with solid volume (with divided porosity also the dummy cell the bottom sphere dips into)"),
+        );
         report.push(
             Check::info(
                 "column height: porous H vs top of top sphere",
@@ -508,7 +547,7 @@ pub fn verify_seepage(run_dir: &Path, case: &LoadedCase) -> Result<Report> {
         "upward_seepage u* = {} m/s: coupled run vs Ergun / chain / seepage transient (SPEC 4.3a)",
         a.u_star
     ));
-    a.model.common_checks(&mut report);
+    a.model.common_checks(&mut report, &run);
     report.push(
         Check::info(
             "critical superficial velocity u*_c at the run's n",
@@ -737,14 +776,17 @@ pub fn plot_seepage(
 ///
 /// **Time origin.** The coupled run needs a finite time to build the excess pressure up (the
 /// particles must accelerate before the drag carries the load), so the classical T_v = 0 is
-/// aligned with the end of the build-up, as in the source. Here t0 is the run's own build-up
-/// time, defined without parameters as the output time of the largest mean excess pressure
-/// over the porous cells (before it the fluid takes up load, after it drainage only removes
-/// load; [`buildup`]); the source's 0.0055 s is reported beside it, with the U_z it would give. **Normalisation.** P0 is the applied surcharge
-/// `surcharge.pressure` (= F/A, the classical initial excess pressure), not a value of the run;
-/// the run's peak mean pressure / P0 is reported. **Final settlement.** S_c = N·F/k, the exact
-/// settlement of the discrete chain under the top load (all N contacts in series carry F); the
-/// continuum m_v·H·P0 = (N+1)·F/k is reported.
+/// aligned with the end of the build-up: T_v = C_v (t − t0)/H² with the source's
+/// t0 = [`SOURCE_BUILDUP_TIME`] = 0.0055 s, as SPEC §4.3(b) prescribes. A run-derived t0 is not
+/// used because the run's build-up has no single time: the interior pressure peaks at
+/// depth-dependent times (the drainage front passes), and the column mean is dominated by the
+/// cells near the drained top, so any such t0 would be a fitted parameter. The run's markers
+/// (peak of p_bottom, peak of the column mean) and the U_z with t0 = peak of p_bottom are
+/// reported for information. **Normalisation.** P0 is the applied surcharge `surcharge.pressure`
+/// (= F/A, the classical initial excess pressure), not a value of the run; the run's peaks / P0
+/// are reported. **Final settlement.** S_c = N·F/k, the exact settlement of the discrete chain
+/// under the top load (all N contacts in series carry F); the continuum m_v·H·P0 = (N+1)·F/k is
+/// reported.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConsolidationAnalysis {
     pub model: ColumnModel,
@@ -760,9 +802,9 @@ pub struct ConsolidationAnalysis {
     pub k_p: f64,
     /// C_v [m²/s].
     pub c_v: f64,
-    /// Time origin of T_v (the run's build-up time) [s].
+    /// Time origin of T_v [s] ([`SOURCE_BUILDUP_TIME`]).
     pub t0: f64,
-    /// The run's build-up (t0 is its time).
+    /// The run's build-up markers (information).
     pub buildup: Buildup,
     /// End of the loading stage [s].
     pub t_end: f64,
@@ -783,37 +825,74 @@ fn column_cells(pr: &Profile, h: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
         .filter(move |(z, _)| *z > 0.0 && *z < h)
 }
 
-/// Build-up of the excess pressure found in the output profiles.
+/// Build-up markers of a consolidation run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Buildup {
-    /// Output time with the largest mean excess pressure over the porous cells [s].
-    pub time: f64,
-    /// That mean pressure [Pa].
-    pub mean_pressure: f64,
-    /// Largest gap between that output time and its neighbours [s] (the resolution of `time`).
-    pub resolution: f64,
+    /// Output time of the profile with the largest mean excess pressure over the porous cells
+    /// [s], and that mean [Pa].
+    pub mean_peak: (f64, f64),
+    /// Time of the largest bottom excess pressure in `series.csv` [s], and that pressure [Pa].
+    pub bottom_peak: (f64, f64),
 }
 
-/// The output profile with the largest mean excess pressure over the porous cells 0 < z < H.
-/// `None` without profiles.
-pub fn buildup(profiles: &[Profile], h: f64) -> Option<Buildup> {
-    let mut pts: Vec<(f64, f64)> = profiles.iter().map(|p| (p.t, column_mean(p, h))).collect();
-    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let k = (0..pts.len()).max_by(|&a, &b| pts[a].1.total_cmp(&pts[b].1).then(b.cmp(&a)))?;
-    let before = if k > 0 {
-        pts[k].0 - pts[k - 1].0
-    } else {
-        pts[k].0
-    };
-    let after = pts
-        .get(k + 1)
-        .map(|p| p.0 - pts[k].0)
-        .unwrap_or(f64::INFINITY);
-    Some(Buildup {
-        time: pts[k].0,
-        mean_pressure: pts[k].1,
-        resolution: before.max(after),
-    })
+/// Build-up markers of `run` (porous height `h`); NaN where a file holds no rows.
+pub fn buildup(run: &RunFiles, h: f64) -> Buildup {
+    let mean_peak = run
+        .profiles
+        .iter()
+        .map(|p| (p.t, column_mean(p, h)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((f64::NAN, f64::NAN));
+    let s = &run.series;
+    let bottom_peak =
+        s.t.iter()
+            .copied()
+            .zip(s.p_bottom.iter().copied())
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or((f64::NAN, f64::NAN));
+    Buildup {
+        mean_peak,
+        bottom_peak,
+    }
+}
+
+/// Late-time decay of the bottom pressure: for T_v ≳ 0.2 the Terzaghi series is its fundamental
+/// mode, p(ζ = H) = (4/π) P0 exp(−π² C_v (t − t0)/(4H²)) (higher modes < 0.1 % at T_v = 0.3).
+/// A least-squares line through ln p_bottom over `t_lo..=t_hi` gives C_v (from the slope, any
+/// time origin) and the effective origin t0 (from the intercept, with the amplitude 4P0/π).
+/// Returns (C_v [m²/s], t0 [s]); `None` with fewer than 10 positive samples.
+pub fn bottom_decay_fit(
+    series: &TimeSeries,
+    t_lo: f64,
+    t_hi: f64,
+    h: f64,
+    p0: f64,
+) -> Option<(f64, f64)> {
+    let pts: Vec<(f64, f64)> = series
+        .t
+        .iter()
+        .zip(&series.p_bottom)
+        .filter(|(t, p)| **t >= t_lo && **t <= t_hi && **p > 0.0)
+        .map(|(t, p)| (*t, p.ln()))
+        .collect();
+    if pts.len() < 10 {
+        return None;
+    }
+    let m = pts.len() as f64;
+    let (sx, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+    let (mx, my) = (sx / m, sy / m);
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let slope = sxy / sxx;
+    let rate = -slope;
+    if !(rate > 0.0) {
+        return None;
+    }
+    let intercept = my - slope * mx;
+    let pi2 = std::f64::consts::PI.powi(2);
+    let c_v = rate * 4.0 * h * h / pi2;
+    let t0 = (intercept - (4.0 * p0 / std::f64::consts::PI).ln()) / rate;
+    Some((c_v, t0))
 }
 
 impl ConsolidationAnalysis {
@@ -832,8 +911,7 @@ impl ConsolidationAnalysis {
         let s_c_continuum = model.m_v() * s.height * p0;
         let k_p = soil::permeability_kozeny_carman(s.porosity, s.d, s.mu, s.rho_w, s.g);
         let c_v = model.c_v(k_p);
-        let b = buildup(&run.profiles, s.height)
-            .context("pressure_profiles.csv holds no profile to find the build-up time")?;
+        let b = buildup(run, s.height);
         Ok(ConsolidationAnalysis {
             p0,
             force,
@@ -841,14 +919,14 @@ impl ConsolidationAnalysis {
             s_c_continuum,
             k_p,
             c_v,
-            t0: b.time,
+            t0: SOURCE_BUILDUP_TIME,
             buildup: b,
             t_end: run.end_time(),
             model,
         })
     }
 
-    /// T_v = C_v (t − t0)/H² (Eq. 6.19 with the build-up origin).
+    /// T_v = C_v (t − t0)/H² (Eq. 6.19 with the build-up origin t0).
     pub fn time_factor(&self, t: f64) -> f64 {
         soil::time_factor(self.c_v, t - self.t0, self.model.height())
     }
@@ -896,28 +974,38 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
         "consolidation P0 = {} Pa: coupled run vs Terzaghi (SPEC 4.3b)",
         a.p0
     ));
-    a.model.common_checks(&mut report);
+    a.model.common_checks(&mut report, &run);
+    let b = a.buildup;
+    report.push(
+        Check::info("time of the peak bottom excess pressure", a.t0, b.bottom_peak.0, "s")
+            .with_note("run's build-up marker; reference = t0 = 0.0055 s, the source's build-up time used as the T_v origin (SPEC 4.3b)"),
+    );
     report.push(
         Check::info(
-            "build-up time t0 (max of the mean excess pressure)",
-            SOURCE_BUILDUP_TIME,
+            "peak bottom excess pressure / P0",
+            1.0,
+            b.bottom_peak.1 / a.p0,
+            "-",
+        )
+        .with_note("P0 = surcharge.pressure normalises every pressure (classical initial value 1)"),
+    );
+    report.push(
+        Check::info(
+            "time of the peak mean excess pressure (output profiles)",
             a.t0,
+            b.mean_peak.0,
             "s",
         )
-        .with_note("origin of T_v; reference = the source's 0.0055 s (SPEC 4.3b)"),
+        .with_note("the column mean is dominated by the cells near the drained top"),
     );
     report.push(
         Check::info(
             "peak mean excess pressure / P0",
             1.0,
-            a.buildup.mean_pressure / a.p0,
+            b.mean_peak.1 / a.p0,
             "-",
         )
-        .with_note("P0 = surcharge.pressure normalises every pressure"),
-    );
-    report.push(
-        Check::absolute("profile spacing at t0 in T_v", 0.0, a.c_v * a.buildup.resolution / (h * h), MAX_T0_RESOLUTION_TV, "-")
-            .with_note("t0 is an output time: a spacing of dT_v = 0.005 shifts U_z(0.25) by at most ~0.003 (dU/dT_v = 1.13), small against 0.05"),
+        .with_note("over the porous cells of the output profiles"),
     );
     report.push(
         Check::info(
@@ -948,6 +1036,23 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
             "-",
         )
         .with_note("the run must reach the last compared time factor"),
+    );
+    let (cv_fit, t0_fit) = bottom_decay_fit(&run.series, a.time_of(0.3), a.time_of(1.0), h, a.p0)
+        .unwrap_or((f64::NAN, f64::NAN));
+    report.push(
+        Check::info("C_v from the decay of p_bottom, T_v = 0.3..1", a.c_v, cv_fit, "m2/s")
+            .with_note("slope of ln p_bottom (Terzaghi fundamental mode): tests k_p and m_v independently of t0"),
+    );
+    report.push(
+        Check::info(
+            "effective time origin of that decay (amplitude 4 P0/pi)",
+            a.t0,
+            t0_fit,
+            "s",
+        )
+        .with_note(
+            "the t0 at which an instantly loaded Terzaghi column gives the run's late p_bottom",
+        ),
     );
     let (st, ss) = match &run.settlement {
         Some((t, s)) => (t.clone(), s.clone()),
@@ -1003,22 +1108,35 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
         )
         .with_note("0.05 S_c: the U_z tolerance at the end of the run"),
     );
-    // The source's time origin, for comparison.
-    let src = ConsolidationAnalysis {
-        t0: SOURCE_BUILDUP_TIME,
+    // The run's own build-up marker as time origin, for comparison.
+    let own = ConsolidationAnalysis {
+        t0: b.bottom_peak.0,
         ..a.clone()
     };
     for tv in CONSOLIDATION_TV {
-        let t = src.time_of(tv);
+        let t = own.time_of(tv);
         let us = interpolate(&st, &ss, t).unwrap_or(f64::NAN) / a.s_c;
+        let up = run
+            .profile_at(t, gap)
+            .map(|p| own.degree_from_pressure(&p))
+            .unwrap_or(f64::NAN);
         report.push(
             Check::info(
-                format!("U_z from the settlement at T_v = {tv}, t0 = 0.0055 s"),
+                format!("U_z from the settlement at T_v = {tv}, t0 = peak of p_bottom"),
                 soil::terzaghi_degree(tv),
                 us,
                 "-",
             )
-            .with_note("with the source's build-up time instead of the run's"),
+            .with_note("with the run's bottom-pressure peak as the T_v origin instead of 0.0055 s"),
+        );
+        report.push(
+            Check::info(
+                format!("U_z from the mean pressure at T_v = {tv}, t0 = peak of p_bottom"),
+                soil::terzaghi_degree(tv),
+                up,
+                "-",
+            )
+            .with_note("as above"),
         );
     }
     Ok(report)
@@ -1272,7 +1390,24 @@ material = "sand"
             parameters[k] = v.clone();
         }
         let mut results = results;
-        results["mean_porosity"] = json!(1.0 - PI / 6.0);
+        // As the summary of a divided-porosity run: the dummy cell below holds a sliver of the
+        // bottom sphere and biases the summary's mean; the checks must use the column cells.
+        let n = 1.0 - PI / 6.0;
+        results["mean_porosity"] = json!((50.0 * n + 0.9999) / 51.0);
+        results["settling"] =
+            json!({ "time_s": 0.2, "ratio": 1e-8, "top_z_m": 0.1 - 0.428e-3 - 5e-4 });
+        let mut w = SeriesWriter::create(&dir.join("porosity_profile.csv"), &["z", "n"]).unwrap();
+        for z in centres() {
+            let nz = if z < 0.0 {
+                0.9999
+            } else if z > 0.1 {
+                1.0
+            } else {
+                n
+            };
+            w.row(&[z, nz]).unwrap();
+        }
+        w.finish().unwrap();
         results["column_height_m"] = json!(0.1 - 0.428e-3);
         results["ndf"] = json!(1);
         results["dt_fluid_s"] = json!(1e-5);
@@ -1469,7 +1604,8 @@ material = "sand"
         plot_seepage(dir.path(), &case(), dir.path(), "q_").unwrap();
     }
 
-    const T0: f64 = 0.0055;
+    /// The synthetic build-up ends at the T_v origin the checks use.
+    const T0: f64 = SOURCE_BUILDUP_TIME;
 
     /// A consolidation run folder: linear build-up of a uniform P0 until T0, then Terzaghi from
     /// T_v = 0 at T0; pressure after T0 scaled by `p_scale`, settlement by `s_scale`.
@@ -1537,12 +1673,36 @@ material = "sand"
         println!("{r}");
         assert!(r.all_passed(), "{r}");
         let a = ConsolidationAnalysis::new(&case(), &RunFiles::read(dir.path()).unwrap()).unwrap();
-        assert!((a.t0 - T0).abs() < 1e-12, "t0 = {}", a.t0);
-        assert!((a.buildup.mean_pressure - 200.0).abs() < 1e-9);
+        assert_eq!(a.t0, SOURCE_BUILDUP_TIME);
+        // The synthetic build-up ends at T0 with a uniform P0: both markers find it (p(ζ = H)
+        // stays at P0, to rounding, on the plateau T_v < ~0.02 after T0).
+        let (tm, pm) = a.buildup.mean_peak;
+        assert!(
+            (tm - T0).abs() < 1e-12 && (pm - 200.0).abs() < 1e-9,
+            "{tm} {pm}"
+        );
+        let (tb, pb) = a.buildup.bottom_peak;
+        assert!(
+            (pb - 200.0).abs() < 1e-6 && tb >= T0 - 1e-12 && tb <= a.time_of(0.02),
+            "{tb} {pb}"
+        );
         for c in r.checks.iter().filter(|c| c.quantity.starts_with("RMS")) {
             // Only the time interpolation between profiles 0.1 ms apart remains.
             assert!(c.computed < 1e-3, "{}: {}", c.quantity, c.computed);
         }
+        let run = RunFiles::read(dir.path()).unwrap();
+        let (cv, t0) = bottom_decay_fit(
+            &run.series,
+            a.time_of(0.3),
+            a.time_of(1.0),
+            a.model.height(),
+            200.0,
+        )
+        .unwrap();
+        // The synthetic run is Terzaghi from T0: the fit recovers C_v and T0 (the second mode,
+        // e^{-2π²T_v}/3 < 1e-3 of the first at T_v = 0.3, is the only error).
+        assert!((cv / a.c_v - 1.0).abs() < 2e-3, "{cv} vs {}", a.c_v);
+        assert!((t0 - T0).abs() < 1e-4, "{t0}");
         let files = plot_consolidation(dir.path(), &case(), dir.path(), "c_").unwrap();
         assert_eq!(files.len(), 4);
         for f in files {
