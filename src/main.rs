@@ -13,7 +13,12 @@ fn main() {
             sets,
             out,
         } => commands::run(&case, dem, cfd, &sets, out.as_deref()),
-        Command::Verify { cases, full, out } => commands::verify(&cases, full, out.as_deref()),
+        Command::Verify {
+            cases,
+            full,
+            out,
+            sets,
+        } => commands::verify(&cases, full, out.as_deref(), &sets),
         Command::Compare {
             run_a,
             run_b,

@@ -11,6 +11,7 @@ fn check(name: &str, plots: &[&str]) {
     let ctx = Ctx {
         out: dir.path().to_path_buf(),
         full: false,
+        sets: vec![],
     };
     let reports = run_case(name, &ctx).unwrap();
     assert!(!reports.is_empty());

@@ -115,8 +115,8 @@ pub fn run(
 }
 
 /// `yadefoam verify`.
-pub fn verify(cases: &[String], full: bool, out: Option<&Path>) -> Result<i32> {
-    crate::verify::cases::run_cli(cases, full, out)
+pub fn verify(cases: &[String], full: bool, out: Option<&Path>, sets: &[String]) -> Result<i32> {
+    crate::verify::cases::run_cli(cases, full, out, sets)
 }
 
 /// `yadefoam compare`.

@@ -46,6 +46,9 @@ pub enum Command {
         /// Folder for the verification runs and plots (default runs/verify-<timestamp>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Override a case key in every verification run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
     },
     /// Compare two run folders quantity by quantity.
     Compare {

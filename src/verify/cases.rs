@@ -27,6 +27,17 @@ use crate::output::RunDir;
 pub struct Ctx {
     pub out: PathBuf,
     pub full: bool,
+    /// `--set` overrides applied to every run after the verification's own (parametric
+    /// studies: `--set cfd.rhie_chow=true`, `--set dem.damping.ratio=1.0`, ...).
+    pub sets: Vec<String>,
+}
+
+impl Ctx {
+    /// `base` followed by the user's overrides.
+    pub fn with(&self, mut base: Vec<String>) -> Vec<String> {
+        base.extend(self.sets.iter().cloned());
+        base
+    }
 }
 
 type CaseFn = fn(&Ctx) -> Result<Vec<Report>>;
@@ -43,7 +54,7 @@ pub const CASES: &[(&str, CaseFn)] = &[
 ];
 
 /// Entry point of `yadefoam verify`.
-pub fn run_cli(cases: &[String], full: bool, out: Option<&Path>) -> Result<i32> {
+pub fn run_cli(cases: &[String], full: bool, out: Option<&Path>, sets: &[String]) -> Result<i32> {
     let names: Vec<String> = if cases.is_empty() {
         CASES.iter().map(|(n, _)| n.to_string()).collect()
     } else {
@@ -73,6 +84,7 @@ pub fn run_cli(cases: &[String], full: bool, out: Option<&Path>) -> Result<i32> 
         let ctx = Ctx {
             out: out.join(n),
             full,
+            sets: sets.to_vec(),
         };
         std::fs::create_dir_all(&ctx.out)?;
         for report in f(&ctx)? {
@@ -195,14 +207,14 @@ fn free_fall(ctx: &Ctx) -> Result<Vec<Report>> {
     for (label, sets, damping) in damping_variants() {
         let mut errs = [0.0f64; 2];
         for (k, dt) in [1.0e-3, 1.0e-4].into_iter().enumerate() {
-            let case = load_reference("free_fall", &case_sets(&sets, dt))?;
+            let case = load_reference("free_fall", &ctx.with(case_sets(&sets, dt)))?;
             let reference = free_fall_reference(&case, damping)?;
             let ev = reference.events();
             // The first full bounce: up to the apex after the rebound.
             let until = ev.apex_time;
             let mut sets_run = case_sets(&sets, dt);
             sets_run.push(format!("dem.duration={}", (until * 1.02 / dt).ceil() * dt));
-            let case = load_reference("free_fall", &sets_run)?;
+            let case = load_reference("free_fall", &ctx.with(sets_run))?;
             let run = run_native(&case, &ctx.out.join(format!("{}-dt{dt:e}", slug(label))))?;
             let t = &run.trajectory.t;
             let z: Vec<f64> = run.trajectory.z.iter().map(|r| r[0]).collect();
@@ -250,7 +262,10 @@ fn free_fall(ctx: &Ctx) -> Result<Vec<Report>> {
                 );
             }
         }
-        let r0 = load_reference("free_fall", &sets)?.dem.particles[0].radius;
+        let r0 = load_reference("free_fall", &ctx.with(sets.clone()))?
+            .dem
+            .particles[0]
+            .radius;
         report.push(
             Check::absolute(
                 format!("max |z - z_exact| / r0, {label}, dt=1e-4"),
@@ -317,7 +332,7 @@ fn two_particle(ctx: &Ctx) -> Result<Vec<Report>> {
     for (label, sets, damping) in damping_variants() {
         let mut errs = [0.0f64; 2];
         for (k, dt) in [1.0e-3, 1.0e-4].into_iter().enumerate() {
-            let case = load_reference("two_particle", &case_sets(&sets, dt))?;
+            let case = load_reference("two_particle", &ctx.with(case_sets(&sets, dt)))?;
             let reference = two_particle_reference(&case, damping)?;
             let run = run_native(&case, &ctx.out.join(format!("{}-dt{dt:e}", slug(label))))?;
             let t = &run.trajectory.t;
@@ -443,7 +458,7 @@ fn upward_seepage(ctx: &Ctx) -> Result<Vec<Report>> {
                 .collect();
             sets.push(format!("run.profile_times=[{}]", times.join(", ")));
         }
-        let case = run_reference_native("upward_seepage", &sets, &dir)?;
+        let case = run_reference_native("upward_seepage", &ctx.with(sets), &dir)?;
         reports.push(column::verify_seepage(&dir, &case)?);
         column::plot_seepage(&dir, &case, &ctx.out, &format!("upward_seepage_{tag}_"))?;
     }
@@ -467,7 +482,7 @@ fn consolidation(ctx: &Ctx) -> Result<Vec<Report>> {
         format!("run.duration={duration}"),
         consolidation_profile_times(duration),
     ];
-    let case = run_reference_native("consolidation", &sets, &dir)?;
+    let case = run_reference_native("consolidation", &ctx.with(sets), &dir)?;
     let report = column::verify_consolidation(&dir, &case)?;
     column::plot_consolidation(&dir, &case, &ctx.out, "consolidation_")?;
     Ok(vec![report])

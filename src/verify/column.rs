@@ -775,13 +775,13 @@ pub fn plot_seepage(
 /// The analytical consolidation column of a run (SPEC §4.3(b)).
 ///
 /// **Time origin.** The coupled run needs a finite time to build the excess pressure up (the
-/// particles must accelerate before the drag carries the load), so the classical T_v = 0 is
-/// aligned with the end of the build-up: T_v = C_v (t − t0)/H² with the source's
-/// t0 = [`SOURCE_BUILDUP_TIME`] = 0.0055 s, as SPEC §4.3(b) prescribes. A run-derived t0 is not
-/// used because the run's build-up has no single time: the interior pressure peaks at
-/// depth-dependent times (the drainage front passes), and the column mean is dominated by the
-/// cells near the drained top, so any such t0 would be a fitted parameter. The run's markers
-/// (peak of p_bottom, peak of the column mean) and the U_z with t0 = peak of p_bottom are
+/// load travels down the damped chain before the drag hands it to the fluid), so the classical
+/// T_v = 0 is aligned with the end of the build-up, as the source did (SPEC §4.3(b): "the
+/// computed excess pressure takes ≈ 0.0055 s to build up"; T_v = C_v (t − t0)/H²). The same
+/// procedure is applied to this run: t0 is the run's own build-up time, the instant the bottom
+/// excess pressure peaks (Terzaghi's p at the impermeable base is largest at T_v = 0 and only
+/// decreases after). The source's number, [`SOURCE_BUILDUP_TIME`] = 0.0055 s, depends on its
+/// damping and time step; the checks with it as origin are
 /// reported for information. **Normalisation.** P0 is the applied surcharge `surcharge.pressure`
 /// (= F/A, the classical initial excess pressure), not a value of the run; the run's peaks / P0
 /// are reported. **Final settlement.** S_c = N·F/k, the exact settlement of the discrete chain
@@ -844,11 +844,14 @@ pub fn buildup(run: &RunFiles, h: f64) -> Buildup {
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .unwrap_or((f64::NAN, f64::NAN));
     let s = &run.series;
+    // The first time the bottom pressure comes within 1e-9 of its maximum (a plateau at the
+    // peak, as in an instantly loaded column, counts from its start).
+    let pmax = s.p_bottom.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let bottom_peak =
         s.t.iter()
             .copied()
             .zip(s.p_bottom.iter().copied())
-            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .find(|(_, p)| *p >= pmax - 1e-9 * pmax.abs())
             .unwrap_or((f64::NAN, f64::NAN));
     Buildup {
         mean_peak,
@@ -919,7 +922,7 @@ impl ConsolidationAnalysis {
             s_c_continuum,
             k_p,
             c_v,
-            t0: SOURCE_BUILDUP_TIME,
+            t0: b.bottom_peak.0,
             buildup: b,
             t_end: run.end_time(),
             model,
@@ -977,8 +980,13 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
     a.model.common_checks(&mut report, &run);
     let b = a.buildup;
     report.push(
-        Check::info("time of the peak bottom excess pressure", a.t0, b.bottom_peak.0, "s")
-            .with_note("run's build-up marker; reference = t0 = 0.0055 s, the source's build-up time used as the T_v origin (SPEC 4.3b)"),
+        Check::info(
+            "build-up time t0 (peak of the bottom excess pressure)",
+            SOURCE_BUILDUP_TIME,
+            a.t0,
+            "s",
+        )
+        .with_note("the T_v origin of this run; reference: the source's 0.0055 s (SPEC 4.3b)"),
     );
     report.push(
         Check::info(
@@ -1108,9 +1116,9 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
         )
         .with_note("0.05 S_c: the U_z tolerance at the end of the run"),
     );
-    // The run's own build-up marker as time origin, for comparison.
+    // The source's build-up time as origin, for comparison.
     let own = ConsolidationAnalysis {
-        t0: b.bottom_peak.0,
+        t0: SOURCE_BUILDUP_TIME,
         ..a.clone()
     };
     for tv in CONSOLIDATION_TV {
@@ -1122,16 +1130,16 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
             .unwrap_or(f64::NAN);
         report.push(
             Check::info(
-                format!("U_z from the settlement at T_v = {tv}, t0 = peak of p_bottom"),
+                format!("U_z from the settlement at T_v = {tv}, t0 = 0.0055 s"),
                 soil::terzaghi_degree(tv),
                 us,
                 "-",
             )
-            .with_note("with the run's bottom-pressure peak as the T_v origin instead of 0.0055 s"),
+            .with_note("with the source's build-up time as the T_v origin instead of the run's"),
         );
         report.push(
             Check::info(
-                format!("U_z from the mean pressure at T_v = {tv}, t0 = peak of p_bottom"),
+                format!("U_z from the mean pressure at T_v = {tv}, t0 = 0.0055 s"),
                 soil::terzaghi_degree(tv),
                 up,
                 "-",
@@ -1673,7 +1681,7 @@ material = "sand"
         println!("{r}");
         assert!(r.all_passed(), "{r}");
         let a = ConsolidationAnalysis::new(&case(), &RunFiles::read(dir.path()).unwrap()).unwrap();
-        assert_eq!(a.t0, SOURCE_BUILDUP_TIME);
+        assert_eq!(a.t0, a.buildup.bottom_peak.0);
         // The synthetic build-up ends at T0 with a uniform P0: both markers find it (p(ζ = H)
         // stays at P0, to rounding, on the plateau T_v < ~0.02 after T0).
         let (tm, pm) = a.buildup.mean_peak;
