@@ -1,10 +1,13 @@
 //! Cross-validation of the backend combinations on the 1D column cases (upward seepage at
 //! u* = 0.005 and 0.010 m/s, consolidation): each combination against native/native,
 //! with the tolerances (2 % on displacement, bottom pressure, settlement; profile
-//! RMS within 0.02 of the pressure scale), see `yadefoam::verify::cross`.
+//! RMS within 0.02 of the pressure scale), see `yadefoam::verify::cross`; and each
+//! combination against the analytical references (`yadefoam::verify::column`).
 
 mod common;
 
+use yadefoam::verify::cases::load_reference;
+use yadefoam::verify::column::{verify_consolidation, verify_seepage};
 use yadefoam::verify::cross::compare_column_runs;
 
 fn cross(case: &str, sets: &[&str], p0: Option<f64>, combos: &[(&str, &str)]) {
@@ -31,6 +34,17 @@ fn cross(case: &str, sets: &[&str], p0: Option<f64>, combos: &[(&str, &str)]) {
         println!("{report}");
         if !report.all_passed() {
             failed.push(report.title.clone());
+        }
+        // Each combination also meets the analytical references with the native tolerances.
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let loaded = load_reference(case, &sets).unwrap();
+        let analytical = match p0 {
+            None => verify_seepage(&out, &loaded).unwrap(),
+            Some(_) => verify_consolidation(&out, &loaded).unwrap(),
+        };
+        println!("{analytical}");
+        if !analytical.all_passed() {
+            failed.push(format!("{dem}/{cfd}: {}", analytical.title));
         }
     }
     assert!(
