@@ -152,11 +152,14 @@ impl Exchange {
         self.column[k]
     }
 
-    /// Mean porosity of the cells that hold particles.
+    /// Mean porosity of the cells that hold particles (a solid fraction of at least 1 %, so
+    /// that a sphere grazing a neighbour cell, as the volume-divided model counts it, does not
+    /// make that cell part of the packing).
     pub fn mean_porosity_of_occupied_cells(&self) -> f64 {
         let c = &self.fields.cells;
+        let vc = self.grid.cell_volume();
         let occ: Vec<f64> = (0..c.n_cells())
-            .filter(|&i| c.occupied(i))
+            .filter(|&i| c.solid_volume[i] >= 0.01 * vc)
             .map(|i| c.porosity[i])
             .collect();
         if occ.is_empty() {
