@@ -179,6 +179,7 @@ fn coupled_stages(
         fluid_steps += 1;
         ex.particle_forces(dem.positions(), dem.velocities(), dem.radii(), &mut forces);
         dem.advance(ndf, &forces)?;
+        check_particles(dem, fluid_steps)?;
         ex.roll();
         let st = dem.stats();
         let t = dem.time() - t_settle0;
@@ -191,7 +192,7 @@ fn coupled_stages(
                 st.max_contact_force,
                 st.max_unbalanced_force,
             ])?;
-            progress.set(t);
+            progress.set_fluid(t, fluid_steps);
         }
         if t >= cc.settle.min_time && st.ratio() < cc.settle.tolerance {
             break Some(t);
@@ -204,7 +205,8 @@ fn coupled_stages(
     cfd.finish()?;
     let Some(settle_time) = settled else {
         return Err(RunError::Backend(BackendError::Other(format!(
-            "settling did not converge: R = {:.3e} >= settle.tolerance = {:.1e} after settle.max_time = {} s",
+            "settling did not converge: R = {:.3e} >= settle.tolerance = {:.1e} after settle.max_time = {} s \
+             (a very viscous fluid settles slowly: raise settle.max_time or loosen settle.tolerance)",
             dem.stats().ratio(),
             cc.settle.tolerance,
             cc.settle.max_time
@@ -283,6 +285,7 @@ fn coupled_stages(
             forces[top] += gravity.normalize() * f;
         }
         dem.advance(ndf, &forces)?;
+        check_particles(dem, fluid_steps)?;
         ex.roll();
         let t = dem.time() - t0;
         let st = dem.stats();
@@ -306,7 +309,7 @@ fn coupled_stages(
             if let Some(s) = settle_out.as_mut() {
                 s.row(&[t, top_z0 - z_top])?;
             }
-            progress.set(settle_time.min(cc.settle.max_time) + t);
+            progress.set_fluid(settle_time.min(cc.settle.max_time) + t, fluid_steps);
         }
         while next_profile < times.len() && t >= times[next_profile] - 0.5 * dt_f {
             for (k, z) in zc.iter().enumerate() {
@@ -352,6 +355,23 @@ fn coupled_stages(
     results["dt_fluid_s"] = json!(dt_f);
     results["ndf"] = json!(ndf);
     Ok(())
+}
+
+/// A particle with a non-finite position or velocity ends the run (never written out).
+fn check_particles(dem: &dyn DemBackend, fluid_step: u64) -> Result<(), RunError> {
+    let bad = dem
+        .positions()
+        .iter()
+        .zip(dem.velocities())
+        .position(|(x, v)| !(x.iter().all(|c| c.is_finite()) && v.iter().all(|c| c.is_finite())));
+    match bad {
+        None => Ok(()),
+        Some(i) => Err(RunError::Backend(BackendError::Other(format!(
+            "the DEM diverged after fluid step {fluid_step}: particle {i} has position {:?} and velocity {:?}",
+            dem.positions()[i].as_slice(),
+            dem.velocities()[i].as_slice()
+        )))),
+    }
 }
 
 /// Particles → cells, one fluid step, fluid fields kept in the exchange.
