@@ -9,7 +9,8 @@
 //!
 //! * **coupled**: the loading-stage loop body of `orchestrator::coupled` (particles → cells
 //!   with [`Exchange`], one fluid step, fluid → particle forces, NDF DEM steps with those
-//!   forces held, nᵒ ← n, contact statistics), without its CSV rows and progress bar. It
+//!   forces held, the finite-state check, nᵒ ← n, contact statistics), without its CSV rows
+//!   and progress bar. It
 //!   starts from the case's initial column with a fluid at rest and the loading-stage
 //!   boundary conditions; the settling stage is not run (its steps cost the same).
 //! * **DEM alone**: a fresh engine from the same initial state doing the same N·NDF DEM
@@ -230,6 +231,13 @@ fn coupled_steps(
         ex.store_fluid(out);
         ex.particle_forces(dem.positions(), dem.velocities(), dem.radii(), forces);
         dem.advance(ndf, forces)?;
+        // The runner's divergence check of the particles after every advance.
+        let finite = dem
+            .positions()
+            .iter()
+            .zip(dem.velocities())
+            .all(|(x, v)| x.iter().chain(v.iter()).all(|c| c.is_finite()));
+        anyhow::ensure!(finite, "the DEM diverged after fluid step {step}");
         ex.roll();
         let st = dem.stats();
         for (k, p) in p_col.iter_mut().enumerate() {
