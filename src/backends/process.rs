@@ -2,21 +2,24 @@
 //!
 //! Owns: spawning a child in its own process group, draining its log output (stderr, and
 //! stdout when stdout is a log rather than a frame channel) on threads into a bounded
-//! ring of the last lines and optionally a full log file, reading frames from its stdout
-//! while watching that it is still alive, and ending it: the whole process group is
-//! killed and the child reaped on [`ChildProcess::kill`] and on `Drop`, so no engine
-//! process outlives its driver.
+//! ring of the last lines and optionally a full log file, reading frames while watching
+//! that the child is still alive (from its stdout with [`ChildProcess::read_exact`], or
+//! from a FIFO it writes with [`ChannelReader`]; [`open_fifo_writer`] opens a FIFO it
+//! reads), and ending it: the whole process group is killed and the child reaped on
+//! [`ChildProcess::kill`] and on `Drop`, so no engine process outlives its driver.
 //!
 //! A failure of the child (EOF or a broken pipe on the frame channel, or the child exiting
 //! while a frame is awaited) becomes [`BackendError::ChildFailed`] naming the program, its
 //! exit status or signal, and its last output lines. To supervise a new kind of engine,
 //! build its [`Command`] and call [`ChildProcess::spawn`] with the [`SpawnOptions`] it
-//! needs; nothing here is specific to one engine.
+//! needs; nothing here is specific to one engine. Every wait for a frame goes through
+//! [`wait_readable`], the one place that polls a channel and checks the writer's liveness.
 
 use std::collections::VecDeque;
-use std::fs::File;
-use std::io::{BufRead, BufReader, LineWriter, Read, Write};
-use std::os::fd::AsFd;
+use std::fs::{File, OpenOptions};
+use std::io::{self, Read, Write};
+use std::os::fd::{AsFd, AsRawFd, BorrowedFd};
+use std::os::unix::fs::OpenOptionsExt;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, ChildStdout, Command, ExitStatus, Stdio};
@@ -24,6 +27,8 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use nix::errno::Errno;
+use nix::fcntl::{fcntl, FcntlArg, OFlag};
 use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
 use nix::sys::signal::{killpg, Signal};
 use nix::sys::wait::{waitid, Id, WaitPidFlag, WaitStatus};
@@ -86,32 +91,41 @@ struct RingState {
     capacity: usize,
     /// Drain threads still reading.
     open_streams: usize,
-    file: Option<LineWriter<File>>,
+    file: Option<File>,
 }
 
 impl LogRing {
-    fn push(&self, line: String) {
+    /// Take whole lines (`text` ends with a newline or is a stream's unterminated last
+    /// line): one write to the log file, each line into the ring. Lines of several
+    /// streams therefore never interleave within a line in the file.
+    fn push_lines(&self, text: &[u8]) {
         let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(f) = st.file.as_mut() {
             // A failing log file must not stop the engine; the ring still has the lines.
-            if writeln!(f, "{line}").is_err() {
+            let ok =
+                f.write_all(text).is_ok() && (text.ends_with(b"\n") || f.write_all(b"\n").is_ok());
+            if !ok {
                 st.file = None;
             }
         }
-        if st.lines.len() == st.capacity {
-            st.lines.pop_front();
+        let keep = st.capacity;
+        // Only the last `capacity` lines can survive: skip the rest without allocating.
+        let body = text.strip_suffix(b"\n").unwrap_or(text);
+        let mut lines: Vec<&[u8]> = body.rsplit(|&c| c == b'\n').take(keep).collect();
+        lines.reverse();
+        for line in lines {
+            let line = line.strip_suffix(b"\r").unwrap_or(line);
+            if st.lines.len() == keep {
+                st.lines.pop_front();
+            }
+            st.lines
+                .push_back(String::from_utf8_lossy(line).into_owned());
         }
-        st.lines.push_back(line);
     }
 
     fn close_stream(&self) {
         let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
         st.open_streams = st.open_streams.saturating_sub(1);
-        if st.open_streams == 0 {
-            if let Some(f) = st.file.as_mut() {
-                let _ = f.flush();
-            }
-        }
         self.changed.notify_all();
     }
 
@@ -173,9 +187,9 @@ impl ChildProcess {
             .stderr(Stdio::piped())
             .process_group(0);
         let file = match &options.log_file {
-            Some(p) => Some(LineWriter::new(File::create(p).map_err(|e| {
+            Some(p) => Some(File::create(p).map_err(|e| {
                 BackendError::Other(format!("cannot create log file {}: {e}", p.display()))
-            })?)),
+            })?),
             None => None,
         };
         let mut child = command.spawn().map_err(|e| BackendError::Unavailable {
@@ -259,45 +273,29 @@ impl ChildProcess {
     /// within [`LIVENESS_POLL`] when the child has exited, even if a grandchild still
     /// holds the pipe open.
     pub fn read_exact(&mut self, buf: &mut [u8]) -> Result<(), BackendError> {
-        let mut filled = 0;
-        while filled < buf.len() {
-            let ready = {
-                let Some(out) = self.frames.as_ref() else {
-                    return Err(BackendError::Protocol {
-                        program: self.program.clone(),
-                        reason: "the child has no frame channel".into(),
-                    });
-                };
-                let mut fds = [PollFd::new(out.as_fd(), PollFlags::POLLIN)];
-                match poll(
-                    &mut fds,
-                    PollTimeout::from(LIVENESS_POLL.as_millis() as u16),
-                ) {
-                    Ok(n) => n > 0,
-                    Err(nix::errno::Errno::EINTR) => false,
-                    Err(e) => return Err(self.failure(&format!("poll on its stdout failed: {e}"))),
-                }
-            };
-            if !ready {
-                if self.has_exited() {
-                    return Err(self.failure("exited while a frame was expected"));
-                }
-                continue;
-            }
-            let out = self.frames.as_mut().expect("frame channel checked above");
-            match out.read(&mut buf[filled..]) {
-                Ok(0) => {
-                    return Err(self.failure(&format!(
-                        "closed its output after {filled} of {} bytes of a frame",
-                        buf.len()
-                    )))
-                }
-                Ok(k) => filled += k,
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => return Err(self.failure(&format!("reading its stdout failed: {e}"))),
-            }
+        let Some(mut out) = self.frames.take() else {
+            return Err(BackendError::Protocol {
+                program: self.program.clone(),
+                reason: "the child has no frame channel".into(),
+            });
+        };
+        let res = ChannelReader {
+            file: &mut out,
+            child: self,
+            deadline: None,
         }
-        Ok(())
+        .read_exact(buf);
+        self.frames = Some(out);
+        res.map_err(|e| {
+            let what = match e.kind() {
+                io::ErrorKind::UnexpectedEof => {
+                    format!("closed its output in a frame of {} bytes", buf.len())
+                }
+                io::ErrorKind::BrokenPipe => "exited while a frame was expected".to_string(),
+                _ => format!("reading its stdout failed: {e}"),
+            };
+            self.failure(&what)
+        })
     }
 
     /// True once the child has exited (it is not reaped, so its process group stays
@@ -345,7 +343,7 @@ impl ChildProcess {
         if self.status.is_none() {
             let pid = Pid::from_raw(self.child.id() as i32);
             // Block until it exits, without reaping, so the group id stays ours.
-            while let Err(nix::errno::Errno::EINTR) =
+            while let Err(Errno::EINTR) =
                 waitid(Id::Pid(pid), WaitPidFlag::WEXITED | WaitPidFlag::WNOWAIT)
             {}
             self.kill_group();
@@ -411,29 +409,41 @@ impl Drop for ChildProcess {
     }
 }
 
+/// Size of a drain thread's read buffer; a line longer than this is split.
+const DRAIN_BUFFER: usize = 64 * 1024;
+
 fn spawn_drain<R: Read + Send + 'static>(
     program: &str,
     stream: &str,
-    reader: R,
+    mut reader: R,
     ring: Arc<LogRing>,
 ) -> JoinHandle<()> {
     let name = format!("{program}-{stream}");
     let spawned = std::thread::Builder::new().name(name).spawn({
         let ring = Arc::clone(&ring);
         move || {
-            let mut r = BufReader::new(reader);
-            let mut buf = Vec::new();
+            // One read per wake-up and one log write per read (whole lines only), so a
+            // chatty engine costs few system calls.
+            let mut buf = vec![0u8; DRAIN_BUFFER];
+            let mut filled = 0;
             loop {
-                buf.clear();
-                match r.read_until(b'\n', &mut buf) {
-                    Ok(0) | Err(_) => break,
-                    Ok(_) => {
-                        while buf.last().is_some_and(|&c| c == b'\n' || c == b'\r') {
-                            buf.pop();
-                        }
-                        ring.push(String::from_utf8_lossy(&buf).into_owned());
-                    }
+                match reader.read(&mut buf[filled..]) {
+                    Ok(0) => break,
+                    Ok(k) => filled += k,
+                    Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+                    Err(_) => break,
                 }
+                let cut = match buf[..filled].iter().rposition(|&c| c == b'\n') {
+                    Some(p) => p + 1,
+                    None if filled == buf.len() => filled,
+                    None => continue,
+                };
+                ring.push_lines(&buf[..cut]);
+                buf.copy_within(cut..filled, 0);
+                filled -= cut;
+            }
+            if filled > 0 {
+                ring.push_lines(&buf[..filled]);
             }
             ring.close_stream();
         }
@@ -444,6 +454,171 @@ fn spawn_drain<R: Read + Send + 'static>(
             // No thread: the stream is not drained; count it closed so waits end.
             ring.close_stream();
             std::thread::spawn(|| {})
+        }
+    }
+}
+
+/// A process that the reader of one of its channels can check for exit without
+/// blocking.
+pub trait Liveness {
+    /// True once the process has exited.
+    fn exited(&mut self) -> bool;
+}
+
+impl Liveness for ChildProcess {
+    fn exited(&mut self) -> bool {
+        // Does not reap, so the process group stays reserved for the final kill.
+        self.has_exited()
+    }
+}
+
+/// A bare `std` child (tests that drive an engine by hand); `try_wait` reaps it.
+impl Liveness for std::process::Child {
+    fn exited(&mut self) -> bool {
+        !matches!(self.try_wait(), Ok(None))
+    }
+}
+
+/// Why [`wait_readable`] returned without data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NotReadable {
+    /// The writer exited and nothing is left to read.
+    Exited,
+    /// The deadline passed.
+    TimedOut,
+}
+
+impl From<NotReadable> for io::Error {
+    fn from(e: NotReadable) -> io::Error {
+        match e {
+            NotReadable::Exited => io::Error::new(
+                io::ErrorKind::BrokenPipe,
+                "the process exited while a frame was expected",
+            ),
+            NotReadable::TimedOut => io::Error::new(
+                io::ErrorKind::TimedOut,
+                "no data from the process before the deadline",
+            ),
+        }
+    }
+}
+
+/// Wait until `fd` has data or is at end of file, checking every [`LIVENESS_POLL`] that
+/// `writer` is still alive and that `deadline` has not passed. A FIFO whose writer has
+/// not connected yet is not readable (Linux reports POLLHUP only once a writer has come
+/// and gone), so a reader may wait here before the child has opened its end.
+pub fn wait_readable<L: Liveness + ?Sized>(
+    fd: BorrowedFd<'_>,
+    writer: &mut L,
+    deadline: Option<Instant>,
+) -> io::Result<()> {
+    loop {
+        let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
+        let timeout = match deadline {
+            Some(d) => LIVENESS_POLL.min(d.saturating_duration_since(Instant::now())),
+            None => LIVENESS_POLL,
+        };
+        match poll(&mut fds, PollTimeout::from(timeout.as_millis() as u16)) {
+            Ok(n) if n > 0 => return Ok(()),
+            Ok(_) | Err(Errno::EINTR) => {}
+            Err(e) => return Err(e.into()),
+        }
+        if writer.exited() {
+            // Data written just before the exit is still delivered.
+            let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
+            if poll(&mut fds, PollTimeout::ZERO).is_ok_and(|n| n > 0) {
+                return Ok(());
+            }
+            return Err(NotReadable::Exited.into());
+        }
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            return Err(NotReadable::TimedOut.into());
+        }
+    }
+}
+
+/// `Read` over a channel fed by a supervised process (its stdout, or a FIFO it writes):
+/// every read waits in [`wait_readable`], so it fails instead of hanging when the
+/// process has exited (`BrokenPipe`) or the deadline has passed (`TimedOut`). The file
+/// may be non-blocking (a FIFO opened before its writer).
+pub struct ChannelReader<'a, C: Liveness + ?Sized = ChildProcess, F: Read + AsFd = File> {
+    pub file: &'a mut F,
+    pub child: &'a mut C,
+    pub deadline: Option<Instant>,
+}
+
+impl<C: Liveness + ?Sized, F: Read + AsFd> Read for ChannelReader<'_, C, F> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        if buf.is_empty() {
+            return Ok(0);
+        }
+        loop {
+            wait_readable(self.file.as_fd(), self.child, self.deadline)?;
+            match self.file.read(buf) {
+                Err(e)
+                    if e.kind() == io::ErrorKind::WouldBlock
+                        || e.kind() == io::ErrorKind::Interrupted => {}
+                other => return other,
+            }
+        }
+    }
+}
+
+/// Create a FIFO (mode 0600) at `path`.
+pub fn make_fifo(path: &Path) -> Result<(), BackendError> {
+    nix::unistd::mkfifo(
+        path,
+        nix::sys::stat::Mode::S_IRUSR | nix::sys::stat::Mode::S_IWUSR,
+    )
+    .map_err(|e| BackendError::Other(format!("mkfifo {}: {e}", path.display())))
+}
+
+/// Open the read end of a FIFO without waiting for a writer (non-blocking; read it
+/// through [`ChannelReader`]).
+pub fn open_fifo_reader(path: &Path) -> io::Result<File> {
+    OpenOptions::new()
+        .read(true)
+        .custom_flags(OFlag::O_NONBLOCK.bits())
+        .open(path)
+}
+
+/// Open the write end of a FIFO once its reader (`child`) has opened it, checking that
+/// the child is alive and the deadline not passed meanwhile; the returned file does
+/// blocking writes.
+pub fn open_fifo_writer<C: Liveness + ?Sized>(
+    path: &Path,
+    child: &mut C,
+    deadline: Instant,
+) -> io::Result<File> {
+    loop {
+        match OpenOptions::new()
+            .write(true)
+            .custom_flags(OFlag::O_NONBLOCK.bits())
+            .open(path)
+        {
+            Ok(f) => {
+                let fd = f.as_raw_fd();
+                let flags = OFlag::from_bits_truncate(fcntl(fd, FcntlArg::F_GETFL)?);
+                fcntl(fd, FcntlArg::F_SETFL(flags & !OFlag::O_NONBLOCK))?;
+                return Ok(f);
+            }
+            // ENXIO: no reader yet.
+            Err(e) if e.raw_os_error() == Some(Errno::ENXIO as i32) => {
+                if child.exited() {
+                    return Err(io::Error::new(
+                        io::ErrorKind::BrokenPipe,
+                        "the process exited before opening the pipe",
+                    ));
+                }
+                if Instant::now() > deadline {
+                    return Err(io::Error::new(
+                        io::ErrorKind::TimedOut,
+                        "the process did not open the pipe in time",
+                    ));
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            Err(e) => return Err(e),
         }
     }
 }

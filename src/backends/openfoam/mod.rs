@@ -9,8 +9,12 @@
 //! normal time folders at the case's write interval, so ParaView can open `<case>`.
 //!
 //! Units: the frames carry the kinematic pressure p/ρ_f; this module converts to and from Pa
-//! (SPEC §1.3). Reads wait with `poll` and check that the solver is still alive, so a crashed
-//! solver gives an error with the end of its log instead of a hang.
+//! (SPEC §1.3). The solver (and blockMesh) run under [`ChildProcess`] like every engine
+//! process: own process group, log drained on a thread into `log.<program>` and a ring of
+//! last lines, killed and reaped on drop. Frame reads go through [`ChannelReader`], which
+//! checks that the solver is still alive, so a crashed solver gives an error with the end of
+//! its log instead of a hang. Dropping a running backend first offers the solver an END
+//! frame (so the last time folder is written) and kills it if it does not exit promptly.
 //!
 //! To support a new boundary condition or option, extend [`render::FoamCase`] and the
 //! template; the exchange itself needs no change.
@@ -18,23 +22,24 @@
 pub mod frames;
 pub mod render;
 
-use std::fs::{File, OpenOptions};
-use std::io::{self, Read};
-use std::os::fd::{AsFd, AsRawFd};
-use std::os::unix::fs::OpenOptionsExt;
-use std::os::unix::process::CommandExt;
+use std::fs::File;
+use std::io;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
-
-use nix::errno::Errno;
-use nix::fcntl::{fcntl, FcntlArg, OFlag};
-use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
-use nix::sys::stat::Mode;
 
 use self::frames::{FrameError, InputFrame, MeshFrame, OutputFrame};
 use self::render::FoamCase;
+use super::process::{
+    describe_status, make_fifo, open_fifo_reader, ChildProcess, SpawnOptions, StdoutUse,
+};
 use super::{BackendError, CellLayout, CfdBackend, FluidInput, FluidOutput};
+
+/// Opens a FIFO's write end once the supervised reader has opened it.
+pub use super::process::open_fifo_writer;
+/// Reader of a FIFO written by a supervised process (the solver's output pipe); also takes
+/// a bare `std::process::Child`.
+pub use super::process::ChannelReader as ChildPipeReader;
 
 const PROGRAM: &str = "porousIcoFoam";
 /// Lines of the solver log quoted in an error.
@@ -106,11 +111,18 @@ impl OpenFoamPrograms {
     }
 }
 
-/// The last `n` lines of a log file (empty if unreadable).
-fn log_tail(path: &Path, n: usize) -> String {
-    let text = std::fs::read_to_string(path).unwrap_or_default();
-    let lines: Vec<&str> = text.lines().collect();
-    lines[lines.len().saturating_sub(n)..].join("\n")
+/// Time allowed to blockMesh.
+const BLOCK_MESH_TIMEOUT: Duration = Duration::from_secs(300);
+/// Time the solver gets to exit after an END frame sent while dropping the backend.
+const DROP_GRACE: Duration = Duration::from_secs(2);
+
+fn log_options(log: PathBuf) -> SpawnOptions {
+    SpawnOptions {
+        stdout: StdoutUse::Log,
+        stdin: false,
+        log_file: Some(log),
+        ring_lines: LOG_TAIL_LINES,
+    }
 }
 
 /// Renders `case` into `case_dir` (which must be absent or empty) and runs `blockMesh` there;
@@ -128,104 +140,29 @@ pub fn prepare_case(
     }
     std::fs::create_dir_all(case_dir)?;
     render::render_box_case(case, case_dir).map_err(|e| BackendError::Other(e.to_string()))?;
-    let log_path = case_dir.join("log.blockMesh");
-    let log = File::create(&log_path)?;
-    let status = Command::new(&programs.block_mesh)
-        .arg("-case")
+    let mut cmd = Command::new(&programs.block_mesh);
+    cmd.arg("-case")
         .arg(case_dir)
-        .env("WM_PROJECT_DIR", &programs.wm_project_dir)
-        .stdin(Stdio::null())
-        .stdout(log.try_clone()?)
-        .stderr(log)
-        .status()
-        .map_err(|e| BackendError::Unavailable {
-            program: programs.block_mesh.display().to_string(),
-            reason: e.to_string(),
-        })?;
-    if !status.success() {
-        return Err(BackendError::ChildFailed {
+        .env("WM_PROJECT_DIR", &programs.wm_project_dir);
+    let mut child = ChildProcess::spawn(
+        "blockMesh",
+        cmd,
+        &log_options(case_dir.join("log.blockMesh")),
+    )?;
+    match child.wait_timeout(BLOCK_MESH_TIMEOUT) {
+        Some(s) if s.success() => Ok(()),
+        Some(s) => Err(BackendError::ChildFailed {
             program: "blockMesh".into(),
-            reason: format!("exit status {status}"),
-            last_lines: log_tail(&log_path, LOG_TAIL_LINES),
-        });
-    }
-    Ok(())
-}
-
-/// `Read` over a FIFO fed by a child process: waits with `poll` and fails (instead of hanging)
-/// when the child has exited or the optional deadline has passed. The file may be opened
-/// non-blocking before the child has connected.
-pub struct ChildPipeReader<'a> {
-    pub file: &'a mut File,
-    pub child: &'a mut Child,
-    pub deadline: Option<Instant>,
-}
-
-impl Read for ChildPipeReader<'_> {
-    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
-        loop {
-            // Poll before reading: a FIFO whose writer has not connected yet reads as EOF,
-            // while poll only reports it (POLLHUP) once a writer has come and gone.
-            let mut fds = [PollFd::new(self.file.as_fd(), PollFlags::POLLIN)];
-            match poll(&mut fds, PollTimeout::from(200u16)) {
-                Ok(0) => {
-                    if let Some(status) = self.child.try_wait()? {
-                        return Err(io::Error::new(
-                            io::ErrorKind::BrokenPipe,
-                            format!("child process exited ({status})"),
-                        ));
-                    }
-                    if self.deadline.is_some_and(|d| Instant::now() > d) {
-                        return Err(io::Error::new(
-                            io::ErrorKind::TimedOut,
-                            "no data from the child process before the deadline",
-                        ));
-                    }
-                }
-                Ok(_) => match self.file.read(buf) {
-                    Err(e) if e.kind() == io::ErrorKind::WouldBlock => continue,
-                    Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
-                    other => return other,
-                },
-                Err(Errno::EINTR) => continue,
-                Err(e) => return Err(e.into()),
-            }
-        }
-    }
-}
-
-/// Opens the write end of a FIFO once its reader (the child) has opened it, checking that the
-/// child is alive meanwhile; the returned file does blocking writes.
-pub fn open_fifo_writer(path: &Path, child: &mut Child, deadline: Instant) -> io::Result<File> {
-    loop {
-        match OpenOptions::new()
-            .write(true)
-            .custom_flags(OFlag::O_NONBLOCK.bits())
-            .open(path)
-        {
-            Ok(f) => {
-                let fd = f.as_raw_fd();
-                let flags = OFlag::from_bits_truncate(fcntl(fd, FcntlArg::F_GETFL)?);
-                fcntl(fd, FcntlArg::F_SETFL(flags & !OFlag::O_NONBLOCK))?;
-                return Ok(f);
-            }
-            // ENXIO: no reader yet.
-            Err(e) if e.raw_os_error() == Some(Errno::ENXIO as i32) => {
-                if let Some(status) = child.try_wait()? {
-                    return Err(io::Error::new(
-                        io::ErrorKind::BrokenPipe,
-                        format!("child process exited ({status}) before opening the pipe"),
-                    ));
-                }
-                if Instant::now() > deadline {
-                    return Err(io::Error::new(
-                        io::ErrorKind::TimedOut,
-                        "the child process did not open the pipe in time",
-                    ));
-                }
-                std::thread::sleep(Duration::from_millis(5));
-            }
-            Err(e) => return Err(e),
+            reason: describe_status(s),
+            last_lines: child.last_lines(),
+        }),
+        None => {
+            child.kill();
+            Err(BackendError::ChildFailed {
+                program: "blockMesh".into(),
+                reason: format!("no exit within {} s; killed", BLOCK_MESH_TIMEOUT.as_secs()),
+                last_lines: child.last_lines(),
+            })
         }
     }
 }
@@ -237,8 +174,7 @@ pub struct OpenFoamBackend {
     max_velocity: f64,
     n_cells: usize,
     case_dir: PathBuf,
-    log_path: PathBuf,
-    child: Child,
+    child: ChildProcess,
     from_solver: File,
     to_solver: Option<File>,
     mesh: MeshFrame,
@@ -264,34 +200,21 @@ impl OpenFoamBackend {
         std::fs::create_dir_all(&fifo_dir)?;
         let input = fifo_dir.join("input");
         let output = fifo_dir.join("output");
-        for p in [&input, &output] {
-            nix::unistd::mkfifo(p, Mode::S_IRUSR | Mode::S_IWUSR)
-                .map_err(|e| BackendError::Other(format!("mkfifo {}: {e}", p.display())))?;
-        }
+        make_fifo(&input)?;
+        make_fifo(&output)?;
         // Open our read end before the solver starts, non-blocking (no writer yet).
-        let from_solver = OpenOptions::new()
-            .read(true)
-            .custom_flags(OFlag::O_NONBLOCK.bits())
-            .open(&output)?;
-        let log_path = case_dir.join("log.porousIcoFoam");
-        let log = File::create(&log_path)?;
-        let child = Command::new(&programs.solver)
-            .arg("-case")
+        let from_solver = open_fifo_reader(&output)?;
+        let mut cmd = Command::new(&programs.solver);
+        cmd.arg("-case")
             .arg(&case_dir)
             .arg("-fifo")
             .arg(&fifo_dir)
-            .env("WM_PROJECT_DIR", &programs.wm_project_dir)
-            .stdin(Stdio::null())
-            .stdout(log.try_clone()?)
-            .stderr(log)
-            // Own process group, so that a terminal's Ctrl-C reaches the driver, which then
-            // ends the solver (by closing the pipes, or by PID in Drop).
-            .process_group(0)
-            .spawn()
-            .map_err(|e| BackendError::Unavailable {
-                program: programs.solver.display().to_string(),
-                reason: e.to_string(),
-            })?;
+            .env("WM_PROJECT_DIR", &programs.wm_project_dir);
+        let child = ChildProcess::spawn(
+            PROGRAM,
+            cmd,
+            &log_options(case_dir.join(format!("log.{PROGRAM}"))),
+        )?;
         let n_cells = case.n_cells();
         let mut backend = OpenFoamBackend {
             layout: case.layout.clone(),
@@ -299,7 +222,6 @@ impl OpenFoamBackend {
             max_velocity: case.max_velocity,
             n_cells,
             case_dir,
-            log_path,
             child,
             from_solver,
             to_solver: None,
@@ -340,7 +262,12 @@ impl OpenFoamBackend {
 
     /// Process id of the solver (for supervision).
     pub fn solver_pid(&self) -> u32 {
-        self.child.id()
+        self.child.pid()
+    }
+
+    /// The last lines of the solver's log.
+    pub fn last_lines(&self) -> String {
+        self.child.last_lines()
     }
 
     /// The last OUTPUT frame in the solver's kinematic units.
@@ -387,23 +314,12 @@ impl OpenFoamBackend {
         }
     }
 
-    /// Waits briefly for the solver to exit after a pipe failure and reports its status and log.
+    /// The error of a solver that stopped answering: its exit status (after a short grace,
+    /// else it is killed) and the last lines of its log.
     fn child_failed(&mut self, reason: String) -> BackendError {
-        let status = self.wait_for_exit(Duration::from_secs(5));
-        let status = match status {
-            Some(s) => format!("exit status {s}"),
-            None => {
-                let _ = self.child.kill();
-                let _ = self.child.wait();
-                "killed (no exit after the pipe failure)".to_string()
-            }
-        };
         self.finished = true;
-        BackendError::ChildFailed {
-            program: PROGRAM.into(),
-            reason: format!("{reason}; {status}"),
-            last_lines: log_tail(&self.log_path, LOG_TAIL_LINES),
-        }
+        self.to_solver = None;
+        self.child.failure(&reason)
     }
 
     fn failure(&mut self, e: FrameError) -> BackendError {
@@ -415,17 +331,6 @@ impl OpenFoamBackend {
 
     fn failure_io(&mut self, e: io::Error) -> BackendError {
         self.child_failed(e.to_string())
-    }
-
-    fn wait_for_exit(&mut self, limit: Duration) -> Option<ExitStatus> {
-        let until = Instant::now() + limit;
-        loop {
-            match self.child.try_wait() {
-                Ok(Some(s)) => return Some(s),
-                Ok(None) if Instant::now() < until => std::thread::sleep(Duration::from_millis(10)),
-                _ => return None,
-            }
-        }
     }
 
     fn check_input(&self, input: &FluidInput<'_>) -> Result<(), BackendError> {
@@ -552,33 +457,43 @@ impl CfdBackend for OpenFoamBackend {
         if let Err(e) = sent {
             return Err(self.child_failed(format!("sending END: {e}")));
         }
+        self.finished = true;
         // Writing the last time folder takes a moment on big meshes.
-        match self.wait_for_exit(Duration::from_secs(120)) {
-            Some(s) if s.success() => {
-                self.finished = true;
-                Ok(())
-            }
-            Some(s) => {
-                self.finished = true;
+        const LIMIT: Duration = Duration::from_secs(120);
+        match self.child.wait_timeout(LIMIT) {
+            Some(s) if s.success() => Ok(()),
+            Some(s) => Err(BackendError::ChildFailed {
+                program: PROGRAM.into(),
+                reason: format!("{} after END", describe_status(s)),
+                last_lines: self.child.last_lines(),
+            }),
+            None => {
+                self.child.kill();
                 Err(BackendError::ChildFailed {
                     program: PROGRAM.into(),
-                    reason: format!("exit status {s} after END"),
-                    last_lines: log_tail(&self.log_path, LOG_TAIL_LINES),
+                    reason: format!("no exit within {} s after END; killed", LIMIT.as_secs()),
+                    last_lines: self.child.last_lines(),
                 })
             }
-            None => Err(self.child_failed("no exit within 120 s after END".into())),
         }
     }
 }
 
 impl Drop for OpenFoamBackend {
+    /// A solver still running (the run failed elsewhere) gets END, so that it writes the
+    /// state it reached, and [`DROP_GRACE`] to exit; then the [`ChildProcess`] kills what is
+    /// left of its process group and reaps it.
     fn drop(&mut self) {
-        if !self.finished {
-            // Ends only our own child, by PID.
-            if let Ok(None) = self.child.try_wait() {
-                let _ = self.child.kill();
-            }
-            let _ = self.child.wait();
+        if self.finished {
+            return;
         }
+        if let Some(w) = self.to_solver.as_mut() {
+            if frames::write_end(w).is_ok() {
+                self.to_solver = None;
+                self.child.wait_timeout(DROP_GRACE);
+            }
+        }
+        self.to_solver = None;
+        self.child.kill();
     }
 }
