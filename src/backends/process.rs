@@ -289,7 +289,10 @@ impl ChildProcess {
         res.map_err(|e| {
             let what = match e.kind() {
                 io::ErrorKind::UnexpectedEof => {
-                    format!("closed its output in a frame of {} bytes", buf.len())
+                    format!(
+                        "closed its output while a frame of {} bytes was expected",
+                        buf.len()
+                    )
                 }
                 io::ErrorKind::BrokenPipe => "exited while a frame was expected".to_string(),
                 _ => format!("reading its stdout failed: {e}"),

@@ -1,0 +1,239 @@
+//! Acceptance of the orchestrator's supervision: `yadefoam run upward_seepage --dem yade
+//! --cfd openfoam` is started as a child of the test; once the loading stage is under way
+//! (series.csv has rows) one engine process, found by PID among the descendants of
+//! `yadefoam` in /proc, gets SIGKILL. Then:
+//!
+//! * `yadefoam` exits with a non-zero status within 5 s;
+//! * its stderr names the process that died, the signal, and quotes that process's last
+//!   output lines (the same lines as the end of its log file in the run folder);
+//! * the other engine process has been ended and reaped: the test process (a child
+//!   subreaper, so orphans would be re-parented to it) has no descendant left;
+//! * `summary.json` says "failed" and names the dead process, and every CSV row written so
+//!   far is complete and finite, with increasing times.
+//!
+//! Needs YADE and OpenFOAM (scripts/install-externals.sh); with CI=true they must be there,
+//! otherwise the tests print SKIPPED and return.
+
+mod common;
+mod orchestrator_common;
+
+use std::fs::File;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use nix::sys::signal::{kill, Signal};
+use nix::unistd::Pid;
+use orchestrator_common::*;
+
+/// The two scenarios run one after the other: the descendant check must not see the
+/// other scenario's processes, and the 2-core machine must not be oversubscribed.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+/// Loading rows to wait for before the kill.
+const ROWS_BEFORE_KILL: usize = 200;
+/// Time allowed for settling and the first loading rows.
+const START_TIMEOUT: Duration = Duration::from_secs(900);
+/// The acceptance limit from the kill to the exit of `yadefoam`.
+const EXIT_LIMIT: Duration = Duration::from_secs(5);
+
+#[derive(Debug, Clone, Copy)]
+enum Victim {
+    YadeWorker,
+    PorousIcoFoam,
+}
+
+impl Victim {
+    /// The program name `yadefoam` reports.
+    fn program(self) -> &'static str {
+        match self {
+            Victim::YadeWorker => "yade-worker",
+            Victim::PorousIcoFoam => "porousIcoFoam",
+        }
+    }
+
+    fn matches(self, p: &Proc) -> bool {
+        match self {
+            Victim::YadeWorker => p.cmdline.contains("yade_worker.py"),
+            // The loading stage's solver (the settling one has ended).
+            Victim::PorousIcoFoam => {
+                p.comm == "porousIcoFoam" && p.cmdline.contains("openfoam-load")
+            }
+        }
+    }
+
+    /// The victim's full log in the run folder.
+    fn log(self, run: &Path) -> std::path::PathBuf {
+        match self {
+            Victim::YadeWorker => run.join("yade.log"),
+            Victim::PorousIcoFoam => run.join("openfoam-load/log.porousIcoFoam"),
+        }
+    }
+}
+
+fn available(test: &str) -> bool {
+    let ok = common::yade() && common::openfoam();
+    if !ok {
+        eprintln!("SKIPPED: ***** {test} did NOT run (YADE or OpenFOAM missing) *****");
+    }
+    ok
+}
+
+fn kill_during_loading(test: &str, victim: Victim) {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    if !available(test) {
+        return;
+    }
+    become_subreaper();
+    let me = std::process::id() as i32;
+    assert!(
+        descendants(me).is_empty(),
+        "processes left from before: {:?}",
+        descendants(me)
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let stderr_path = tmp.path().join("stderr.txt");
+    let child = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "run",
+            "upward_seepage",
+            "--dem",
+            "yade",
+            "--cfd",
+            "openfoam",
+            "--out",
+        ])
+        .arg(&run)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(File::create(&stderr_path).unwrap())
+        .spawn()
+        .expect("start yadefoam");
+    let mut guard = KillOnDrop(child);
+    let yadefoam = guard.0.id() as i32;
+    let stderr = || std::fs::read_to_string(&stderr_path).unwrap_or_default();
+
+    // Wait for the loading stage.
+    let series = run.join("series.csv");
+    let t_start = Instant::now();
+    while data_rows(&series) < ROWS_BEFORE_KILL {
+        if let Some(s) = guard.0.try_wait().unwrap() {
+            panic!("yadefoam ended before the kill ({s}):\n{}", stderr());
+        }
+        assert!(
+            t_start.elapsed() < START_TIMEOUT,
+            "no loading rows after {START_TIMEOUT:?}:\n{}",
+            stderr()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let tree = descendants(yadefoam);
+    let target = tree
+        .iter()
+        .find(|p| victim.matches(p))
+        .unwrap_or_else(|| panic!("no {victim:?} below yadefoam {yadefoam}: {tree:#?}"))
+        .pid;
+    let others: Vec<Proc> = tree.iter().filter(|p| p.pid != target).cloned().collect();
+    assert!(
+        !others.is_empty(),
+        "the other engine runs below yadefoam: {tree:#?}"
+    );
+    let rows_at_kill = data_rows(&series);
+    kill(Pid::from_raw(target), Signal::SIGKILL).unwrap();
+    let t_kill = Instant::now();
+
+    let status = loop {
+        if let Some(s) = guard.0.try_wait().unwrap() {
+            break s;
+        }
+        if t_kill.elapsed() > EXIT_LIMIT {
+            panic!(
+                "yadefoam still running {EXIT_LIMIT:?} after SIGKILL of {victim:?} (pid {target}); \
+                 processes: {:#?}\nstderr:\n{}",
+                descendants(yadefoam),
+                stderr()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let took = t_kill.elapsed();
+    let err = stderr();
+    eprintln!(
+        "{victim:?} (pid {target}) killed after {:.1} s at {rows_at_kill} loading rows; \
+         yadefoam exited in {:.3} s with {status}",
+        t_start.elapsed().as_secs_f64() - took.as_secs_f64(),
+        took.as_secs_f64()
+    );
+    assert!(!status.success(), "yadefoam must fail: {status}\n{err}");
+
+    // Nothing left: no engine, no orphan, no zombie.
+    let left = descendants(me);
+    assert!(left.is_empty(), "processes left after the exit: {left:#?}");
+
+    // stderr names the dead process, the signal and quotes its last lines.
+    let program = victim.program();
+    assert!(err.contains(&format!("{program} failed")), "{err}");
+    assert!(err.contains("SIGKILL"), "{err}");
+    let marker = format!("--- last output of {program} ---");
+    let quoted = err
+        .split_once(&marker)
+        .unwrap_or_else(|| panic!("no `{marker}` in stderr:\n{err}"))
+        .1;
+    let log = std::fs::read_to_string(victim.log(&run)).unwrap();
+    let last_logged: Vec<&str> = log.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert!(!last_logged.is_empty(), "empty log of {program}");
+    for line in &last_logged[last_logged.len().saturating_sub(3)..] {
+        assert!(
+            quoted.contains(line),
+            "stderr does not quote the log line {line:?}:\n{quoted}"
+        );
+    }
+    if let Victim::YadeWorker = victim {
+        assert!(
+            quoted.contains("yade-worker: scene: 100 particles"),
+            "{quoted}"
+        );
+    }
+
+    // The run folder: failed summary, intact rows.
+    let summary = summary(&run);
+    assert_eq!(summary["status"], "failed", "{summary:#}");
+    let error = summary["error"].as_str().unwrap_or_default();
+    assert!(error.contains(program), "summary error: {error}");
+    let settling = finite_rows(&run.join("settling.csv"), &SETTLING_HEADER);
+    assert!(!settling.is_empty());
+    assert_increasing(&run.join("settling.csv"), &settling);
+    let rows = finite_rows(&series, &SERIES_HEADER);
+    assert!(
+        rows.len() >= rows_at_kill,
+        "{} rows, {rows_at_kill} when killed",
+        rows.len()
+    );
+    assert_increasing(&series, &rows);
+    let top = finite_rows(&run.join("top_particle.csv"), &["t", "z"]);
+    assert_eq!(
+        top.len(),
+        rows.len(),
+        "top_particle.csv and series.csv rows"
+    );
+    drop(guard);
+}
+
+#[test]
+fn sigkill_of_the_yade_worker_fails_the_run_cleanly() {
+    kill_during_loading(
+        "sigkill_of_the_yade_worker_fails_the_run_cleanly",
+        Victim::YadeWorker,
+    );
+}
+
+#[test]
+fn sigkill_of_porous_ico_foam_fails_the_run_cleanly() {
+    kill_during_loading(
+        "sigkill_of_porous_ico_foam_fails_the_run_cleanly",
+        Victim::PorousIcoFoam,
+    );
+}
