@@ -12,6 +12,8 @@ pub struct NativeCfd {
     state: FlowState,
     layout: CellLayout,
     out: FluidOutput,
+    /// `cfd.max_velocity` [m/s], for divergence reports.
+    max_velocity: f64,
 }
 
 impl NativeCfd {
@@ -34,6 +36,7 @@ impl NativeCfd {
             solver,
             state,
             layout,
+            max_velocity: cfd.max_velocity,
             out: FluidOutput {
                 velocity: vec![Vector3::zeros(); nc],
                 pressure: vec![0.0; nc],
@@ -70,9 +73,20 @@ impl CfdBackend for NativeCfd {
             .solver
             .step(&mut self.state, &fi, input.dt)
             .map_err(|e| match e {
-                CfdError::Diverged { .. } => BackendError::Diverged {
+                // The step is reported by the caller; the detail names field and cell.
+                CfdError::Diverged {
+                    cell, field, value, ..
+                } => BackendError::Diverged {
                     step: input.step,
-                    detail: e.to_string(),
+                    detail: match field {
+                        "U" if value.is_finite() => format!(
+                            "|U| = {value:e} m/s above cfd.max_velocity = {:e} m/s in {cell}",
+                            self.max_velocity
+                        ),
+                        "U" => format!("a U component is {value} in {cell}"),
+                        "p" => format!("p = {value} Pa in {cell}"),
+                        other => format!("{other} = {value} in {cell}"),
+                    },
                 },
                 other => BackendError::Other(format!("native fluid solver: {other}")),
             })?;

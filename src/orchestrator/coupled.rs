@@ -35,6 +35,15 @@ pub enum Stage {
     Load,
 }
 
+impl std::fmt::Display for Stage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Stage::Settle => "settling",
+            Stage::Load => "loading",
+        })
+    }
+}
+
 /// Builds the fluid engine of a stage (a fresh fluid at rest each stage).
 pub trait CfdFactory {
     fn start(&mut self, stage: Stage) -> Result<Box<dyn CfdBackend>, BackendError>;
@@ -175,7 +184,15 @@ fn coupled_stages(
     let t_settle0 = dem.time();
     let settled = loop {
         let t = dem.time() - t_settle0;
-        fluid_step(&mut ex, cfd.as_mut(), dem, fluid_steps + 1, t + dt_f, dt_f)?;
+        fluid_step(
+            &mut ex,
+            cfd.as_mut(),
+            dem,
+            Stage::Settle,
+            fluid_steps + 1,
+            t + dt_f,
+            dt_f,
+        )?;
         fluid_steps += 1;
         ex.particle_forces(dem.positions(), dem.velocities(), dem.radii(), &mut forces);
         dem.advance(ndf, &forces)?;
@@ -274,7 +291,15 @@ fn coupled_stages(
         if t >= cc.run.duration - 1e-12 * cc.run.duration {
             break;
         }
-        let fo = fluid_step(&mut ex, cfd.as_mut(), dem, step + 1, t + dt_f, dt_f)?;
+        let fo = fluid_step(
+            &mut ex,
+            cfd.as_mut(),
+            dem,
+            Stage::Load,
+            step + 1,
+            t + dt_f,
+            dt_f,
+        )?;
         let (cont, courant) = (fo.continuity_error, fo.max_courant);
         step += 1;
         fluid_steps += 1;
@@ -359,6 +384,7 @@ fn fluid_step(
     ex: &mut Exchange,
     cfd: &mut dyn CfdBackend,
     dem: &dyn DemBackend,
+    stage: Stage,
     step: u64,
     time: f64,
     dt: f64,
@@ -373,7 +399,14 @@ fn fluid_step(
         ksl: ex.ksl(),
         particle_velocity: ex.particle_velocity(),
     };
-    let out = cfd.step(&input)?;
+    let out = cfd.step(&input).map_err(|e| match e {
+        // Step numbers restart with each stage: say which one.
+        BackendError::Diverged { step, detail } => BackendError::Diverged {
+            step,
+            detail: format!("{detail} ({stage} stage, t = {time:e} s)"),
+        },
+        other => other,
+    })?;
     let info = FluidStepInfo {
         continuity_error: out.continuity_error,
         max_courant: out.max_courant,

@@ -333,6 +333,59 @@ impl OpenFoamBackend {
         self.child_failed(e.to_string())
     }
 
+    /// The first offending cell of the last OUTPUT frame, in the native solver's order
+    /// (velocity over all cells, then pressure, then its gradient): a non-finite value or
+    /// |U| above `cfd.max_velocity`. `None` when the frame is sound.
+    fn divergence(&self) -> Option<String> {
+        let f = &self.frame;
+        let [nx, ny, _] = self.layout.dims;
+        let cell = |c: usize| crate::cfd::CellId {
+            index: c,
+            i: c % nx,
+            j: (c / nx) % ny,
+            k: c / (nx * ny),
+        };
+        if let Some((c, u)) = f
+            .velocity
+            .iter()
+            .enumerate()
+            .find(|(_, u)| !(u.norm() <= self.max_velocity))
+        {
+            return Some(if u.iter().all(|x| x.is_finite()) {
+                format!(
+                    "|U| = {:e} m/s above cfd.max_velocity = {:e} m/s in {}",
+                    u.norm(),
+                    self.max_velocity,
+                    cell(c)
+                )
+            } else {
+                format!("U = ({}, {}, {}) m/s in {}", u.x, u.y, u.z, cell(c))
+            });
+        }
+        if let Some(c) = f.pressure.iter().position(|p| !p.is_finite()) {
+            return Some(format!(
+                "p = {} Pa in {}",
+                self.density * f.pressure[c],
+                cell(c)
+            ));
+        }
+        if let Some(c) = f
+            .pressure_gradient
+            .iter()
+            .position(|g| !g.iter().all(|x| x.is_finite()))
+        {
+            let g = f.pressure_gradient[c] * self.density;
+            return Some(format!(
+                "grad p = ({}, {}, {}) Pa/m in {}",
+                g.x,
+                g.y,
+                g.z,
+                cell(c)
+            ));
+        }
+        None
+    }
+
     fn check_input(&self, input: &FluidInput<'_>) -> Result<(), BackendError> {
         let n = self.n_cells;
         let lens = [
@@ -385,7 +438,10 @@ impl CfdBackend for OpenFoamBackend {
             )),
         };
         if let Err(e) = sent {
-            return Err(self.child_failed(format!("sending step {}: {e}", input.step)));
+            return Err(self.child_failed(format!(
+                "sending the INPUT frame of fluid step {}: {e}",
+                input.step
+            )));
         }
         let got = {
             let mut r = ChildPipeReader {
@@ -396,7 +452,13 @@ impl CfdBackend for OpenFoamBackend {
             frames::read_output(&mut r, Some(self.n_cells), &mut self.frame)
         };
         if let Err(e) = got {
-            return Err(self.failure(e));
+            return Err(match e {
+                FrameError::Io { .. } | FrameError::Closed { .. } => self.child_failed(format!(
+                    "waiting for the OUTPUT frame of fluid step {}: {e}",
+                    input.step
+                )),
+                other => self.protocol(format!("fluid step {}: {other}", input.step)),
+            });
         }
         if self.frame.step != input.step {
             return Err(self.protocol(format!(
@@ -404,33 +466,13 @@ impl CfdBackend for OpenFoamBackend {
                 self.frame.step, input.step
             )));
         }
+        if let Some(detail) = self.divergence() {
+            return Err(BackendError::Diverged {
+                step: input.step,
+                detail,
+            });
+        }
         let f = &self.frame;
-        let finite = f.pressure.iter().all(|v| v.is_finite())
-            && f.velocity.iter().all(|v| v.iter().all(|c| c.is_finite()))
-            && f.pressure_gradient
-                .iter()
-                .all(|v| v.iter().all(|c| c.is_finite()));
-        if !finite {
-            return Err(BackendError::Diverged {
-                step: input.step,
-                detail: format!("non-finite U or p from {PROGRAM}"),
-            });
-        }
-        if let Some((cell, u)) = f
-            .velocity
-            .iter()
-            .enumerate()
-            .find(|(_, u)| u.norm() > self.max_velocity)
-        {
-            return Err(BackendError::Diverged {
-                step: input.step,
-                detail: format!(
-                    "|U| = {:e} m/s in cell {cell} exceeds {:e} m/s",
-                    u.norm(),
-                    self.max_velocity
-                ),
-            });
-        }
         let rho = self.density;
         let out = &mut self.output;
         out.velocity.clone_from(&f.velocity);
