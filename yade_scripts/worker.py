@@ -39,6 +39,8 @@ import math  # noqa: E402
 import struct  # noqa: E402
 import traceback  # noqa: E402
 from array import array  # noqa: E402
+from collections import deque  # noqa: E402
+from operator import add, attrgetter, mul  # noqa: E402
 
 EXIT_UNAVAILABLE = 3
 DEFAULT_YADE_PY = "/usr/lib/x86_64-linux-gnu/yade-double/py"
@@ -51,6 +53,16 @@ FLAG_FORCES = 1
 FLAG_CONTACTS = 2
 
 LITTLE = sys.byteorder == "little"
+
+
+# Runs an iterator for its side effects at C speed (the bulk loops of the exchange).
+_consume = deque(maxlen=0).extend
+_get_vel = attrgetter("vel")
+_get_phys = attrgetter("phys")
+_get_normal_force = attrgetter("normalForce")
+_get_shear_force = attrgetter("shearForce")
+_get_geom = attrgetter("geom")
+_get_normal = attrgetter("normal")
 
 
 def log(msg):
@@ -337,6 +349,37 @@ class Driver:
         self.damping_suppressed = False
         self.dashpot = {}
         self.unbalanced_in_step = None
+        # Exchange buffers. YADE keeps the velocity components of blocked DOFs constant
+        # (State.blockedDOFs; fixed bodies block all), and a force along a blocked DOF
+        # moves nothing and is masked out of the unbalanced force, so per exchange only
+        # the free axes are set and fetched, with Python-level loops replaced by `map`.
+        self.free_axes = [ax for ax in range(3) if "xyz"[ax] not in blocked]
+        self.axis_n = [[ax] * n for ax in range(3)]
+        self.perm = [Vector3(0, 0, 0) for _ in range(n)]
+        self.particle_states = self.states[:n]
+        self.vel_frame = [0.0] * (3 * n)
+        for i in range(n):
+            v = self.states[i].vel
+            self.vel_frame[3 * i:3 * i + 3] = [v[0], v[1], v[2]]
+        # positions along a blocked axis change only with a non-zero (constant) velocity
+        # along it; the kinetic energy skips axes whose velocity is zero for good (their
+        # +0.0 terms do not change the sum)
+        moving = [any(self.vel_frame[ax::3]) for ax in range(3)]
+        self.pos_axes = [ax for ax in range(3) if ax in self.free_axes or moving[ax]]
+        self.ke_axes = self.pos_axes
+        self.pos_frame = [0.0] * (3 * n)
+        for ax in range(3):
+            self.pos_frame[ax::3] = self.coords(ax)[0][:n]
+        free = self.free
+        self.all_free = len(free) == n
+        self.free_true = [True] * len(free)
+        self.axis_free = [[ax] * len(free) for ax in range(3)]
+        self.free_mg = [[self.mass[i] * self.gravity_free[ax] for i in free] for ax in range(3)]
+        self.free_half_mass = [0.5 * self.mass[i] for i in free]
+        # Contact statistics of the last step, gathered inside it by the dashpot loop
+        # (only for the last step of an exchange: `collect`), else None.
+        self.collect = True
+        self.contact_stats = None
         log("scene: %d particles, %d walls, %d contact classes, dt=%g, threads=%d, dashpot=%s"
             % (n, len(walls), nclass, self.dt, O.numThreads,
                "none" if self.viscous_ratio == 0.0 else self.dashpot_mode))
@@ -373,6 +416,7 @@ class Driver:
         kept and raised after the step (a PyRunner would only print them)."""
         try:
             self.dashpot = {}
+            self.contact_stats = None
             if self.damping_suppressed:
                 return
             if self.driver_dashpot:
@@ -407,7 +451,13 @@ class Driver:
         Z = self.coords(2)[0]
         vel = {}
         acc = {}
+        # Last step of an exchange: keep each contact's dashpot force and gather the
+        # contact statistics of the STATE frame here, saving a second pass.
+        collect = self.collect
         store = {}
+        shear = self.any_friction
+        cmax = 0.0
+        nc = 0
         for I in self.O.interactions:
             a = I.id1
             b = I.id2
@@ -464,7 +514,17 @@ class Driver:
             fd = -ratio2 * sqrt(meq * kn) * vn
             if clamp and kn * delta + fd < 0.0:
                 fd = -kn * delta
-            store[(a, b)] = fd
+            if collect:
+                store[(a, b)] = fd
+                phys = I.phys
+                total = phys.normalForce.norm() + fd
+                if shear:
+                    mag = sqrt(total * total + phys.shearForce.squaredNorm())
+                else:
+                    mag = abs(total)
+                if mag > cmax:
+                    cmax = mag
+                nc += 1
             if fd != 0.0:
                 fa = acc.get(a)
                 if fa is None:
@@ -486,6 +546,8 @@ class Driver:
         for i, f in acc.items():
             addF(i, Vector3(f[0], f[1], f[2]))
         self.dashpot = store
+        if collect:
+            self.contact_stats = (cmax, nc)
 
     def add_tangential_dashpot(self, I, ct):
         """Tangential dashpot -c_t v_t at the contact point (optional, SPEC §3.4)."""
@@ -548,6 +610,7 @@ class Driver:
 
     def step(self):
         self.unbalanced_in_step = None
+        self.contact_stats = None
         self.O.step()
         if self.step_error is not None:
             msg = self.step_error
@@ -636,28 +699,35 @@ class Driver:
         return crit * self.viscous_ratio
 
     def run(self, nsteps):
+        """nsteps steps; the last one gathers what the STATE frame needs (`collect`)."""
         k = 0
         if nsteps > 0 and self.O.iter == 0:
+            self.collect = nsteps == 1
             self.first_step()
             k = 1
         step = self.step
-        while k < nsteps:
+        self.collect = False
+        while k < nsteps - 1:
             step()
             k += 1
+        self.collect = True
+        if k < nsteps:
+            step()
 
     def set_forces(self, values):
-        setPermF = self.forces.setPermF
-        Vector3 = self.Vector3
-        for i in range(self.n):
-            j = 3 * i
-            setPermF(i, Vector3(values[j], values[j + 1], values[j + 2]))
+        """Permanent external forces (3N values) from a STEP frame; blocked axes are
+        skipped (see `free_axes`)."""
+        perm = self.perm
+        setitem = self.Vector3.__setitem__
+        for ax in self.free_axes:
+            _consume(map(setitem, perm, self.axis_n[ax], values[ax::3]))
+        _consume(map(self.forces.setPermF, range(self.n), perm))
         self.forces_set = True
 
     def clear_forces(self):
         if self.forces_set:
             zero = self.Vector3(0, 0, 0)
-            for i in range(self.n):
-                self.forces.setPermF(i, zero)
+            _consume(map(self.forces.setPermF, range(self.n), [zero] * self.n))
             self.forces_set = False
 
     # ------------------------------------------------------------- state frame
@@ -665,54 +735,91 @@ class Driver:
     def state_frame(self, with_contacts):
         O = self.O
         n = self.n
-        states = self.states
-        X = self.coords(0)[0]
-        Y = self.coords(1)[0]
-        Z = self.coords(2)[0]
-        pos = [0.0] * (3 * n)
-        pos[0::3] = X[:n]
-        pos[1::3] = Y[:n]
-        pos[2::3] = Z[:n]
-        vel = [0.0] * (3 * n)
-        for i in range(n):
-            v = states[i].vel
-            j = 3 * i
-            vel[j] = v[0]
-            vel[j + 1] = v[1]
-            vel[j + 2] = v[2]
+        pos = self.pos_frame
+        for ax in self.pos_axes:
+            pos[ax::3] = self.coords(ax)[0][:n]
+        # velocities: free axes fetched, blocked ones constant (see `free_axes`)
+        vel = self.vel_frame
+        if self.free_axes:
+            V = list(map(_get_vel, self.particle_states))
+            getitem = self.Vector3.__getitem__
+            for ax in self.free_axes:
+                vel[ax::3] = list(map(getitem, V, self.axis_n[ax]))
+        # translational kinetic energy of the free particles, summed in particle order
+        sq = None
+        for ax in self.ke_axes:
+            c = vel[ax::3]
+            if not self.all_free:
+                c = [c[i] for i in self.free]
+            c2 = map(mul, c, c)
+            sq = c2 if sq is None else map(add, sq, c2)
         ke = 0.0
-        mass = self.mass
-        for i in self.free:
-            j = 3 * i
-            ke += 0.5 * mass[i] * (vel[j] * vel[j] + vel[j + 1] * vel[j + 1] + vel[j + 2] * vel[j + 2])
+        if sq is not None:
+            for e in map(mul, self.free_half_mass, sq):
+                ke += e
         # unbalanced force: everything but damping, gravity included, free DOFs only
         fmax = 0.0
         if self.unbalanced_in_step is not None:
             # the container also holds the lagged damping force: use the value
             # recorded before it was added
             fmax = self.unbalanced_in_step
-        elif O.iter > 0:
-            forces = self.forces
-            g = self.gravity_free
-            mask = self.free_mask
-            for i in self.free:
-                f = forces.f(i, True)
-                m = mass[i]
-                fx = f[0] * mask[0] + m * g[0]
-                fy = f[1] * mask[1] + m * g[1]
-                fz = f[2] * mask[2] + m * g[2]
-                u = math.sqrt(fx * fx + fy * fy + fz * fz)
-                if u > fmax:
-                    fmax = u
+        elif O.iter > 0 and self.free:
+            F = list(map(self.forces.f, self.free, self.free_true))
+            getitem = self.Vector3.__getitem__
+            u2 = None
+            for ax in self.free_axes:
+                c = list(map(add, map(getitem, F, self.axis_free[ax]), self.free_mg[ax]))
+                c2 = map(mul, c, c)
+                u2 = list(c2) if u2 is None else list(map(add, u2, c2))
+            if u2:
+                fmax = math.sqrt(max(u2))
         # contacts: normal force (spring + dashpot, compression positive) and shear
+        records = []
+        if self.contact_stats is not None and not with_contacts:
+            cmax, nc = self.contact_stats
+        elif not self.dashpot and not with_contacts:
+            cmax, nc = self.contact_maxima()
+        else:
+            cmax, nc = self.contact_records(with_contacts, records)
+        parts = [MAGIC_STATE + struct.pack("<QdQ", O.iter, O.time, n),
+                 f64_bytes(pos), f64_bytes(vel),
+                 struct.pack("<ddQd", cmax, fmax, nc, ke)]
+        if with_contacts:
+            parts.append(struct.pack("<Q", len(records)))
+            parts.extend(records)
+        return b"".join(parts)
+
+    def contact_maxima(self):
+        """(max contact force, number of contacts) without dashpot forces kept by the
+        driver, in bulk."""
+        L = list(self.O.interactions)
+        if not L:
+            return 0.0, 0
+        phys = list(map(_get_phys, L))
+        forces = map(_get_normal_force, phys)
+        if self.frict_visco:
+            # FrictViscoPhys: normalForce holds spring and dashpot along the normal
+            totals = list(map(self.Vector3.dot, forces, map(_get_normal, map(_get_geom, L))))
+        else:
+            totals = list(map(self.Vector3.norm, forces))
+        if self.any_friction:
+            shear2 = map(self.Vector3.squaredNorm, map(_get_shear_force, phys))
+            mags = map(math.sqrt, map(add, map(mul, totals, totals), shear2))
+        else:
+            mags = map(abs, totals)
+        return max(max(mags), 0.0), len(L)
+
+    def contact_records(self, with_contacts, records):
+        """(max contact force, number of contacts), appending one record per contact to
+        `records` when asked; adds the driver's dashpot forces of the last step."""
+        n = self.n
         cmax = 0.0
         nc = 0
-        records = []
         dash = self.dashpot
         signed = self.frict_visco
         shear = self.any_friction
         sqrt = math.sqrt
-        for I in O.interactions:
+        for I in self.O.interactions:
             phys = I.phys
             fnv = phys.normalForce
             if signed:
@@ -735,13 +842,7 @@ class Driver:
             nc += 1
             if with_contacts:
                 records.append(struct.pack("<QQd", a, b, total))
-        parts = [MAGIC_STATE + struct.pack("<QdQ", O.iter, O.time, n),
-                 f64_bytes(pos), f64_bytes(vel),
-                 struct.pack("<ddQd", cmax, fmax, nc, ke)]
-        if with_contacts:
-            parts.append(struct.pack("<Q", len(records)))
-            parts.extend(records)
-        return b"".join(parts)
+        return cmax, nc
 
 
 def _sign(x):

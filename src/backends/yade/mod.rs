@@ -17,7 +17,7 @@
 
 pub mod frames;
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -77,9 +77,10 @@ pub struct YadeOptions {
     /// OpenMP threads of YADE. 1 keeps the force summation order fixed (needed for
     /// digit-level agreement with the native engine). Env `YADEFOAM_YADE_THREADS`.
     pub threads: usize,
-    /// Ask for the contact list with every exchange; `None`: when the scene has at most
-    /// 1000 particles. Without it, [`DemBackend::contact_forces`] makes an extra
-    /// zero-step exchange.
+    /// Ask for the contact list with every exchange. `None` (default): not until
+    /// [`DemBackend::contact_forces`] is first called (that call makes an extra zero-step
+    /// exchange), then with every exchange; so a coupled run, which never asks for it,
+    /// does not pay for building and decoding the list each step.
     pub contacts_every_exchange: Option<bool>,
     /// Keep the full worker log in `yade.log` of the run folder.
     pub log_file: bool,
@@ -373,7 +374,9 @@ pub struct YadeDem {
     stats: DemStats,
     iter: u64,
     time: f64,
-    contacts_every_exchange: bool,
+    contacts_every_exchange: Cell<bool>,
+    /// [`YadeOptions::contacts_every_exchange`] was left to the backend.
+    contacts_adaptive: bool,
     /// Contacts of the current state, when fetched.
     contacts: RefCell<Option<Vec<ContactForce>>>,
     /// An error met inside [`DemBackend::contact_forces`], reported by the next call.
@@ -456,7 +459,8 @@ impl YadeDem {
             stats: DemStats::default(),
             iter: 0,
             time: 0.0,
-            contacts_every_exchange: opts.contacts_every_exchange.unwrap_or(n <= 1000),
+            contacts_every_exchange: Cell::new(opts.contacts_every_exchange.unwrap_or(false)),
+            contacts_adaptive: opts.contacts_every_exchange.is_none(),
             contacts: RefCell::new(None),
             deferred: RefCell::new(None),
             finished: false,
@@ -590,7 +594,7 @@ impl DemBackend for YadeDem {
             self.child.get_mut(),
             steps,
             forces,
-            self.contacts_every_exchange,
+            self.contacts_every_exchange.get(),
             self.n,
             &mut self.positions,
             &mut self.velocities,
@@ -625,7 +629,11 @@ impl DemBackend for YadeDem {
         if self.finished {
             return Vec::new();
         }
-        // A zero-step exchange returns the current state with its contacts.
+        // A zero-step exchange returns the current state with its contacts; a caller
+        // that asks once asks again, so from now on every exchange carries them.
+        if self.contacts_adaptive {
+            self.contacts_every_exchange.set(true);
+        }
         let mut pos = vec![Vector3::zeros(); self.n];
         let mut vel = vec![Vector3::zeros(); self.n];
         let mut child = self.child.borrow_mut();
