@@ -13,7 +13,15 @@ use serde_json::Value;
 
 const STEPS: u64 = 10;
 
-fn check_part(part: &Value, name: &str, dem_steps: u64, repeats: usize) -> f64 {
+/// `difference`: the part is timed as the difference of two runs (file-based porousIcoFoam
+/// with N steps minus 0 steps), which start-up jitter can make 0 at the test's small N.
+fn check_part_with(
+    part: &Value,
+    name: &str,
+    dem_steps: u64,
+    repeats: usize,
+    difference: bool,
+) -> f64 {
     let wall = part["wall_time_s"].as_f64().unwrap();
     let samples: Vec<f64> = part["samples_s"]
         .as_array()
@@ -23,7 +31,9 @@ fn check_part(part: &Value, name: &str, dem_steps: u64, repeats: usize) -> f64 {
         .collect();
     assert_eq!(samples.len(), repeats, "{name}");
     assert!(
-        samples.iter().all(|s| *s > 0.0 && *s >= wall),
+        samples
+            .iter()
+            .all(|s| (*s > 0.0 || (difference && *s == 0.0)) && *s >= wall),
         "{name}: {samples:?}"
     );
     assert!(samples.contains(&wall), "{name}: the fastest sample");
@@ -37,6 +47,10 @@ fn check_part(part: &Value, name: &str, dem_steps: u64, repeats: usize) -> f64 {
     wall
 }
 
+fn check_part(part: &Value, name: &str, dem_steps: u64, repeats: usize) -> f64 {
+    check_part_with(part, name, dem_steps, repeats, false)
+}
+
 fn check_pair(pair: &Value, ndf: u64, repeats: usize) {
     let c = check_part(&pair["coupled"], "coupled", STEPS * ndf, repeats);
     let d = check_part(&pair["dem_alone"], "dem_alone", STEPS * ndf, repeats);
@@ -46,7 +60,7 @@ fn check_pair(pair: &Value, ndf: u64, repeats: usize) {
         STEPS * ndf,
         repeats,
     );
-    let f = check_part(&pair["cfd_alone"], "cfd_alone", 0, repeats);
+    let f = check_part_with(&pair["cfd_alone"], "cfd_alone", 0, repeats, true);
     check_part(
         &pair["cfd_alone_through_backend"],
         "cfd_alone_through_backend",
