@@ -23,14 +23,11 @@ use yadefoam::backends::openfoam::mesh_edit::read_boundary;
 use yadefoam::backends::openfoam::render::{CellValues, FoamCase, FoamInitial, WriteControl};
 use yadefoam::backends::openfoam::{OpenFoamBackend, OpenFoamPrograms};
 use yadefoam::backends::{CfdBackend, FluidInput as BackendInput};
-use yadefoam::case::fluid::{CfdSection, FluidSection, MeshSection};
 use yadefoam::cfd::{FluidInput, PisoSolver};
 
-const RHO: f64 = 1000.0;
-const MU: f64 = 1.004e-3;
-const D: f64 = 1.0e-3;
-const N: f64 = 0.437;
-const P_KB: f64 = 200.0;
+mod sheet_pile_fixture;
+
+use sheet_pile_fixture::{beta, N, P_KB, RHO};
 const DT: f64 = 1.0e-4;
 const MAX_STEPS: usize = 20_000;
 const NC: usize = 72;
@@ -49,64 +46,6 @@ fn programs(test: &str) -> Option<OpenFoamPrograms> {
             None
         }
     }
-}
-
-/// β of SPEC §1.4, Ergun branch (n <= 0.8), kg/(m³ s).
-fn beta(n: f64, slip: f64) -> f64 {
-    let re = RHO * n * D * slip / MU;
-    MU * (1.0 - n) / (D * D * n) * (150.0 * (1.0 - n) + 1.75 * re)
-}
-
-/// The sheet-pile sections (the same text as tests/cfd_sheet_pile.rs).
-fn case(rhie_chow: bool) -> (FluidSection, MeshSection, CfdSection) {
-    let text = format!(
-        r#"
-        [fluid]
-        density = {RHO}
-        viscosity = {MU}
-        [mesh]
-        cells = [12, 1, 6]
-        lengths = [0.060, 0.001, 0.028]
-        [cfd]
-        rhie_chow = {rhie_chow}
-        [cfd.solvers.p]
-        tolerance = 1e-12
-        [cfd.solvers.u]
-        tolerance = 1e-12
-        [cfd.patches.ymin]
-        u = {{ type = "empty" }}
-        p = {{ type = "empty" }}
-        [cfd.patches.ymax]
-        u = {{ type = "empty" }}
-        p = {{ type = "empty" }}
-        [cfd.patches.zmax]
-        u = {{ type = "zero_gradient" }}
-        p = {{ type = "fixed_value", value = 0.0 }}
-        [[cfd.patches.zmax.parts]]
-        name = "kb"
-        from = [0.0, 0.0, 0.028]
-        to = [0.030, 0.001, 0.028]
-        p = {{ type = "fixed_value", value = {P_KB} }}
-        [[cfd.patches.zmax.parts]]
-        name = "hl"
-        from = [0.030, 0.0, 0.028]
-        to = [0.060, 0.001, 0.028]
-        [[cfd.baffles]]
-        axis = "x"
-        position = 0.030
-        from = [0.0, 0.0, 0.014]
-        to = [0.060, 0.001, 0.028]
-        "#
-    );
-    #[derive(serde::Deserialize)]
-    struct Case {
-        fluid: FluidSection,
-        mesh: MeshSection,
-        cfd: CfdSection,
-    }
-    let c: Case = toml::from_str(&text).expect("case parses");
-    c.cfd.validate(&c.mesh).expect("valid case");
-    (c.fluid, c.mesh, c.cfd)
 }
 
 /// Steps a fluid engine to steady state: `step(ksl)` runs one step and returns p in Pa and U.
@@ -135,7 +74,7 @@ fn to_steady(
 }
 
 fn native(rhie_chow: bool) -> (usize, Vec<f64>, Vec<Vector3<f64>>) {
-    let (fluid, mesh, cfd) = case(rhie_chow);
+    let (fluid, mesh, cfd) = sheet_pile_fixture::case(rhie_chow, P_KB);
     let mut solver = PisoSolver::from_case(&fluid, &mesh, &cfd).unwrap();
     let n = vec![N; NC];
     let up = vec![Vector3::zeros(); NC];
@@ -168,7 +107,7 @@ fn sheet_pile_parts_and_baffle_match_the_native_solver() {
 
 /// Runs the OpenFOAM and the native sheet pile to steady state and compares them.
 fn compare(programs: &OpenFoamPrograms, tmp: &std::path::Path, rhie_chow: bool) {
-    let (fluid, mesh, cfd) = case(rhie_chow);
+    let (fluid, mesh, cfd) = sheet_pile_fixture::case(rhie_chow, P_KB);
     let foam = FoamCase::from_sections(
         &fluid,
         &mesh,
