@@ -413,37 +413,60 @@ impl Drop for ChildProcess {
 }
 
 /// Size of a drain thread's read buffer; a line longer than this is split.
-const DRAIN_BUFFER: usize = 64 * 1024;
+const DRAIN_BUFFER: usize = 256 * 1024;
+/// Capacity asked for the log pipes (Linux allows unprivileged processes up to
+/// /proc/sys/fs/pipe-max-size, 1 MiB by default; the default is 64 KiB).
+const LOG_PIPE_CAPACITY: i32 = 1 << 20;
+/// Pause of a drain thread after a small read. An engine that logs a few lines per step
+/// (porousIcoFoam: ~8 lines, ~600 bytes) would otherwise wake the thread for nearly every
+/// line; a context switch costs more than the copy. Output accumulates in the pipe
+/// meanwhile, which holds far more than an engine writes in this time.
+const DRAIN_PAUSE: Duration = Duration::from_millis(20);
+/// A read at least this large is followed by the next one without a pause.
+const DRAIN_BUSY: usize = 64 * 1024;
 
-fn spawn_drain<R: Read + Send + 'static>(
+fn spawn_drain<R: Read + AsFd + Send + 'static>(
     program: &str,
     stream: &str,
     mut reader: R,
     ring: Arc<LogRing>,
 ) -> JoinHandle<()> {
     let name = format!("{program}-{stream}");
+    // Larger pipe: fewer chances that a chatty engine blocks on its log while we pause.
+    // Failure leaves the default capacity, which is fine.
+    let _ = fcntl(
+        reader.as_fd().as_raw_fd(),
+        FcntlArg::F_SETPIPE_SZ(LOG_PIPE_CAPACITY),
+    );
     let spawned = std::thread::Builder::new().name(name).spawn({
         let ring = Arc::clone(&ring);
         move || {
-            // One read per wake-up and one log write per read (whole lines only), so a
-            // chatty engine costs few system calls.
+            // One read per wake-up (at most one per DRAIN_PAUSE unless the output is
+            // heavy) and one log write per read (whole lines only), so a chatty engine
+            // costs few wake-ups and system calls.
             let mut buf = vec![0u8; DRAIN_BUFFER];
             let mut filled = 0;
             loop {
-                match reader.read(&mut buf[filled..]) {
+                let k = match reader.read(&mut buf[filled..]) {
                     Ok(0) => break,
-                    Ok(k) => filled += k,
+                    Ok(k) => k,
                     Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
                     Err(_) => break,
-                }
+                };
+                filled += k;
                 let cut = match buf[..filled].iter().rposition(|&c| c == b'\n') {
                     Some(p) => p + 1,
                     None if filled == buf.len() => filled,
-                    None => continue,
+                    None => 0,
                 };
-                ring.push_lines(&buf[..cut]);
-                buf.copy_within(cut..filled, 0);
-                filled -= cut;
+                if cut > 0 {
+                    ring.push_lines(&buf[..cut]);
+                    buf.copy_within(cut..filled, 0);
+                    filled -= cut;
+                }
+                if k < DRAIN_BUSY {
+                    std::thread::sleep(DRAIN_PAUSE);
+                }
             }
             if filled > 0 {
                 ring.push_lines(&buf[..filled]);
@@ -776,6 +799,45 @@ mod tests {
         let lines = p.last_lines();
         assert!(lines.contains("out") && lines.contains("err"), "{lines}");
         assert_eq!(describe_status(status), "exited with status 3");
+    }
+
+    #[test]
+    fn chunked_drain_keeps_every_line_whole_and_in_order() {
+        // Two streams into one log file, many small writes: every line must arrive
+        // whole (never interleaved within a line) and each stream in its order.
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("both.log");
+        let opts = SpawnOptions {
+            stdout: StdoutUse::Log,
+            stdin: false,
+            log_file: Some(log.clone()),
+            ring_lines: 5,
+        };
+        let script =
+            "i=0; while [ $i -lt 3000 ]; do i=$((i+1)); echo out$i; echo err$i >&2; done; \
+                      printf 'no newline'";
+        let mut p = ChildProcess::spawn("demo", sh(script), &opts).unwrap();
+        assert!(p.wait().unwrap().success());
+        let text = std::fs::read_to_string(&log).unwrap();
+        let (mut out, mut err) = (0, 0);
+        for line in text.lines() {
+            if let Some(k) = line.strip_prefix("out") {
+                out += 1;
+                assert_eq!(k.parse::<usize>().unwrap(), out, "{line}");
+            } else if let Some(k) = line.strip_prefix("err") {
+                err += 1;
+                assert_eq!(k.parse::<usize>().unwrap(), err, "{line}");
+            } else {
+                assert_eq!(line, "no newline");
+            }
+        }
+        assert_eq!((out, err), (3000, 3000));
+        let last = p.last_lines();
+        assert_eq!(last.lines().count(), 5, "{last}");
+        assert!(
+            last.contains("no newline") && last.contains("3000"),
+            "{last}"
+        );
     }
 
     #[test]

@@ -25,7 +25,7 @@ pub mod mesh_edit;
 pub mod render;
 
 use std::fs::File;
-use std::io;
+use std::io::{self, Read};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -183,6 +183,8 @@ pub struct OpenFoamBackend {
     to_solver: Option<File>,
     mesh: MeshFrame,
     frame: OutputFrame,
+    /// Bytes of the OUTPUT frame being read.
+    frame_bytes: Vec<u8>,
     output: FluidOutput,
     finished: bool,
 }
@@ -234,6 +236,7 @@ impl OpenFoamBackend {
                 volumes: vec![],
             },
             frame: OutputFrame::default(),
+            frame_bytes: Vec::new(),
             output: FluidOutput::default(),
             finished: false,
         };
@@ -335,6 +338,42 @@ impl OpenFoamBackend {
 
     fn failure_io(&mut self, e: io::Error) -> BackendError {
         self.child_failed(e.to_string())
+    }
+
+    /// Reads one OUTPUT frame with two reads, its fixed header and then the rest (whose
+    /// size the header gives), instead of one wait and read per field, and decodes it from
+    /// memory. A header that does not announce this mesh's frame is decoded alone, which
+    /// reports the bad magic or cell count (waiting for a body that never comes would hang).
+    fn read_output_frame(&mut self) -> Result<(), FrameError> {
+        /// magic u32, step u64, time f64, ncells u64 (FRAMES.md).
+        const HEAD: usize = 28;
+        let io = |what: &'static str| {
+            move |e: io::Error| {
+                if e.kind() == io::ErrorKind::UnexpectedEof {
+                    FrameError::Closed { what }
+                } else {
+                    FrameError::Io { what, source: e }
+                }
+            }
+        };
+        let mut r = ChildPipeReader {
+            file: &mut self.from_solver,
+            child: &mut self.child,
+            deadline: None,
+        };
+        let buf = &mut self.frame_bytes;
+        let total = frames::output_frame_len(self.n_cells);
+        buf.resize(total, 0);
+        r.read_exact(&mut buf[..HEAD])
+            .map_err(io("OUTPUT header"))?;
+        let magic = u32::from_le_bytes(buf[..4].try_into().expect("4 bytes"));
+        let cells = u64::from_le_bytes(buf[20..28].try_into().expect("8 bytes"));
+        if magic != frames::MAGIC_OUTPUT || cells != self.n_cells as u64 {
+            return frames::read_output(&mut &buf[..HEAD], Some(self.n_cells), &mut self.frame);
+        }
+        r.read_exact(&mut buf[HEAD..])
+            .map_err(io("OUTPUT fields"))?;
+        frames::read_output(&mut &buf[..], Some(self.n_cells), &mut self.frame)
     }
 
     /// The first offending cell of the last OUTPUT frame, in the native solver's order
@@ -447,14 +486,7 @@ impl CfdBackend for OpenFoamBackend {
                 input.step
             )));
         }
-        let got = {
-            let mut r = ChildPipeReader {
-                file: &mut self.from_solver,
-                child: &mut self.child,
-                deadline: None,
-            };
-            frames::read_output(&mut r, Some(self.n_cells), &mut self.frame)
-        };
+        let got = self.read_output_frame();
         if let Err(e) = got {
             return Err(match e {
                 FrameError::Io { .. } | FrameError::Closed { .. } => self.child_failed(format!(

@@ -497,13 +497,12 @@ impl YadeDem {
                 head.particles
             )));
         }
-        let mut buf = vec![0u8; 48 * n];
+        // Vectors and statistics in one read.
+        let mut buf = vec![0u8; 48 * n + frames::STATE_STATS_LEN];
         child.read_exact(&mut buf)?;
         frames::decode_vectors(&buf[..24 * n], positions);
-        frames::decode_vectors(&buf[24 * n..], velocities);
-        let mut st = [0u8; frames::STATE_STATS_LEN];
-        child.read_exact(&mut st)?;
-        let stats = frames::decode_stats(&st);
+        frames::decode_vectors(&buf[24 * n..48 * n], velocities);
+        let stats = frames::decode_stats(buf[48 * n..].try_into().expect("stats block"));
         let contacts = if want_contacts {
             let mut k = [0u8; 8];
             child.read_exact(&mut k)?;
