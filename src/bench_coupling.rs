@@ -5,7 +5,9 @@
 //! Parts, each timed with a monotonic clock over N fluid steps (process start-up, blockMesh
 //! and the first MESH/READY frames are outside the timed interval and reported apart), the
 //! whole set [`REPEATS`] times ([`NATIVE_REPEATS`] for native/native) with fresh engines;
-//! every figure is the fastest sample:
+//! every figure is the fastest sample. Every part runs under the case's waiting policy
+//! (`run.lock_step`, `run.spin_wait`; `backends::placement`), reported with the CPUs used;
+//! `--set run.lock_step=one_core` or `free` times the others.
 //!
 //! * **coupled**: the loading-stage loop body of `orchestrator::coupled` (particles → cells
 //!   with [`Exchange`], one fluid step, fluid → particle forces, NDF DEM steps with those
@@ -13,9 +15,14 @@
 //!   and progress bar. It
 //!   starts from the case's initial column with a fluid at rest and the loading-stage
 //!   boundary conditions; the settling stage is not run (its steps cost the same).
-//! * **DEM alone**: a fresh engine from the same initial state doing the same N·NDF DEM
-//!   steps with fixed external forces (the particle forces of the last coupled step),
-//!   (i) in the same chunking, N calls of `advance(NDF)`, and (ii) as one `advance(N·NDF)`.
+//! * **DEM alone**: the same N·NDF DEM steps with fixed external forces, (i) in the same
+//!   chunking, N calls of `advance(NDF)`, and (ii) as one `advance(N·NDF)`, on the *same*
+//!   engine instance as the coupled part: the N steps are split into [`BLOCKS`] blocks, and
+//!   each coupled block is followed by the DEM alone from where it stopped, with the forces
+//!   of the block's last coupled step held (the next coupled block restarts the fluid's
+//!   porosity history from there). A YADE worker's cost per step differs by up to ~20 %
+//!   between two starts, more than the overhead being measured, so coupled and alone must
+//!   share the instance (and the machine's load).
 //! * **CFD alone**: the fluid solver doing N steps of the same Δt from rest with fixed fields
 //!   n = nᵒ, Ksl, Ū_p of the first coupled step, so that it runs the same start-up transient
 //!   (inlet switched on) as the coupled loop. OpenFOAM: a file-based `porousIcoFoam` run
@@ -39,9 +46,11 @@ use serde::Serialize;
 use crate::backends::native_cfd::NativeCfd;
 use crate::backends::openfoam::render::{CellValues, FoamCase, FoamInitial, WriteControl};
 use crate::backends::openfoam::{prepare_case, OpenFoamBackend, OpenFoamPrograms};
-use crate::backends::yade::YadeDem;
+use crate::backends::placement::{LockStep, Placement, Schedule};
+use crate::backends::yade::{YadeDem, YadeOptions};
 use crate::backends::{CfdBackend, DemBackend, FluidInput};
 use crate::case::{CoupledCase, LoadedCase};
+use crate::dem::setup::DemSetup;
 use crate::dem::NativeDem;
 use crate::orchestrator::exchange::Exchange;
 
@@ -98,6 +107,13 @@ impl PartTiming {
 pub struct PairTiming {
     pub dem: String,
     pub cfd: String,
+    /// The waiting policy of every part (the case's `run.lock_step`, resolved on this
+    /// machine) and its poll time [s].
+    pub lock_step: LockStep,
+    pub spin_wait_s: f64,
+    /// CPUs of the DEM engine, the fluid engine and the timing thread in the coupled part
+    /// (`None`: not placed, e.g. two in-process engines).
+    pub cpus: Option<[usize; 3]>,
     pub coupled: PartTiming,
     /// DEM alone, N calls of advance(NDF).
     pub dem_alone: PartTiming,
@@ -161,7 +177,14 @@ pub trait Engines {
     fn cfd(&mut self, label: &str) -> Result<Box<dyn CfdBackend>>;
     /// Time `steps` fluid steps of the fluid alone, from rest, with the fixed fields of
     /// `ex` (n = nᵒ, Ksl, Ū_p): (wall of the steps [s], untimed start-up [s]).
-    fn cfd_alone(&mut self, ex: &Exchange, steps: u64, dt: f64) -> Result<(f64, Option<f64>)>;
+    /// `placement` applies to the fluid engine's process, as in the coupled loop.
+    fn cfd_alone(
+        &mut self,
+        ex: &Exchange,
+        steps: u64,
+        dt: f64,
+        schedule: &Schedule,
+    ) -> Result<(f64, Option<f64>)>;
 
     /// Like [`Engines::cfd_alone`], stepping the engine of [`Engines::cfd`].
     fn cfd_alone_through_backend(
@@ -169,10 +192,12 @@ pub trait Engines {
         ex: &Exchange,
         steps: u64,
         dt: f64,
+        schedule: &Schedule,
     ) -> Result<(f64, Option<f64>)> {
         let t = Instant::now();
         let mut cfd = self.cfd("cfd-alone-backend")?;
         let startup = t.elapsed().as_secs_f64();
+        let _placed = Placement::place(schedule, &[], &cfd.processes());
         let wall = fixed_field_steps(cfd.as_mut(), ex, steps, dt)?;
         cfd.finish()?;
         Ok((wall, Some(startup)))
@@ -197,55 +222,104 @@ fn fixed_field_steps(cfd: &mut dyn CfdBackend, ex: &Exchange, steps: u64, dt: f6
     Ok(start.elapsed().as_secs_f64())
 }
 
-/// The loading-stage loop body of `orchestrator::coupled` for `steps` fluid steps; returns
-/// the wall time and leaves the last particle forces in `forces` and the fields in `ex`.
-fn coupled_steps(
-    cc: &CoupledCase,
-    dem: &mut dyn DemBackend,
-    cfd: &mut dyn CfdBackend,
-    ex: &mut Exchange,
-    forces: &mut [Vector3<f64>],
-    steps: u64,
+/// The loading-stage loop body of `orchestrator::coupled`, run in blocks of fluid steps
+/// that continue one another.
+struct CoupledLoop {
+    ex: Exchange,
+    forces: Vec<Vector3<f64>>,
+    p_col: Vec<f64>,
+    step: u64,
+    t0: f64,
     dt_f: f64,
-) -> Result<f64> {
-    let ndf = cc.coupling.ndf;
-    ex.reset_fluid();
-    ex.bin(dem.positions(), dem.velocities(), dem.radii());
-    ex.roll();
-    let nz = cfd.layout().dims[2];
-    let mut p_col = vec![0.0; nz];
-    let t0 = dem.time();
-    let start = Instant::now();
-    for step in 1..=steps {
-        let t = dem.time() - t0;
+    ndf: u64,
+}
+
+impl CoupledLoop {
+    fn new(cc: &CoupledCase, dem: &dyn DemBackend, cfd: &dyn CfdBackend, setup: &DemSetup) -> Self {
+        let mut ex = Exchange::new(cc, cfd.layout(), setup);
+        ex.reset_fluid();
         ex.bin(dem.positions(), dem.velocities(), dem.radii());
-        let out = cfd.step(&FluidInput {
-            step,
-            time: t + dt_f,
-            dt: dt_f,
-            porosity: ex.porosity(),
-            porosity_old: ex.porosity_old(),
-            ksl: ex.ksl(),
-            particle_velocity: ex.particle_velocity(),
-        })?;
-        ex.store_fluid(out);
-        ex.particle_forces(dem.positions(), dem.velocities(), dem.radii(), forces);
-        dem.advance(ndf, forces)?;
-        // The runner's divergence check of the particles after every advance.
-        let finite = dem
-            .positions()
-            .iter()
-            .zip(dem.velocities())
-            .all(|(x, v)| x.iter().chain(v.iter()).all(|c| c.is_finite()));
-        anyhow::ensure!(finite, "the DEM diverged after fluid step {step}");
         ex.roll();
-        let st = dem.stats();
-        for (k, p) in p_col.iter_mut().enumerate() {
-            *p = ex.pressure()[ex.column_cell(k)];
+        CoupledLoop {
+            ex,
+            forces: vec![Vector3::zeros(); setup.particles.len()],
+            p_col: vec![0.0; cfd.layout().dims[2]],
+            step: 0,
+            t0: dem.time(),
+            dt_f: cc.coupling.ndf as f64 * setup.dt,
+            ndf: cc.coupling.ndf,
         }
-        std::hint::black_box((st, &p_col));
     }
-    Ok(start.elapsed().as_secs_f64())
+
+    /// `steps` more fluid steps; returns their wall time and leaves the last particle
+    /// forces in `self.forces`.
+    fn block(
+        &mut self,
+        dem: &mut dyn DemBackend,
+        cfd: &mut dyn CfdBackend,
+        steps: u64,
+    ) -> Result<f64> {
+        let ex = &mut self.ex;
+        let start = Instant::now();
+        for _ in 0..steps {
+            self.step += 1;
+            let step = self.step;
+            let t = dem.time() - self.t0;
+            ex.bin(dem.positions(), dem.velocities(), dem.radii());
+            let out = cfd.step(&FluidInput {
+                step,
+                time: t + self.dt_f,
+                dt: self.dt_f,
+                porosity: ex.porosity(),
+                porosity_old: ex.porosity_old(),
+                ksl: ex.ksl(),
+                particle_velocity: ex.particle_velocity(),
+            })?;
+            ex.store_fluid(out);
+            ex.particle_forces(
+                dem.positions(),
+                dem.velocities(),
+                dem.radii(),
+                &mut self.forces,
+            );
+            dem.advance(self.ndf, &self.forces)?;
+            // The runner's divergence check of the particles after every advance.
+            let finite = dem
+                .positions()
+                .iter()
+                .zip(dem.velocities())
+                .all(|(x, v)| x.iter().chain(v.iter()).all(|c| c.is_finite()));
+            anyhow::ensure!(finite, "the DEM diverged after fluid step {step}");
+            ex.roll();
+            let st = dem.stats();
+            for (k, p) in self.p_col.iter_mut().enumerate() {
+                *p = ex.pressure()[ex.column_cell(k)];
+            }
+            std::hint::black_box((st, &self.p_col));
+        }
+        Ok(start.elapsed().as_secs_f64())
+    }
+
+    /// After the DEM moved on its own: the next fluid step starts from the particles'
+    /// current porosity (nᵒ = n), so the fluid sees no continuity source from the moves.
+    fn resync(&mut self, dem: &dyn DemBackend) {
+        self.ex.bin(dem.positions(), dem.velocities(), dem.radii());
+        self.ex.roll();
+    }
+}
+
+/// Blocks the N timed steps are split into: the coupled loop and the DEM alone alternate
+/// on the same engine instances, so that both see the same instance (a YADE worker's cost
+/// per step differs by up to ~20 % from one start to the next) and the same machine load.
+pub const BLOCKS: u64 = 5;
+
+/// Fluid steps of block `b` of `steps` split into [`BLOCKS`].
+fn block_len(steps: u64, b: u64) -> u64 {
+    let blocks = BLOCKS.min(steps).max(1);
+    if b >= blocks {
+        return 0;
+    }
+    steps / blocks + u64::from(b < steps % blocks)
 }
 
 /// Times the coupled loop, the DEM alone (both chunkings) and the fluid alone for one pair,
@@ -282,74 +356,65 @@ fn run_pair_once(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Re
         .context("the benchmark case is not a coupled case")?;
     let ndf = cc.coupling.ndf;
     let dt_f = ndf as f64 * case.dem.dt;
-    let n = case.dem.particles.len();
+    // Resolved before anything is placed; every part runs under it.
+    let schedule = cc.run.schedule();
 
-    // Coupled.
+    // Coupled, alternating block by block with the DEM alone on the same engine.
     let t = Instant::now();
     let mut dem = engines.dem("coupled-dem")?;
     let mut cfd = engines.cfd("coupled-cfd")?;
     let startup = t.elapsed().as_secs_f64();
-    let mut ex = Exchange::new(cc, cfd.layout(), &case.dem);
+    let placed = Placement::place(&schedule, &dem.processes(), &cfd.processes());
+    let cpus = placed
+        .as_ref()
+        .map(|p| [p.dem_cpu, p.cfd_cpu, p.orchestrator_cpu]);
+    let mut lp = CoupledLoop::new(cc, dem.as_ref(), cfd.as_ref(), &case.dem);
     // The inputs of the first coupled fluid step (initial column, fluid at rest): the fixed
     // fields of the fluid alone, which then runs the same start-up transient from rest.
-    let mut ex0 = Exchange::new(cc, cfd.layout(), &case.dem);
-    ex0.bin(dem.positions(), dem.velocities(), dem.radii());
-    ex0.roll();
-    let mut forces = vec![Vector3::zeros(); n];
-    let wall = coupled_steps(
-        cc,
-        dem.as_mut(),
-        cfd.as_mut(),
-        &mut ex,
-        &mut forces,
-        steps,
-        dt_f,
-    )?;
+    let ex0 = lp.ex.clone();
+    let (mut coupled_wall, mut chunked_wall, mut single_wall) = (0.0, 0.0, 0.0);
+    for b in 0..BLOCKS {
+        let k = block_len(steps, b);
+        if k == 0 {
+            break;
+        }
+        coupled_wall += lp.block(dem.as_mut(), cfd.as_mut(), k)?;
+        // DEM alone: the same k·NDF steps with the last coupled forces held, in the same
+        // chunking (k calls of advance(NDF)) and as one call.
+        let forces = lp.forces.clone();
+        let start = Instant::now();
+        for _ in 0..k {
+            dem.advance(ndf, &forces)?;
+            std::hint::black_box(dem.stats());
+        }
+        chunked_wall += start.elapsed().as_secs_f64();
+        let start = Instant::now();
+        dem.advance(k * ndf, &forces)?;
+        single_wall += start.elapsed().as_secs_f64();
+        lp.resync(dem.as_ref());
+    }
     cfd.finish()?;
     dem.finish()?;
-    let coupled = PartTiming::new(wall, steps, steps * ndf, Some(startup));
-    // The fixed inputs of the parts alone: the state after the last coupled step.
-    ex.bin(dem.positions(), dem.velocities(), dem.radii());
-    let ex_state = (
-        dem.positions().to_vec(),
-        dem.velocities().to_vec(),
-        dem.radii().to_vec(),
-    );
+    let coupled = PartTiming::new(coupled_wall, steps, steps * ndf, Some(startup));
+    let dem_chunked = PartTiming::new(chunked_wall, steps, steps * ndf, None);
+    let dem_single = PartTiming::new(single_wall, steps, steps * ndf, None);
+    // The fixed inputs of the exchange alone: the last state.
+    let positions = dem.positions().to_vec();
+    let velocities = dem.velocities().to_vec();
+    let radii = dem.radii().to_vec();
+    let mut forces = lp.forces.clone();
+    let mut ex = lp.ex;
     drop(dem);
     drop(cfd);
-
-    // DEM alone, same chunking, then one call.
-    let mut timings = Vec::new();
-    for (label, chunked) in [("dem-chunked", true), ("dem-single", false)] {
-        let t = Instant::now();
-        let mut dem = engines.dem(label)?;
-        let startup = t.elapsed().as_secs_f64();
-        let start = Instant::now();
-        if chunked {
-            for _ in 0..steps {
-                dem.advance(ndf, &forces)?;
-                std::hint::black_box(dem.stats());
-            }
-        } else {
-            dem.advance(steps * ndf, &forces)?;
-        }
-        let wall = start.elapsed().as_secs_f64();
-        dem.finish()?;
-        timings.push(PartTiming::new(wall, steps, steps * ndf, Some(startup)));
-    }
-    let dem_single = timings.pop().expect("two timings");
-    let dem_chunked = timings.pop().expect("two timings");
+    drop(placed);
 
     // Fluid alone.
-    let (wall, startup) = engines.cfd_alone(&ex0, steps, dt_f)?;
+    let (wall, startup) = engines.cfd_alone(&ex0, steps, dt_f, &schedule)?;
     let cfd_alone = PartTiming::new(wall, steps, 0, startup);
-    let (wall, startup) = engines.cfd_alone_through_backend(&ex0, steps, dt_f)?;
+    let (wall, startup) = engines.cfd_alone_through_backend(&ex0, steps, dt_f, &schedule)?;
     let cfd_backend = PartTiming::new(wall, steps, 0, startup);
 
-    // Exchange alone, on the last coupled state (particles at rest in time).
-    let positions = ex_state.0;
-    let velocities = ex_state.1;
-    let radii = ex_state.2;
+    // Exchange alone, on the last state.
     let start = Instant::now();
     for _ in 0..steps {
         ex.bin(&positions, &velocities, &radii);
@@ -365,6 +430,9 @@ fn run_pair_once(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Re
     Ok(PairTiming {
         dem: engines.dem_name().into(),
         cfd: engines.cfd_name().into(),
+        lock_step: schedule.lock_step,
+        spin_wait_s: schedule.spin_wait.as_secs_f64(),
+        cpus,
         coupled,
         dem_alone: dem_chunked,
         dem_alone_single_advance: dem_single,
@@ -395,8 +463,14 @@ impl Engines for Mixed<'_> {
     fn cfd(&mut self, label: &str) -> Result<Box<dyn CfdBackend>> {
         self.cfd_side.cfd(label)
     }
-    fn cfd_alone(&mut self, ex: &Exchange, steps: u64, dt: f64) -> Result<(f64, Option<f64>)> {
-        self.cfd_side.cfd_alone(ex, steps, dt)
+    fn cfd_alone(
+        &mut self,
+        ex: &Exchange,
+        steps: u64,
+        dt: f64,
+        schedule: &Schedule,
+    ) -> Result<(f64, Option<f64>)> {
+        self.cfd_side.cfd_alone(ex, steps, dt, schedule)
     }
 }
 
@@ -424,7 +498,13 @@ impl Engines for NativeEngines<'_> {
             &cc.cfd_for_stage(true),
         )?))
     }
-    fn cfd_alone(&mut self, ex: &Exchange, steps: u64, dt: f64) -> Result<(f64, Option<f64>)> {
+    fn cfd_alone(
+        &mut self,
+        ex: &Exchange,
+        steps: u64,
+        dt: f64,
+        _schedule: &Schedule,
+    ) -> Result<(f64, Option<f64>)> {
         let mut cfd = self.cfd("cfd-alone")?;
         Ok((fixed_field_steps(cfd.as_mut(), ex, steps, dt)?, None))
     }
@@ -455,19 +535,22 @@ impl ExternalEngines<'_> {
     }
 
     /// Wall time of a file-based `porousIcoFoam` run in `case_dir`.
-    fn solver_wall(&self, case_dir: &Path) -> Result<f64> {
+    fn solver_wall(&self, case_dir: &Path, schedule: &Schedule) -> Result<f64> {
         let log = std::fs::File::create(case_dir.join("log.porousIcoFoam"))?;
         let start = Instant::now();
-        let status = Command::new(&self.programs.solver)
+        let mut child = Command::new(&self.programs.solver)
             .arg("-case")
             .arg(case_dir)
             .env("WM_PROJECT_DIR", &self.programs.wm_project_dir)
             .stdin(Stdio::null())
             .stdout(log.try_clone()?)
             .stderr(log)
-            .status()
+            .spawn()
             .with_context(|| format!("cannot start {}", self.programs.solver.display()))?;
+        let placed = Placement::place(schedule, &[], &[child.id()]);
+        let status = child.wait()?;
         let wall = start.elapsed().as_secs_f64();
+        drop(placed);
         anyhow::ensure!(
             status.success(),
             "porousIcoFoam failed ({status}); see {}/log.porousIcoFoam",
@@ -485,21 +568,35 @@ impl Engines for ExternalEngines<'_> {
         "openfoam"
     }
     fn dem(&mut self, label: &str) -> Result<Box<dyn DemBackend>> {
-        Ok(Box::new(YadeDem::start(
+        let opts = YadeOptions {
+            spin_wait: self.coupled.run.schedule().spin_wait,
+            ..Default::default()
+        };
+        Ok(Box::new(YadeDem::start_with(
             &self.case.dem,
             &self.dir.join(label),
+            &opts,
         )?))
     }
     fn cfd(&mut self, label: &str) -> Result<Box<dyn CfdBackend>> {
         let dt = self.coupled.coupling.ndf as f64 * self.case.dem.dt;
-        let foam = self.foam_case(dt, (self.steps + 10) as f64 * dt, FoamInitial::default())?;
+        let foam = FoamCase {
+            spin_wait: self.coupled.run.schedule().spin_wait.as_secs_f64(),
+            ..self.foam_case(dt, (self.steps + 10) as f64 * dt, FoamInitial::default())?
+        };
         Ok(Box::new(OpenFoamBackend::start(
             &self.programs,
             &foam,
             &self.dir.join(label),
         )?))
     }
-    fn cfd_alone(&mut self, ex: &Exchange, steps: u64, dt: f64) -> Result<(f64, Option<f64>)> {
+    fn cfd_alone(
+        &mut self,
+        ex: &Exchange,
+        steps: u64,
+        dt: f64,
+        schedule: &Schedule,
+    ) -> Result<(f64, Option<f64>)> {
         let initial = FoamInitial {
             porosity: CellValues::PerCell(ex.porosity().to_vec()),
             porosity_old: CellValues::PerCell(ex.porosity().to_vec()),
@@ -513,7 +610,7 @@ impl Engines for ExternalEngines<'_> {
             let dir = self.dir.join(label);
             let foam = self.foam_case(dt, n as f64 * dt, initial.clone())?;
             prepare_case(&self.programs, &foam, &dir)?;
-            walls.push(self.solver_wall(&dir)?);
+            walls.push(self.solver_wall(&dir, schedule)?);
         }
         Ok(((walls[0] - walls[1]).max(0.0), Some(walls[1])))
     }
@@ -521,9 +618,9 @@ impl Engines for ExternalEngines<'_> {
 
 /// Runs the benchmark on `reference/upward_seepage` for `steps` fluid steps; the engines'
 /// folders go to a temporary folder that is removed afterwards.
-pub fn coupling(steps: u64) -> Result<CouplingBench> {
+pub fn coupling(steps: u64, sets: &[String]) -> Result<CouplingBench> {
     anyhow::ensure!(steps >= 1, "--steps must be at least 1");
-    let case = crate::verify::cases::load_reference("upward_seepage", &[])?;
+    let case = crate::verify::cases::load_reference("upward_seepage", sets)?;
     let cc = case
         .coupled
         .as_ref()
@@ -615,9 +712,12 @@ pub fn coupling(steps: u64) -> Result<CouplingBench> {
              forces, advance(NDF), roll, stats) without CSV output, from the initial column \
              with the inlet on; engine start-up excluded (startup_s)"
                 .into(),
-            "dem_alone: a fresh engine, the same N*NDF steps with the last coupled forces \
-             held, N calls of advance(NDF); dem_alone_single_advance: one advance(N*NDF)"
-                .into(),
+            format!(
+                "dem_alone: the same engine instance as coupled, in {BLOCKS} blocks alternating \
+                 with the coupled ones, each block's N*NDF/{BLOCKS} steps with the forces of \
+                 the last coupled step held, as calls of advance(NDF); \
+                 dem_alone_single_advance: one advance per block"
+            ),
             "cfd_alone: N steps from rest with the fields of the first coupled step held; \
              OpenFOAM as a file-based \
              porousIcoFoam run (controlDict, no FIFO), wall(N steps) - wall(0 steps); \
@@ -629,7 +729,9 @@ pub fn coupling(steps: u64) -> Result<CouplingBench> {
                 .into(),
             format!(
                 "every part {REPEATS} times (native: {NATIVE_REPEATS}) with fresh engines; \
-                 wall_time_s is the fastest sample, samples_s lists all"
+                 wall_time_s is the fastest sample, samples_s lists all; all parts under the \
+                 case's run.lock_step / run.spin_wait (lock_step, spin_wait_s, cpus = DEM, \
+                 fluid, timing thread)"
             ),
             "overhead = coupled / (dem_alone + cfd_alone) - 1".into(),
         ],

@@ -30,7 +30,8 @@ fn main() {
             what,
             particles,
             steps,
-        } => commands::bench(&what, particles, steps),
+            sets,
+        } => commands::bench(&what, particles, steps, &sets),
     };
     match result {
         Ok(code) => std::process::exit(code),

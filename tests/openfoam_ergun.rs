@@ -204,6 +204,7 @@ fn column_values(drag: &str, ddt_corr: bool) -> BTreeMap<String, String> {
     set("COUPLING_INPUT", String::new());
     set("COUPLING_OUTPUT", String::new());
     set("COUPLING_LOG_INTERVAL", "1".into());
+    set("COUPLING_SPIN_WAIT", "0".into());
     set("DIV_SCHEME", "upwind".into());
     set("MOMENTUM_PREDICTOR", "yes".into());
     set("N_CORRECTORS", "2".into());

@@ -92,6 +92,25 @@ def read_exact(n):
     return b"".join(chunks)
 
 
+def wait_for_input(seconds):
+    """Poll stdin for up to `seconds`, yielding the CPU between polls, before the blocking
+    read of the next frame: a worker that sleeps between its turns restarts cold and is
+    woken on an idle core; one that polls on its own core answers within microseconds
+    (yadefoam's backends/placement.rs). Returns at once when seconds <= 0."""
+    if seconds <= 0:
+        return
+    import select
+    import time
+
+    poller = select.poll()
+    poller.register(0, select.POLLIN)
+    until = time.monotonic() + seconds
+    while not poller.poll(0):
+        if time.monotonic() >= until:
+            return
+        os.sched_yield()
+
+
 def write_all(data):
     view = memoryview(data)
     while view:
@@ -195,6 +214,7 @@ class Driver:
         self.local_alpha = float(damping["local_alpha"])
         self.local_velocity = damping["local_velocity"]
         self.dashpot_mode = options.get("dashpot", "driver")
+        self.spin_wait = float(options.get("spin_wait_s", 0.0))
         if self.first_mode not in ("yade", "pfc", "leapfrog"):
             raise Unsupported("first_step %r" % self.first_mode)
         if self.viscous_mass not in ("equivalent", "particle"):
@@ -853,6 +873,7 @@ def serve(driver):
     write_all(MAGIC_READY + struct.pack("<Q", driver.n))
     n = driver.n
     while True:
+        wait_for_input(driver.spin_wait)
         magic = read_exact(4)
         if magic is None:
             log("stdin closed, exiting")

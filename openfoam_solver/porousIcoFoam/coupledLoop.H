@@ -14,6 +14,7 @@
     const label nCells = mesh.nCells();
     const std::uint64_t nc = std::uint64_t(nCells);
     FifoChannel channel;
+    channel.setSpinWait(couplingSpinWait);
 
     channel.openOutput(couplingOutput);
     channel.begin(magicMesh);

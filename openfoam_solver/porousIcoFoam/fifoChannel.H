@@ -14,6 +14,7 @@
 #define porousIcoFoam_fifoChannel_H
 
 #include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <cstdint>
 #include <cstdio>
@@ -25,6 +26,8 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <poll.h>
+#include <sched.h>
 #include <unistd.h>
 
 static_assert
@@ -62,6 +65,7 @@ inline std::string hex32(std::uint32_t v)
 class FifoChannel
 {
     int inFd_ = -1;
+    double spinWait_ = 0;
     int outFd_ = -1;
     std::string inPath_;
     std::string outPath_;
@@ -123,6 +127,30 @@ public:
         inFd_ = openFifo(path, O_RDONLY, "input pipe");
     }
 
+    //- Poll the input pipe for the next frame before the blocking read of readMagic:
+    //  `seconds` of polling, yielding the CPU between polls (0: block at once). An engine
+    //  that sleeps between its turns restarts cold and is woken on an idle core; one that
+    //  polls on its own core answers within a microsecond (yadefoam's backends/placement.rs).
+    void setSpinWait(double seconds)
+    {
+        spinWait_ = seconds > 0 ? seconds : 0;
+    }
+
+    void spinUntilReadable() const
+    {
+        if (spinWait_ <= 0) return;
+        const auto until =
+            std::chrono::steady_clock::now()
+          + std::chrono::duration<double>(spinWait_);
+        while (true)
+        {
+            pollfd pfd{inFd_, POLLIN, 0};
+            if (::poll(&pfd, 1, 0) > 0) return;      // data, or the writer closed
+            if (std::chrono::steady_clock::now() >= until) return;
+            sched_yield();
+        }
+    }
+
     //- Read exactly n bytes; `what` names the item for the error message.
     //  Returns false only when atFrameStart and the pipe is closed before the first byte.
     bool readExact(void* dst, std::size_t n, const char* what, bool atFrameStart = false)
@@ -170,6 +198,7 @@ public:
     //  (the driver must send END).
     std::uint32_t readMagic()
     {
+        spinUntilReadable();
         std::uint32_t m;
         if (!readExact(&m, sizeof(m), "frame magic", true))
         {

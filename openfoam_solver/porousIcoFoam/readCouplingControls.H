@@ -6,6 +6,8 @@
 //         input       "<path>";         // FIFO the solver reads INPUT/END frames from
 //         output      "<path>";         // FIFO the solver writes MESH/OUTPUT frames to
 //         logInterval 1;                // print the step log every N coupled steps (default 1)
+//         spinWait    0;                // seconds to poll the input FIFO for the next frame
+//                                       // before blocking (default 0: block at once)
 //     }
 //
 // Relative paths are relative to the case folder. The option -fifo <dir> selects fifo mode with
@@ -15,10 +17,18 @@ bool coupledMode = false;
 fileName couplingInput;
 fileName couplingOutput;
 label couplingLogInterval = 1;
+scalar couplingSpinWait = 0;
 {
     const dictionary& cDict = runTime.controlDict().subOrEmptyDict("coupling");
     const word mode = cDict.getOrDefault<word>("mode", "none");
     couplingLogInterval = cDict.getOrDefault<label>("logInterval", 1);
+    couplingSpinWait = cDict.getOrDefault<scalar>("spinWait", 0);
+    if (!(couplingSpinWait >= 0 && couplingSpinWait <= 1))
+    {
+        FatalIOErrorInFunction(cDict)
+            << "coupling spinWait " << couplingSpinWait << " is not in [0, 1] s"
+            << exit(FatalIOError);
+    }
     if (mode == "fifo")
     {
         coupledMode = true;

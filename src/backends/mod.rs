@@ -8,6 +8,7 @@
 
 pub mod native_cfd;
 pub mod openfoam;
+pub mod placement;
 pub mod process;
 pub mod yade;
 
@@ -111,6 +112,11 @@ pub trait DemBackend {
     fn contact_forces(&self) -> Vec<ContactForce>;
     /// Stop the engine (ends and reaps external processes).
     fn finish(&mut self) -> Result<(), BackendError>;
+    /// Process ids of the engine's external processes (none for an in-process engine),
+    /// for their CPU placement ([`placement`]).
+    fn processes(&self) -> Vec<u32> {
+        Vec::new()
+    }
 }
 
 /// Structured Cartesian cell layout shared by every fluid backend
@@ -166,4 +172,9 @@ pub trait CfdBackend {
     fn step(&mut self, input: &FluidInput<'_>) -> Result<&FluidOutput, BackendError>;
     /// Stop the engine (ends and reaps external processes, writes final fields).
     fn finish(&mut self) -> Result<(), BackendError>;
+    /// Process ids of the engine's external processes (none for an in-process engine),
+    /// for their CPU placement ([`placement`]).
+    fn processes(&self) -> Vec<u32> {
+        Vec::new()
+    }
 }

@@ -1,8 +1,10 @@
 //! Supervision of external engine processes (the YADE worker, OpenFOAM solvers).
 //!
-//! Owns: spawning a child in its own process group, draining its log output (stderr, and
-//! stdout when stdout is a log rather than a frame channel) on threads into a bounded
-//! ring of the last lines and optionally a full log file, reading frames while watching
+//! Owns: spawning a child in its own process group, keeping its log output (stderr, and
+//! stdout when stdout is a log rather than a frame channel) either in a log file the
+//! child writes directly (no pipe, so a chatty engine never wakes the driver; the last
+//! lines are read back from the file's end) or, without a log file, drained on threads
+//! into a bounded ring of the last lines, reading frames while watching
 //! that the child is still alive (from its stdout with [`ChildProcess::read_exact`], or
 //! from a FIFO it writes with [`ChannelReader`]; [`open_fifo_writer`] opens a FIFO it
 //! reads), and ending it: the whole process group is killed and the child reaped on
@@ -17,7 +19,7 @@
 
 use std::collections::VecDeque;
 use std::fs::{File, OpenOptions};
-use std::io::{self, Read, Write};
+use std::io::{self, Read, Seek, SeekFrom, Write};
 use std::os::fd::{AsFd, AsRawFd, BorrowedFd};
 use std::os::unix::fs::OpenOptionsExt;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
@@ -65,6 +67,8 @@ pub struct SpawnOptions {
     pub log_file: Option<PathBuf>,
     /// Number of last log lines kept for error reports.
     pub ring_lines: usize,
+    /// How long a frame read polls before it blocks (`backends::placement`).
+    pub spin_wait: Duration,
 }
 
 impl Default for SpawnOptions {
@@ -74,6 +78,7 @@ impl Default for SpawnOptions {
             stdin: true,
             log_file: None,
             ring_lines: DEFAULT_RING_LINES,
+            spin_wait: Duration::ZERO,
         }
     }
 }
@@ -91,23 +96,15 @@ struct RingState {
     capacity: usize,
     /// Drain threads still reading.
     open_streams: usize,
-    file: Option<File>,
+    /// The log file the child writes itself; its end is the source of the last lines.
+    log_path: Option<PathBuf>,
 }
 
 impl LogRing {
     /// Take whole lines (`text` ends with a newline or is a stream's unterminated last
-    /// line): one write to the log file, each line into the ring. Lines of several
-    /// streams therefore never interleave within a line in the file.
+    /// line) into the ring.
     fn push_lines(&self, text: &[u8]) {
         let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(f) = st.file.as_mut() {
-            // A failing log file must not stop the engine; the ring still has the lines.
-            let ok =
-                f.write_all(text).is_ok() && (text.ends_with(b"\n") || f.write_all(b"\n").is_ok());
-            if !ok {
-                st.file = None;
-            }
-        }
         let keep = st.capacity;
         // Only the last `capacity` lines can survive: skip the rest without allocating.
         let body = text.strip_suffix(b"\n").unwrap_or(text);
@@ -147,6 +144,9 @@ impl LogRing {
 
     fn text(&self) -> String {
         let st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(path) = &st.log_path {
+            return tail_lines(path, st.capacity);
+        }
         st.lines
             .iter()
             .map(String::as_str)
@@ -166,6 +166,7 @@ pub struct ChildProcess {
     drains: Vec<JoinHandle<()>>,
     /// Exit status once the child has been reaped.
     status: Option<ExitStatus>,
+    spin_wait: Duration,
 }
 
 impl ChildProcess {
@@ -183,15 +184,30 @@ impl ChildProcess {
             } else {
                 Stdio::null()
             })
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
             .process_group(0);
+        // With a log file the child writes its log there itself: no pipe, no drain
+        // thread, so a chatty engine never wakes the driver (OpenFOAM flushes every line).
+        // The last lines are then read back from the file's end.
         let file = match &options.log_file {
             Some(p) => Some(File::create(p).map_err(|e| {
                 BackendError::Other(format!("cannot create log file {}: {e}", p.display()))
             })?),
             None => None,
         };
+        let log_to = |what: &str| -> Result<Stdio, BackendError> {
+            match &file {
+                // Duplicates share the file offset, so stdout and stderr lines append.
+                Some(f) => f.try_clone().map(Stdio::from).map_err(|e| {
+                    BackendError::Other(format!("cannot attach the log file to {what}: {e}"))
+                }),
+                None => Ok(Stdio::piped()),
+            }
+        };
+        command.stderr(log_to("stderr")?);
+        command.stdout(match options.stdout {
+            StdoutUse::Frames => Stdio::piped(),
+            StdoutUse::Log => log_to("stdout")?,
+        });
         let mut child = command.spawn().map_err(|e| BackendError::Unavailable {
             program: program.clone(),
             reason: format!("cannot start {:?}: {e}", command.get_program()),
@@ -202,13 +218,13 @@ impl ChildProcess {
             StdoutUse::Frames => (stdout, None),
             StdoutUse::Log => (None, stdout),
         };
-        let streams = 1 + usize::from(log_stdout.is_some());
+        let streams = usize::from(stderr.is_some()) + usize::from(log_stdout.is_some());
         let ring = Arc::new(LogRing {
             state: Mutex::new(RingState {
                 lines: VecDeque::with_capacity(options.ring_lines.max(1)),
                 capacity: options.ring_lines.max(1),
                 open_streams: streams,
-                file,
+                log_path: options.log_file.clone(),
             }),
             changed: Condvar::new(),
         });
@@ -227,6 +243,7 @@ impl ChildProcess {
             ring,
             drains,
             status: None,
+            spin_wait: options.spin_wait,
         })
     }
 
@@ -412,61 +429,66 @@ impl Drop for ChildProcess {
     }
 }
 
-/// Size of a drain thread's read buffer; a line longer than this is split.
-const DRAIN_BUFFER: usize = 256 * 1024;
-/// Capacity asked for the log pipes (Linux allows unprivileged processes up to
-/// /proc/sys/fs/pipe-max-size, 1 MiB by default; the default is 64 KiB).
-const LOG_PIPE_CAPACITY: i32 = 1 << 20;
-/// Pause of a drain thread after a small read. An engine that logs a few lines per step
-/// (porousIcoFoam: ~8 lines, ~600 bytes) would otherwise wake the thread for nearly every
-/// line; a context switch costs more than the copy. Output accumulates in the pipe
-/// meanwhile, which holds far more than an engine writes in this time.
-const DRAIN_PAUSE: Duration = Duration::from_millis(20);
-/// A read at least this large is followed by the next one without a pause.
-const DRAIN_BUSY: usize = 64 * 1024;
+/// Bytes read back from the end of a log file for its last lines.
+const TAIL_BYTES: u64 = 64 * 1024;
 
-fn spawn_drain<R: Read + AsFd + Send + 'static>(
+/// The last `n` lines of the file at `path` (at most [`TAIL_BYTES`] of it), oldest first;
+/// empty when it cannot be read.
+fn tail_lines(path: &Path, n: usize) -> String {
+    let Ok(mut f) = File::open(path) else {
+        return String::new();
+    };
+    let len = f.metadata().map(|m| m.len()).unwrap_or(0);
+    let start = len.saturating_sub(TAIL_BYTES);
+    let mut buf = Vec::new();
+    if f.seek(SeekFrom::Start(start)).is_err() || f.read_to_end(&mut buf).is_err() {
+        return String::new();
+    }
+    let text = String::from_utf8_lossy(&buf);
+    let mut lines: Vec<&str> = text.lines().collect();
+    if start > 0 && !lines.is_empty() {
+        // The first line was cut by the window.
+        lines.remove(0);
+    }
+    let from = lines.len().saturating_sub(n);
+    lines[from..]
+        .iter()
+        .map(|l| l.strip_suffix('\r').unwrap_or(l))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Size of a drain thread's read buffer; a line longer than this is split.
+const DRAIN_BUFFER: usize = 64 * 1024;
+
+fn spawn_drain<R: Read + Send + 'static>(
     program: &str,
     stream: &str,
     mut reader: R,
     ring: Arc<LogRing>,
 ) -> JoinHandle<()> {
     let name = format!("{program}-{stream}");
-    // Larger pipe: fewer chances that a chatty engine blocks on its log while we pause.
-    // Failure leaves the default capacity, which is fine.
-    let _ = fcntl(
-        reader.as_fd().as_raw_fd(),
-        FcntlArg::F_SETPIPE_SZ(LOG_PIPE_CAPACITY),
-    );
     let spawned = std::thread::Builder::new().name(name).spawn({
         let ring = Arc::clone(&ring);
         move || {
-            // One read per wake-up (at most one per DRAIN_PAUSE unless the output is
-            // heavy) and one log write per read (whole lines only), so a chatty engine
-            // costs few wake-ups and system calls.
+            // One read per wake-up, whole lines into the ring.
             let mut buf = vec![0u8; DRAIN_BUFFER];
             let mut filled = 0;
             loop {
-                let k = match reader.read(&mut buf[filled..]) {
+                match reader.read(&mut buf[filled..]) {
                     Ok(0) => break,
-                    Ok(k) => k,
+                    Ok(k) => filled += k,
                     Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
                     Err(_) => break,
-                };
-                filled += k;
+                }
                 let cut = match buf[..filled].iter().rposition(|&c| c == b'\n') {
                     Some(p) => p + 1,
                     None if filled == buf.len() => filled,
-                    None => 0,
+                    None => continue,
                 };
-                if cut > 0 {
-                    ring.push_lines(&buf[..cut]);
-                    buf.copy_within(cut..filled, 0);
-                    filled -= cut;
-                }
-                if k < DRAIN_BUSY {
-                    std::thread::sleep(DRAIN_PAUSE);
-                }
+                ring.push_lines(&buf[..cut]);
+                buf.copy_within(cut..filled, 0);
+                filled -= cut;
             }
             if filled > 0 {
                 ring.push_lines(&buf[..filled]);
@@ -489,12 +511,19 @@ fn spawn_drain<R: Read + AsFd + Send + 'static>(
 pub trait Liveness {
     /// True once the process has exited.
     fn exited(&mut self) -> bool;
+    /// How long a reader polls the channel before it blocks (`backends::placement`).
+    fn spin_wait(&self) -> Duration {
+        Duration::ZERO
+    }
 }
 
 impl Liveness for ChildProcess {
     fn exited(&mut self) -> bool {
         // Does not reap, so the process group stays reserved for the final kill.
         self.has_exited()
+    }
+    fn spin_wait(&self) -> Duration {
+        self.spin_wait
     }
 }
 
@@ -529,7 +558,23 @@ impl From<NotReadable> for io::Error {
     }
 }
 
-/// Wait until `fd` has data or is at end of file, checking every [`LIVENESS_POLL`] that
+/// Poll `fd` without blocking, yielding the CPU between polls, until it is readable (true)
+/// or `until` has passed (false). See `backends::placement` for when this pays.
+fn spin_until_readable(fd: BorrowedFd<'_>, until: Instant) -> bool {
+    loop {
+        let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
+        if poll(&mut fds, PollTimeout::ZERO).is_ok_and(|n| n > 0) {
+            return true;
+        }
+        if Instant::now() >= until {
+            return false;
+        }
+        std::thread::yield_now();
+    }
+}
+
+/// Wait until `fd` has data or is at end of file (first polling it for the writer's
+/// [`Liveness::spin_wait`], if any), checking every [`LIVENESS_POLL`] that
 /// `writer` is still alive and that `deadline` has not passed. A FIFO whose writer has
 /// not connected yet is not readable (Linux reports POLLHUP only once a writer has come
 /// and gone), so a reader may wait here before the child has opened its end.
@@ -538,6 +583,10 @@ pub fn wait_readable<L: Liveness + ?Sized>(
     writer: &mut L,
     deadline: Option<Instant>,
 ) -> io::Result<()> {
+    let spin = writer.spin_wait();
+    if !spin.is_zero() && spin_until_readable(fd, Instant::now() + spin) {
+        return Ok(());
+    }
     loop {
         let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
         let timeout = match deadline {
@@ -802,7 +851,7 @@ mod tests {
     }
 
     #[test]
-    fn chunked_drain_keeps_every_line_whole_and_in_order() {
+    fn two_streams_into_one_log_file_keep_lines_whole_and_in_order() {
         // Two streams into one log file, many small writes: every line must arrive
         // whole (never interleaved within a line) and each stream in its order.
         let dir = tempfile::tempdir().unwrap();
@@ -812,6 +861,7 @@ mod tests {
             stdin: false,
             log_file: Some(log.clone()),
             ring_lines: 5,
+            ..Default::default()
         };
         let script =
             "i=0; while [ $i -lt 3000 ]; do i=$((i+1)); echo out$i; echo err$i >&2; done; \
@@ -838,6 +888,34 @@ mod tests {
             last.contains("no newline") && last.contains("3000"),
             "{last}"
         );
+    }
+
+    #[test]
+    fn spinning_reads_get_frames_early_or_late_and_notice_an_exit() {
+        // Replies after 50 ms: once within the spin budget (200 ms), once after it (5 ms,
+        // then the blocking wait takes over); then the child exits mid-spin.
+        for spin_ms in [200, 5] {
+            let opts = SpawnOptions {
+                spin_wait: Duration::from_millis(spin_ms),
+                ..Default::default()
+            };
+            let mut p = ChildProcess::spawn(
+                "demo",
+                sh("head -c 1 >/dev/null; sleep 0.05; printf 'AB'; head -c 1 >/dev/null; exit 3"),
+                &opts,
+            )
+            .unwrap();
+            p.write_all(b"x").unwrap();
+            let mut buf = [0u8; 2];
+            p.read_exact(&mut buf).unwrap();
+            assert_eq!(&buf, b"AB");
+            p.write_all(b"y").unwrap();
+            let err = p.read_exact(&mut buf[..1]).unwrap_err();
+            let BackendError::ChildFailed { reason, .. } = err else {
+                panic!("unexpected {err:?}")
+            };
+            assert!(reason.contains("status 3"), "{reason}");
+        }
     }
 
     #[test]

@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::{check, CaseError};
+use crate::backends::placement::{LockStep, Schedule, DEFAULT_SPIN_WAIT};
 use crate::coupling::{CouplingConfig, DragModel, PorosityModel};
 
 fn d_ndf() -> u64 {
@@ -141,6 +142,20 @@ pub struct RunSection {
     /// Stop the run once a quick condition is detected (it has no steady state).
     #[serde(default = "yes")]
     pub stop_when_quick: bool,
+    /// How the orchestrator and its external engines wait for one another (no effect on
+    /// results; see `backends::placement`): "spin" (default: each external engine on a
+    /// core of its own, waiters poll their pipe for up to `spin_wait` before blocking),
+    /// "one_core" (all on one core, blocking waits) or "free" (blocking waits, no
+    /// placement: for engines that compute in parallel themselves).
+    #[serde(default)]
+    pub lock_step: LockStep,
+    /// How long a waiter polls before it blocks with `lock_step = "spin"` [s], 0 to 1.
+    #[serde(default = "d_spin_wait")]
+    pub spin_wait: f64,
+}
+
+fn d_spin_wait() -> f64 {
+    DEFAULT_SPIN_WAIT
 }
 
 fn d_quick_hold() -> f64 {
@@ -235,6 +250,13 @@ impl RunSection {
             0.5,
             1.0,
         )?;
-        check::non_negative("run.quick_hold_time", self.quick_hold_time)
+        check::non_negative("run.quick_hold_time", self.quick_hold_time)?;
+        check::within("run.spin_wait", self.spin_wait, 0.0, 1.0)
+    }
+
+    /// The run's waiting policy on this machine (resolve it before any engine starts:
+    /// the orchestrator's placement narrows the CPUs its thread may use).
+    pub fn schedule(&self) -> Schedule {
+        Schedule::resolve(self.lock_step, self.spin_wait)
     }
 }

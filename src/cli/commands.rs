@@ -1,6 +1,7 @@
 //! One function per command; each returns the process exit code.
 
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use anyhow::{bail, Context, Result};
 
@@ -39,10 +40,22 @@ pub fn start_dem(
 ) -> Result<Box<dyn DemBackend>> {
     match kind {
         DemKind::Native => Ok(Box::new(NativeDem::new(loaded.dem.clone()))),
-        DemKind::Yade => Ok(Box::new(crate::backends::yade::YadeDem::start(
-            &loaded.dem,
-            &run.path,
-        )?)),
+        DemKind::Yade => {
+            // A coupled run's waiting policy (resolved before anything is placed).
+            let spin_wait = loaded
+                .coupled
+                .as_ref()
+                .map_or(Duration::ZERO, |cc| cc.run.schedule().spin_wait);
+            let opts = crate::backends::yade::YadeOptions {
+                spin_wait,
+                ..Default::default()
+            };
+            Ok(Box::new(crate::backends::yade::YadeDem::start_with(
+                &loaded.dem,
+                &run.path,
+                &opts,
+            )?))
+        }
     }
 }
 
@@ -153,15 +166,16 @@ pub fn compare(a: &Path, b: &Path, rtol: f64, atol: f64, tols: &[String]) -> Res
 }
 
 /// `yadefoam bench`.
-pub fn bench(what: &str, particles: usize, steps: u64) -> Result<i32> {
+pub fn bench(what: &str, particles: usize, steps: u64, sets: &[String]) -> Result<i32> {
     match what {
+        "dem" if !sets.is_empty() => bail!("bench dem has no case: --set applies to coupling"),
         "dem" => {
             let r = crate::bench::dem_packing(particles, steps)?;
             println!("{}", serde_json::to_string_pretty(&r)?);
             Ok(0)
         }
         "coupling" => {
-            let r = crate::bench_coupling::coupling(steps)?;
+            let r = crate::bench_coupling::coupling(steps, sets)?;
             println!("{}", serde_json::to_string_pretty(&r)?);
             Ok(0)
         }

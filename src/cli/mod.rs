@@ -75,5 +75,9 @@ pub enum Command {
         /// Timed steps (DEM steps for "dem", fluid steps for "coupling").
         #[arg(long, default_value_t = 200)]
         steps: u64,
+        /// Override a key of the benchmark's case ("coupling": reference/upward_seepage),
+        /// e.g. --set run.lock_step=one_core (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
     },
 }

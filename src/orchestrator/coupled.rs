@@ -18,6 +18,7 @@ use serde_json::{json, Value};
 
 use super::exchange::Exchange;
 use super::progress::Progress;
+use crate::backends::placement::{Placement, Schedule};
 use crate::backends::{BackendError, CfdBackend, DemBackend, FluidInput};
 use crate::case::dem::Derived;
 use crate::case::{CaseKind, CoupledCase, LoadedCase};
@@ -175,7 +176,19 @@ fn coupled_stages(
             "max_unbalanced_force",
         ],
     )?;
+    // The waiting policy, resolved before anything is placed (the engines were started
+    // with the same one); the placement lasts the run (dropped on return, error or not).
+    let schedule = cc.run.schedule();
     let mut cfd = cfds.start(Stage::Settle)?;
+    let mut placed = None;
+    place_engines(&mut placed, &schedule, dem, cfd.as_ref());
+    results["lock_step"] = json!({
+        "policy": schedule.lock_step,
+        "spin_wait_s": schedule.spin_wait.as_secs_f64(),
+        "cpus": placed.as_ref().map(|p: &Placement| json!({
+            "dem": p.dem_cpu, "cfd": p.cfd_cpu, "orchestrator": p.orchestrator_cpu
+        })),
+    });
     let mut ex = Exchange::new(cc, cfd.layout(), setup);
     ex.bin(dem.positions(), dem.velocities(), dem.radii());
     ex.roll();
@@ -250,6 +263,7 @@ fn coupled_stages(
 
     // ---- Stage 2: loading ---------------------------------------------------------
     let mut cfd = cfds.start(Stage::Load)?;
+    place_engines(&mut placed, &schedule, dem, cfd.as_ref());
     ex.reset_fluid();
     ex.bin(dem.positions(), dem.velocities(), dem.radii());
     ex.roll();
@@ -383,6 +397,23 @@ fn coupled_stages(
 }
 
 /// A particle with a non-finite position or velocity ends the run (never written out).
+/// Puts the external processes of `dem` and `cfd` on their cores per `schedule` (placing
+/// the calling thread too if nothing is placed yet: the first stage).
+fn place_engines(
+    placed: &mut Option<Placement>,
+    schedule: &Schedule,
+    dem: &dyn DemBackend,
+    cfd: &dyn CfdBackend,
+) {
+    match placed {
+        Some(p) => {
+            dem.processes().into_iter().for_each(|pid| p.add_dem(pid));
+            cfd.processes().into_iter().for_each(|pid| p.add_cfd(pid));
+        }
+        None => *placed = Placement::place(schedule, &dem.processes(), &cfd.processes()),
+    }
+}
+
 fn check_particles(dem: &dyn DemBackend, fluid_step: u64) -> Result<(), RunError> {
     let bad = dem
         .positions()
@@ -489,6 +520,9 @@ pub struct OpenFoamCfdFactory<'a> {
     pub dt_fluid: f64,
     pub run_dir: std::path::PathBuf,
     pub programs: crate::backends::openfoam::OpenFoamPrograms,
+    /// The solvers' FIFO polling time [s] (`run.spin_wait` under `run.lock_step = "spin"`),
+    /// resolved when the factory is made, before anything is placed.
+    pub spin_wait: f64,
 }
 
 impl<'a> OpenFoamCfdFactory<'a> {
@@ -503,6 +537,7 @@ impl<'a> OpenFoamCfdFactory<'a> {
             dt_fluid: case.coupling.ndf as f64 * dem_dt,
             run_dir: run_dir.to_path_buf(),
             programs: crate::backends::openfoam::OpenFoamPrograms::locate()?,
+            spin_wait: case.run.schedule().spin_wait.as_secs_f64(),
         })
     }
 }
@@ -527,6 +562,10 @@ impl CfdFactory for OpenFoamCfdFactory<'_> {
             FoamInitial::default(),
         )
         .map_err(|e| BackendError::Other(format!("OpenFOAM case: {e}")))?;
+        let foam = FoamCase {
+            spin_wait: self.spin_wait,
+            ..foam
+        };
         let dir = self.run_dir.join(match stage {
             Stage::Settle => "openfoam-settle",
             Stage::Load => "openfoam-load",

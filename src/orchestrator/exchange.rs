@@ -11,6 +11,7 @@ use crate::coupling::{CellGrid, CouplingConfig, ExchangeFields, Fluid, ParticleV
 use crate::dem::setup::DemSetup;
 
 /// Exchange state: the coupling model, the grid, per-cell fields and the last fluid fields.
+#[derive(Clone)]
 pub struct Exchange {
     cfg: CouplingConfig,
     grid: CellGrid,

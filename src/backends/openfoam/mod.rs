@@ -131,6 +131,7 @@ fn log_options(log: PathBuf) -> SpawnOptions {
         stdin: false,
         log_file: Some(log),
         ring_lines: LOG_TAIL_LINES,
+        spin_wait: Duration::ZERO,
     }
 }
 
@@ -219,7 +220,10 @@ impl OpenFoamBackend {
         let child = ChildProcess::spawn(
             PROGRAM,
             cmd,
-            &log_options(case_dir.join(format!("log.{PROGRAM}"))),
+            &SpawnOptions {
+                spin_wait: Duration::from_secs_f64(case.spin_wait),
+                ..log_options(case_dir.join(format!("log.{PROGRAM}")))
+            },
         )?;
         let n_cells = case.n_cells();
         let mut backend = OpenFoamBackend {
@@ -451,6 +455,14 @@ impl OpenFoamBackend {
 impl CfdBackend for OpenFoamBackend {
     fn name(&self) -> &'static str {
         "openfoam"
+    }
+
+    fn processes(&self) -> Vec<u32> {
+        if self.finished {
+            Vec::new()
+        } else {
+            vec![self.child.pid()]
+        }
     }
 
     fn layout(&self) -> &CellLayout {

@@ -298,6 +298,9 @@ pub struct FoamCase {
     pub initial: FoamInitial,
     /// Print the solver's step log every N coupled steps.
     pub log_interval: u64,
+    /// Coupled mode: how long the solver polls its input FIFO for the next frame before it
+    /// blocks [s], 0 to 1 (`backends::placement`).
+    pub spin_wait: f64,
     /// Velocity magnitude [m/s] above which the backend reports a diverged step.
     pub max_velocity: f64,
 }
@@ -374,6 +377,12 @@ impl FoamCase {
                     "{name} solver: tolerance and rel_tol in [0, 1), max_iterations >= 1"
                 ));
             }
+        }
+        if !(0.0..=1.0).contains(&self.spin_wait) {
+            return bad(format!(
+                "spin_wait = {}, must be in [0, 1] s",
+                self.spin_wait
+            ));
         }
         if self.log_interval == 0 {
             return bad("log_interval = 0, must be >= 1".into());
@@ -859,6 +868,7 @@ impl FoamCase {
             baffles,
             initial,
             log_interval: 1,
+            spin_wait: 0.0,
             max_velocity: cfd.max_velocity,
         };
         case.validate()?;
@@ -1003,6 +1013,7 @@ pub fn box_values(case: &FoamCase) -> Result<BTreeMap<String, String>, RenderErr
     set("COUPLING_INPUT", String::new());
     set("COUPLING_OUTPUT", String::new());
     set("COUPLING_LOG_INTERVAL", case.log_interval.to_string());
+    set("COUPLING_SPIN_WAIT", format!("{:e}", case.spin_wait));
     let num = &case.numerics;
     set(
         "DIV_SCHEME",
@@ -1344,6 +1355,7 @@ mod tests {
             baffles: vec![],
             initial: FoamInitial::default(),
             log_interval: 1,
+            spin_wait: 0.0,
             max_velocity: 1e3,
         }
     }

@@ -86,6 +86,10 @@ pub struct YadeOptions {
     pub log_file: bool,
     /// Dashpot implementation. Env `YADEFOAM_YADE_DASHPOT` = `driver` | `frict_visco`.
     pub dashpot: YadeDashpot,
+    /// How long the worker (for its next command) and the driver (for the worker's state)
+    /// poll their pipe before they block: a coupled run's `run.spin_wait` under
+    /// `run.lock_step = "spin"` (`backends::placement`); zero otherwise.
+    pub spin_wait: Duration,
 }
 
 impl Default for YadeOptions {
@@ -106,6 +110,7 @@ impl Default for YadeOptions {
                 Ok("frict_visco") => YadeDashpot::FrictVisco,
                 _ => YadeDashpot::Driver,
             },
+            spin_wait: Duration::ZERO,
         }
     }
 }
@@ -361,6 +366,8 @@ struct SceneJson<'a> {
 #[derive(Serialize)]
 struct WorkerOptions {
     dashpot: YadeDashpot,
+    /// Seconds the worker polls stdin for its next frame before it blocks.
+    spin_wait_s: f64,
 }
 
 /// The YADE DEM engine (see the module documentation).
@@ -409,6 +416,7 @@ impl YadeDem {
             resolved: &resolved,
             options: WorkerOptions {
                 dashpot: opts.dashpot,
+                spin_wait_s: opts.spin_wait.as_secs_f64(),
             },
         })
         .map_err(|e| BackendError::Other(format!("cannot encode the YADE scene: {e}")))?;
@@ -425,6 +433,7 @@ impl YadeDem {
             stdout: StdoutUse::Frames,
             stdin: true,
             log_file: opts.log_file.then(|| workdir.join("yade.log")),
+            spin_wait: opts.spin_wait,
             ..SpawnOptions::default()
         };
         let mut child = ChildProcess::spawn(PROGRAM, cmd, &spawn)?;
@@ -557,6 +566,14 @@ fn startup_error(child: &ChildProcess, err: BackendError) -> BackendError {
 impl DemBackend for YadeDem {
     fn name(&self) -> &'static str {
         "yade"
+    }
+
+    fn processes(&self) -> Vec<u32> {
+        if self.finished {
+            Vec::new()
+        } else {
+            vec![self.worker_pid()]
+        }
     }
 
     fn time(&self) -> f64 {
