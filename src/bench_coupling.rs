@@ -46,7 +46,7 @@ use serde::Serialize;
 use crate::backends::native_cfd::NativeCfd;
 use crate::backends::openfoam::render::{CellValues, FoamCase, FoamInitial, WriteControl};
 use crate::backends::openfoam::{prepare_case, OpenFoamBackend, OpenFoamPrograms};
-use crate::backends::placement::{LockStep, Placement, Schedule};
+use crate::backends::placement::{LockStep, Placement, Plan, Schedule};
 use crate::backends::yade::{YadeDem, YadeOptions};
 use crate::backends::{CfdBackend, DemBackend, FluidInput};
 use crate::case::{CoupledCase, LoadedCase};
@@ -111,6 +111,8 @@ pub struct PairTiming {
     /// machine) and its poll time [s].
     pub lock_step: LockStep,
     pub spin_wait_s: f64,
+    /// Who polled in the coupled part (`backends::placement::Plan`).
+    pub plan: Plan,
     /// CPUs of the DEM engine, the fluid engine and the timing thread in the coupled part
     /// (`None`: not placed, e.g. two in-process engines).
     pub cpus: Option<[usize; 3]>,
@@ -171,10 +173,11 @@ pub struct CouplingBench {
 pub trait Engines {
     fn dem_name(&self) -> &'static str;
     fn cfd_name(&self) -> &'static str;
-    /// A fresh DEM engine from the case's initial state; `label` names its work folder.
-    fn dem(&mut self, label: &str) -> Result<Box<dyn DemBackend>>;
+    /// A fresh DEM engine from the case's initial state; `label` names its work folder,
+    /// `plan` says who polls.
+    fn dem(&mut self, label: &str, plan: &Plan) -> Result<Box<dyn DemBackend>>;
     /// A fresh fluid engine (loading stage, fluid at rest) for coupled stepping.
-    fn cfd(&mut self, label: &str) -> Result<Box<dyn CfdBackend>>;
+    fn cfd(&mut self, label: &str, plan: &Plan) -> Result<Box<dyn CfdBackend>>;
     /// Time `steps` fluid steps of the fluid alone, from rest, with the fixed fields of
     /// `ex` (n = nᵒ, Ksl, Ū_p): (wall of the steps [s], untimed start-up [s]).
     /// `placement` applies to the fluid engine's process, as in the coupled loop.
@@ -195,7 +198,7 @@ pub trait Engines {
         schedule: &Schedule,
     ) -> Result<(f64, Option<f64>)> {
         let t = Instant::now();
-        let mut cfd = self.cfd("cfd-alone-backend")?;
+        let mut cfd = self.cfd("cfd-alone-backend", &schedule.plan(false, true))?;
         let startup = t.elapsed().as_secs_f64();
         let _placed = Placement::place(schedule, &[], &cfd.processes());
         let wall = fixed_field_steps(cfd.as_mut(), ex, steps, dt)?;
@@ -361,8 +364,12 @@ fn run_pair_once(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Re
 
     // Coupled, alternating block by block with the DEM alone on the same engine.
     let t = Instant::now();
-    let mut dem = engines.dem("coupled-dem")?;
-    let mut cfd = engines.cfd("coupled-cfd")?;
+    let plan = schedule.plan(
+        engines.dem_name() != "native",
+        engines.cfd_name() != "native",
+    );
+    let mut dem = engines.dem("coupled-dem", &plan)?;
+    let mut cfd = engines.cfd("coupled-cfd", &plan)?;
     let startup = t.elapsed().as_secs_f64();
     let placed = Placement::place(&schedule, &dem.processes(), &cfd.processes());
     let cpus = placed
@@ -432,6 +439,7 @@ fn run_pair_once(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Re
         cfd: engines.cfd_name().into(),
         lock_step: schedule.lock_step,
         spin_wait_s: schedule.spin_wait.as_secs_f64(),
+        plan,
         cpus,
         coupled,
         dem_alone: dem_chunked,
@@ -457,11 +465,11 @@ impl Engines for Mixed<'_> {
     fn cfd_name(&self) -> &'static str {
         self.cfd_side.cfd_name()
     }
-    fn dem(&mut self, label: &str) -> Result<Box<dyn DemBackend>> {
-        self.dem_side.dem(label)
+    fn dem(&mut self, label: &str, plan: &Plan) -> Result<Box<dyn DemBackend>> {
+        self.dem_side.dem(label, plan)
     }
-    fn cfd(&mut self, label: &str) -> Result<Box<dyn CfdBackend>> {
-        self.cfd_side.cfd(label)
+    fn cfd(&mut self, label: &str, plan: &Plan) -> Result<Box<dyn CfdBackend>> {
+        self.cfd_side.cfd(label, plan)
     }
     fn cfd_alone(
         &mut self,
@@ -487,10 +495,10 @@ impl Engines for NativeEngines<'_> {
     fn cfd_name(&self) -> &'static str {
         "native"
     }
-    fn dem(&mut self, _label: &str) -> Result<Box<dyn DemBackend>> {
+    fn dem(&mut self, _label: &str, _plan: &Plan) -> Result<Box<dyn DemBackend>> {
         Ok(Box::new(NativeDem::new(self.case.dem.clone())))
     }
-    fn cfd(&mut self, _label: &str) -> Result<Box<dyn CfdBackend>> {
+    fn cfd(&mut self, _label: &str, _plan: &Plan) -> Result<Box<dyn CfdBackend>> {
         let cc = self.coupled;
         Ok(Box::new(NativeCfd::new(
             &cc.fluid,
@@ -505,7 +513,7 @@ impl Engines for NativeEngines<'_> {
         dt: f64,
         _schedule: &Schedule,
     ) -> Result<(f64, Option<f64>)> {
-        let mut cfd = self.cfd("cfd-alone")?;
+        let mut cfd = self.cfd("cfd-alone", &Plan::default())?;
         Ok((fixed_field_steps(cfd.as_mut(), ex, steps, dt)?, None))
     }
 }
@@ -567,9 +575,9 @@ impl Engines for ExternalEngines<'_> {
     fn cfd_name(&self) -> &'static str {
         "openfoam"
     }
-    fn dem(&mut self, label: &str) -> Result<Box<dyn DemBackend>> {
+    fn dem(&mut self, label: &str, plan: &Plan) -> Result<Box<dyn DemBackend>> {
         let opts = YadeOptions {
-            spin_wait: self.coupled.run.schedule().spin_wait,
+            spin_wait: plan.dem,
             ..Default::default()
         };
         Ok(Box::new(YadeDem::start_with(
@@ -578,17 +586,15 @@ impl Engines for ExternalEngines<'_> {
             &opts,
         )?))
     }
-    fn cfd(&mut self, label: &str) -> Result<Box<dyn CfdBackend>> {
+    fn cfd(&mut self, label: &str, plan: &Plan) -> Result<Box<dyn CfdBackend>> {
         let dt = self.coupled.coupling.ndf as f64 * self.case.dem.dt;
         let foam = FoamCase {
-            spin_wait: self.coupled.run.schedule().spin_wait.as_secs_f64(),
+            spin_wait: plan.cfd.as_secs_f64(),
             ..self.foam_case(dt, (self.steps + 10) as f64 * dt, FoamInitial::default())?
         };
-        Ok(Box::new(OpenFoamBackend::start(
-            &self.programs,
-            &foam,
-            &self.dir.join(label),
-        )?))
+        let mut engine = OpenFoamBackend::start(&self.programs, &foam, &self.dir.join(label))?;
+        engine.set_driver_spin(plan.driver);
+        Ok(Box::new(engine))
     }
     fn cfd_alone(
         &mut self,

@@ -92,23 +92,51 @@ def read_exact(n):
     return b"".join(chunks)
 
 
+# A yield that kept us off the CPU this long means another process wanted the core; after
+# SPIN_STRIKES such yields within SPIN_STRIKE_WINDOW seconds, polling stops for SPIN_BACKOFF
+# seconds (a yielding poller on a contended core waits a whole time slice of the other
+# process for the CPU, far longer than a blocking read's wake-up). Same rule as the
+# driver's (process.rs).
+YIELD_CONTENDED = 1e-3
+SPIN_BACKOFF = 1.0
+SPIN_STRIKES = 3
+SPIN_STRIKE_WINDOW = 0.1
+_spin_suspended_until = 0.0
+_spin_window = [0.0, 0]  # start of the strike window, strikes in it
+
+
 def wait_for_input(seconds):
     """Poll stdin for up to `seconds`, yielding the CPU between polls, before the blocking
     read of the next frame: a worker that sleeps between its turns restarts cold and is
     woken on an idle core; one that polls on its own core answers within microseconds
-    (yadefoam's backends/placement.rs). Returns at once when seconds <= 0."""
+    (yadefoam's backends/placement.rs). Stops polling as soon as a yield shows that the
+    core is wanted by another process. Returns at once when seconds <= 0."""
+    global _spin_suspended_until
     if seconds <= 0:
         return
     import select
     import time
 
+    clock = time.monotonic
+    if clock() < _spin_suspended_until:
+        return
     poller = select.poll()
     poller.register(0, select.POLLIN)
-    until = time.monotonic() + seconds
+    until = clock() + seconds
     while not poller.poll(0):
-        if time.monotonic() >= until:
+        before = clock()
+        if before >= until:
             return
         os.sched_yield()
+        after = clock()
+        if after - before > YIELD_CONTENDED:
+            if after - _spin_window[0] > SPIN_STRIKE_WINDOW:
+                _spin_window[0], _spin_window[1] = after, 0
+            _spin_window[1] += 1
+            if _spin_window[1] >= SPIN_STRIKES:
+                _spin_window[1] = 0
+                _spin_suspended_until = after + SPIN_BACKOFF
+            return
 
 
 def write_all(data):

@@ -66,6 +66,9 @@ class FifoChannel
 {
     int inFd_ = -1;
     double spinWait_ = 0;
+    std::chrono::steady_clock::time_point spinSuspendedUntil_{};
+    std::chrono::steady_clock::time_point strikeWindow_{};
+    int strikes_ = 0;
     int outFd_ = -1;
     std::string inPath_;
     std::string outPath_;
@@ -131,23 +134,42 @@ public:
     //  `seconds` of polling, yielding the CPU between polls (0: block at once). An engine
     //  that sleeps between its turns restarts cold and is woken on an idle core; one that
     //  polls on its own core answers within a microsecond (yadefoam's backends/placement.rs).
+    //  Polling stops as soon as a yield kept us off the CPU for more than 1 ms (another
+    //  process wants the core: a yielding poller would then wait a whole time slice of it
+    //  for the CPU); after three such yields within 0.1 s it is suspended for the next
+    //  second (the driver's rule, yadefoam's process.rs).
     void setSpinWait(double seconds)
     {
         spinWait_ = seconds > 0 ? seconds : 0;
     }
 
-    void spinUntilReadable() const
+    void spinUntilReadable()
     {
-        if (spinWait_ <= 0) return;
-        const auto until =
-            std::chrono::steady_clock::now()
-          + std::chrono::duration<double>(spinWait_);
+        using clock = std::chrono::steady_clock;
+        if (spinWait_ <= 0 || clock::now() < spinSuspendedUntil_) return;
+        const auto until = clock::now() + std::chrono::duration<double>(spinWait_);
         while (true)
         {
             pollfd pfd{inFd_, POLLIN, 0};
             if (::poll(&pfd, 1, 0) > 0) return;      // data, or the writer closed
-            if (std::chrono::steady_clock::now() >= until) return;
+            const auto before = clock::now();
+            if (before >= until) return;
             sched_yield();
+            const auto after = clock::now();
+            if (after - before > std::chrono::milliseconds(1))
+            {
+                if (after - strikeWindow_ > std::chrono::milliseconds(100))
+                {
+                    strikeWindow_ = after;
+                    strikes_ = 0;
+                }
+                if (++strikes_ >= 3)
+                {
+                    strikes_ = 0;
+                    spinSuspendedUntil_ = after + std::chrono::seconds(1);
+                }
+                return;
+            }
         }
     }
 

@@ -13,10 +13,17 @@
 //! alternates with YADE and ~0.18 ms running alone.
 //!
 //! * [`LockStep::Spin`] (default): each external engine on its own core, and every waiter
-//!   (the engines and the orchestrator) polls its pipe, yielding the core between polls,
-//!   for up to `run.spin_wait` before it blocks. Engines stay hot; a hand-over costs about a
-//!   microsecond. It keeps the cores busy while the run lasts, like MPI's busy-polling.
-//!   With fewer than two usable cores it falls back to [`LockStep::OneCore`].
+//!   polls its pipe for the next frame, yielding the core between polls, for up to
+//!   `run.spin_wait` before it blocks ([`Plan`]). Two pollers never share a core: with two
+//!   CPUs and two external engines the orchestrator shares the fluid engine's core, and the
+//!   fluid engine blocks there (the orchestrator wakes it on the core it is leaving, which
+//!   is cheap, and the orchestrator's polling loop leaves its caches warm). Engines stay hot; a hand-over costs about a
+//!   microsecond. It keeps the cores busy while the run lasts, like MPI's busy-polling, but
+//!   never competes with other work for long: a yield that keeps a poller off the CPU for
+//!   more than 1 ms means another process wants the core, and after three such yields
+//!   within 0.1 s that process's pollers block for the next second (`process::SPIN_BACKOFF`; the
+//!   worker and the solver do the same). With
+//!   fewer than two usable cores it falls back to [`LockStep::OneCore`].
 //! * [`LockStep::OneCore`]: the orchestrator and its engines on one core, blocking waits: a
 //!   hand-over is a direct switch to the woken process; polite to other jobs.
 //! * [`LockStep::Free`]: blocking waits wherever the operating system schedules the
@@ -80,6 +87,37 @@ impl Schedule {
         Schedule {
             lock_step,
             spin_wait,
+        }
+    }
+}
+
+/// Who polls in one run, and for how long before blocking (zero: blocks at once).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Plan {
+    /// The DEM engine's process, for its next command.
+    pub dem: Duration,
+    /// The fluid engine's process, for its next frame.
+    pub cfd: Duration,
+    /// The orchestrator, for the engines' replies.
+    pub driver: Duration,
+}
+
+impl Schedule {
+    /// The [`Plan`] of a run whose DEM / fluid engine is an external process (or not). Make
+    /// it before any engine starts, like [`Schedule::resolve`]. The cores follow the same
+    /// rule in [`Placement::place`].
+    pub fn plan(&self, dem_external: bool, cfd_external: bool) -> Plan {
+        let s = self.spin_wait;
+        if s.is_zero() || !(dem_external || cfd_external) {
+            return Plan::default();
+        }
+        // With two CPUs the orchestrator shares the fluid engine's core (see `place`).
+        let cfd_shares = dem_external && cfd_external && allowed_cpus().len() < 3;
+        let on = |b: bool| if b { s } else { Duration::ZERO };
+        Plan {
+            dem: on(dem_external),
+            cfd: on(cfd_external && !cfd_shares),
+            driver: s,
         }
     }
 }
@@ -249,6 +287,15 @@ mod tests {
                 return;
             }
             assert_eq!(s.spin_wait, Duration::from_millis(2));
+            // Who polls: never two pollers on one core.
+            let spin = Duration::from_millis(2);
+            let plan = s.plan(true, true);
+            assert_eq!((plan.dem, plan.driver), (spin, spin));
+            let shared = allowed_cpus().len() < 3;
+            assert_eq!(plan.cfd, if shared { Duration::ZERO } else { spin });
+            assert_eq!(s.plan(false, true).cfd, spin);
+            assert_eq!(s.plan(true, false).dem, spin);
+            assert_eq!(s.plan(false, false), Plan::default());
             let (mut a, mut b, mut c) = (sleeper(), sleeper(), sleeper());
             let p = Placement::place(&s, &[a.id()], &[b.id()]).unwrap();
             assert_ne!(p.dem_cpu, p.cfd_cpu);
@@ -272,6 +319,7 @@ mod tests {
         assert!(Placement::place(&spin, &[], &[]).is_none());
         let free = Schedule::resolve(LockStep::Free, 1e-3);
         assert_eq!(free.spin_wait, Duration::ZERO);
+        assert_eq!(free.plan(true, true), Plan::default());
         assert!(Placement::place(&free, &[std::process::id()], &[]).is_none());
     }
 }

@@ -1,10 +1,10 @@
 //! One function per command; each returns the process exit code.
 
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 use anyhow::{bail, Context, Result};
 
+use crate::backends::placement::Plan;
 use crate::backends::{CfdKind, DemBackend, DemKind};
 use crate::case::{Case, CoupledCase};
 use crate::dem::NativeDem;
@@ -32,22 +32,20 @@ pub fn resolve_case_path(case: &str) -> Result<PathBuf> {
     )
 }
 
-/// Start the DEM engine chosen on the command line.
+/// Start the DEM engine chosen on the command line; `plan` says who polls (`Plan::default()`
+/// outside a coupled run).
 pub fn start_dem(
     kind: DemKind,
     loaded: &crate::case::LoadedCase,
     run: &RunDir,
+    plan: &Plan,
 ) -> Result<Box<dyn DemBackend>> {
     match kind {
         DemKind::Native => Ok(Box::new(NativeDem::new(loaded.dem.clone()))),
         DemKind::Yade => {
-            // A coupled run's waiting policy (resolved before anything is placed).
-            let spin_wait = loaded
-                .coupled
-                .as_ref()
-                .map_or(Duration::ZERO, |cc| cc.run.schedule().spin_wait);
+            // The worker and the driver's reads of its state both poll in a spin plan.
             let opts = crate::backends::yade::YadeOptions {
-                spin_wait,
+                spin_wait: plan.dem,
                 ..Default::default()
             };
             Ok(Box::new(crate::backends::yade::YadeDem::start_with(
@@ -72,10 +70,13 @@ pub fn start_cfd<'a>(
     cc: &'a CoupledCase,
     dem_dt: f64,
     run: &RunDir,
+    plan: &Plan,
 ) -> Result<Box<dyn CfdFactory + 'a>> {
     match kind {
         CfdKind::Native => Ok(Box::new(NativeCfdFactory { case: cc })),
-        CfdKind::Openfoam => Ok(Box::new(OpenFoamCfdFactory::new(cc, dem_dt, &run.path)?)),
+        CfdKind::Openfoam => Ok(Box::new(OpenFoamCfdFactory::new(
+            cc, dem_dt, &run.path, *plan,
+        )?)),
     }
 }
 
@@ -91,11 +92,17 @@ pub fn run(
     let loaded = Case::load(&path, sets)?;
     let run_dir = RunDir::create(out, &loaded.case.name)
         .with_context(|| format!("cannot create the run folder for `{}`", loaded.case.name))?;
-    let mut engine = start_dem(dem, &loaded, &run_dir)?;
+    // Who polls, decided before any engine starts (backends::placement).
+    let plan = loaded.coupled.as_ref().map_or(Plan::default(), |cc| {
+        cc.run
+            .schedule()
+            .plan(dem == DemKind::Yade, cfd == CfdKind::Openfoam)
+    });
+    let mut engine = start_dem(dem, &loaded, &run_dir, &plan)?;
     let result = match &loaded.coupled {
         None => run_dem(&loaded, engine.as_mut(), &run_dir, "none").map(|r| r.summary),
         Some(cc) => {
-            let mut factory = start_cfd(cfd, cc, loaded.dem.dt, &run_dir)?;
+            let mut factory = start_cfd(cfd, cc, loaded.dem.dt, &run_dir, &plan)?;
             run_coupled(
                 &loaded,
                 cc,

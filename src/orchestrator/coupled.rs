@@ -18,7 +18,7 @@ use serde_json::{json, Value};
 
 use super::exchange::Exchange;
 use super::progress::Progress;
-use crate::backends::placement::{Placement, Schedule};
+use crate::backends::placement::{Placement, Plan, Schedule};
 use crate::backends::{BackendError, CfdBackend, DemBackend, FluidInput};
 use crate::case::dem::Derived;
 use crate::case::{CaseKind, CoupledCase, LoadedCase};
@@ -180,11 +180,18 @@ fn coupled_stages(
     // with the same one); the placement lasts the run (dropped on return, error or not).
     let schedule = cc.run.schedule();
     let mut cfd = cfds.start(Stage::Settle)?;
+    // Who polls (the same plan the engines were started with).
+    let plan = schedule.plan(!dem.processes().is_empty(), !cfd.processes().is_empty());
     let mut placed = None;
     place_engines(&mut placed, &schedule, dem, cfd.as_ref());
     results["lock_step"] = json!({
         "policy": schedule.lock_step,
         "spin_wait_s": schedule.spin_wait.as_secs_f64(),
+        "polling_s": json!({
+            "dem": plan.dem.as_secs_f64(),
+            "cfd": plan.cfd.as_secs_f64(),
+            "orchestrator": plan.driver.as_secs_f64(),
+        }),
         "cpus": placed.as_ref().map(|p: &Placement| json!({
             "dem": p.dem_cpu, "cfd": p.cfd_cpu, "orchestrator": p.orchestrator_cpu
         })),
@@ -520,9 +527,9 @@ pub struct OpenFoamCfdFactory<'a> {
     pub dt_fluid: f64,
     pub run_dir: std::path::PathBuf,
     pub programs: crate::backends::openfoam::OpenFoamPrograms,
-    /// The solvers' FIFO polling time [s] (`run.spin_wait` under `run.lock_step = "spin"`),
-    /// resolved when the factory is made, before anything is placed.
-    pub spin_wait: f64,
+    /// Who polls (`backends::placement::Plan`): `cfd` for the solvers, `driver` for the
+    /// orchestrator's reads of their frames. Made before anything is placed.
+    pub plan: Plan,
 }
 
 impl<'a> OpenFoamCfdFactory<'a> {
@@ -531,13 +538,14 @@ impl<'a> OpenFoamCfdFactory<'a> {
         case: &'a CoupledCase,
         dem_dt: f64,
         run_dir: &std::path::Path,
+        plan: Plan,
     ) -> Result<Self, BackendError> {
         Ok(OpenFoamCfdFactory {
             case,
             dt_fluid: case.coupling.ndf as f64 * dem_dt,
             run_dir: run_dir.to_path_buf(),
             programs: crate::backends::openfoam::OpenFoamPrograms::locate()?,
-            spin_wait: case.run.schedule().spin_wait.as_secs_f64(),
+            plan,
         })
     }
 }
@@ -563,15 +571,16 @@ impl CfdFactory for OpenFoamCfdFactory<'_> {
         )
         .map_err(|e| BackendError::Other(format!("OpenFOAM case: {e}")))?;
         let foam = FoamCase {
-            spin_wait: self.spin_wait,
+            spin_wait: self.plan.cfd.as_secs_f64(),
             ..foam
         };
         let dir = self.run_dir.join(match stage {
             Stage::Settle => "openfoam-settle",
             Stage::Load => "openfoam-load",
         });
-        let engine =
+        let mut engine =
             crate::backends::openfoam::OpenFoamBackend::start(&self.programs, &foam, &dir)?;
+        engine.set_driver_spin(self.plan.driver);
         Ok(Box::new(engine))
     }
 }

@@ -271,6 +271,12 @@ impl OpenFoamBackend {
         &self.mesh
     }
 
+    /// How long the driver polls the solver's OUTPUT frames before it blocks (by default the
+    /// case's `spin_wait`, the solver's own poll time; `backends::placement::Plan`).
+    pub fn set_driver_spin(&mut self, spin: Duration) {
+        self.child.set_spin_wait(spin);
+    }
+
     /// Process id of the solver (for supervision).
     pub fn solver_pid(&self) -> u32 {
         self.child.pid()
