@@ -6,8 +6,7 @@
 //! mixed pairs were timed
 //! (when CI=true it must be; otherwise a missing engine is reported loudly as SKIPPED).
 
-use std::io::Write;
-use std::process::Command;
+mod common;
 
 use serde_json::Value;
 
@@ -76,17 +75,7 @@ fn check_pair(pair: &Value, ndf: u64, repeats: usize) {
 
 #[test]
 fn bench_coupling_times_every_part() {
-    let out = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["bench", "coupling", "--steps", &STEPS.to_string()])
-        .output()
-        .expect("yadefoam runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: Value = serde_json::from_slice(&out.stdout).expect("JSON report");
+    let r = common::yadefoam_json(&["bench", "coupling", "--steps", &STEPS.to_string()]);
     assert_eq!(r["case"], "upward_seepage");
     assert_eq!(r["particles"], 100);
     assert_eq!(r["cells"], 52);
@@ -100,14 +89,7 @@ fn bench_coupling_times_every_part() {
     );
     let ext = &r["yade_openfoam"];
     if let Some(reason) = ext["not_timed"].as_str() {
-        let msg = format!("bench_coupling_times_every_part: YADE/OpenFOAM not timed: {reason}");
-        if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
-            panic!("{msg}");
-        }
-        let _ = std::io::stderr().write_all(
-            format!("SKIPPED: {msg}\nSKIPPED: ***** YADE/OpenFOAM part did NOT run *****\n")
-                .as_bytes(),
-        );
+        common::part_not_run("bench coupling: YADE/OpenFOAM part", reason);
         return;
     }
     assert_eq!(ext["dem"], "yade");

@@ -5,33 +5,21 @@
 //! YADE the YADE part is reported as not timed (a failure when CI=true, loudly SKIPPED
 //! otherwise).
 
-use std::io::Write;
-use std::process::Command;
-
-use serde_json::Value;
+mod common;
 
 const PARTICLES: usize = 343;
 const STEPS: u64 = 20;
 
 #[test]
 fn bench_dem_times_native_and_yade_on_the_same_packing() {
-    let out = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
-        .args([
-            "bench",
-            "dem",
-            "--particles",
-            &PARTICLES.to_string(),
-            "--steps",
-            &STEPS.to_string(),
-        ])
-        .output()
-        .expect("yadefoam runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: Value = serde_json::from_slice(&out.stdout).expect("JSON report");
+    let r = common::yadefoam_json(&[
+        "bench",
+        "dem",
+        "--particles",
+        &PARTICLES.to_string(),
+        "--steps",
+        &STEPS.to_string(),
+    ]);
     assert_eq!(r["particles"], PARTICLES);
     assert_eq!(r["timed_steps"], STEPS);
     let wall = r["wall_time_s"].as_f64().unwrap();
@@ -44,14 +32,8 @@ fn bench_dem_times_native_and_yade_on_the_same_packing() {
 
     let y = &r["yade"];
     if let Some(reason) = y["not_timed"].as_str() {
-        let msg = format!("bench dem: YADE not timed: {reason}");
-        if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
-            panic!("{msg}");
-        }
-        let _ = std::io::stderr().write_all(
-            format!("SKIPPED: {msg}\nSKIPPED: ***** YADE part did NOT run *****\n").as_bytes(),
-        );
         assert!(r["speedup_per_core"].is_null());
+        common::part_not_run("bench dem: YADE part", reason);
         return;
     }
     assert_eq!(y["threads"], 1);

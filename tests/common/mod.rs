@@ -70,3 +70,29 @@ pub fn run(case: &str, dem: &str, cfd: &str, sets: &[&str], out: &Path) -> PathB
     );
     out.to_path_buf()
 }
+
+/// `yadefoam ARGS...` from the project root; its standard output parsed as JSON (panics with
+/// stderr on failure).
+pub fn yadefoam_json(args: &[&str]) -> serde_json::Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .expect("yadefoam runs");
+    assert!(
+        out.status.success(),
+        "yadefoam {args:?} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON report")
+}
+
+/// A part that needs YADE or OpenFOAM did not run: a failure when CI=true, else a loud
+/// SKIPPED message (the caller then returns).
+pub fn part_not_run(what: &str, reason: &str) {
+    let msg = format!("{what} not timed: {reason}");
+    if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
+        panic!("{msg}");
+    }
+    eprintln!("SKIPPED: {msg}\nSKIPPED: ***** {what} did NOT run *****");
+}
