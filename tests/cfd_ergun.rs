@@ -6,32 +6,17 @@
 //! the top, empty side patches. β from Ergun (SPEC §1.4), implemented here independently of
 //! the coupling module, re-evaluated each step from the start-of-step velocity.
 
+mod column_fixture;
+
+use column_fixture::{beta, column_sections, D, MU, RHO};
 use nalgebra::Vector3;
 use yadefoam::case::fluid::{CfdSection, FluidSection, MeshSection};
 use yadefoam::cfd::{FluidInput, PisoSolver};
 
-const RHO: f64 = 1000.0;
-const MU: f64 = 0.984e-3;
-const D: f64 = 1.0e-3;
 const H_BED: f64 = 0.1;
 
 fn bed_porosity() -> f64 {
     1.0 - std::f64::consts::PI / 6.0
-}
-
-/// β of SPEC §1.4 (Ergun for n <= 0.8, Wen–Yu above), kg/(m³ s).
-fn beta(n: f64, slip: f64) -> f64 {
-    let re = RHO * n * D * slip / MU;
-    if n <= 0.8 {
-        MU * (1.0 - n) / (D * D * n) * (150.0 * (1.0 - n) + 1.75 * re)
-    } else {
-        let cd_re = if re <= 1000.0 {
-            24.0 * (1.0 + 0.15 * re.powf(0.687))
-        } else {
-            0.43 * re
-        };
-        0.75 * cd_re * MU * (1.0 - n) / (D * D) * n.powf(-2.7)
-    }
 }
 
 /// Ergun's packed-bed law (SPEC §4.3, Eq. 6.11) over the bed height, Pa.
@@ -42,53 +27,11 @@ fn ergun_dp(n: f64, us: f64) -> f64 {
 }
 
 fn column_case(us: f64, rhie_chow: bool) -> (FluidSection, MeshSection, CfdSection) {
-    let text = format!(
-        r#"
-        [fluid]
-        density = {RHO}
-        viscosity = {MU}
-        [mesh]
-        origin = [0.0, 0.0, -0.002]
-        cells = [1, 1, 52]
-        lengths = [0.001, 0.001, 0.104]
-        [cfd]
-        n_correctors = 2
-        momentum_predictor = true
-        convection = "upwind"
-        drag_treatment = "implicit"
-        rhie_chow = {rhie_chow}
-        [cfd.solvers.p]
-        tolerance = 1e-12
-        [cfd.solvers.u]
-        tolerance = 1e-12
-        [cfd.patches.xmin]
-        u = {{ type = "empty" }}
-        p = {{ type = "empty" }}
-        [cfd.patches.xmax]
-        u = {{ type = "empty" }}
-        p = {{ type = "empty" }}
-        [cfd.patches.ymin]
-        u = {{ type = "empty" }}
-        p = {{ type = "empty" }}
-        [cfd.patches.ymax]
-        u = {{ type = "empty" }}
-        p = {{ type = "empty" }}
-        [cfd.patches.zmin]
-        u = {{ type = "superficial_inlet", value = [0.0, 0.0, {us}] }}
-        p = {{ type = "zero_gradient" }}
-        [cfd.patches.zmax]
-        u = {{ type = "zero_gradient" }}
-        p = {{ type = "fixed_value", value = 0.0 }}
-        "#
+    let keys = format!(
+        "n_correctors = 2\nmomentum_predictor = true\nconvection = \"upwind\"\n\
+         drag_treatment = \"implicit\"\nrhie_chow = {rhie_chow}"
     );
-    #[derive(serde::Deserialize)]
-    struct Case {
-        fluid: FluidSection,
-        mesh: MeshSection,
-        cfd: CfdSection,
-    }
-    let c: Case = toml::from_str(&text).expect("case parses");
-    (c.fluid, c.mesh, c.cfd)
+    column_sections(us, &keys, "")
 }
 
 struct Result1D {

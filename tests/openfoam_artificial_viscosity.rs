@@ -14,92 +14,29 @@
 //! Needs `.externals/bin/porousIcoFoam` (scripts/install-externals.sh) and Debian's
 //! blockMesh: without them the test fails when CI=true and otherwise prints SKIPPED.
 
-use std::io::Write;
+mod column_fixture;
+mod common;
 
+use column_fixture::{beta, column_sections, NZ, N_PACKED, RHO};
 use nalgebra::Vector3;
 use yadefoam::backends::native_cfd::NativeCfd;
 use yadefoam::backends::openfoam::render::{FoamCase, FoamInitial, WriteControl};
-use yadefoam::backends::openfoam::{OpenFoamBackend, OpenFoamPrograms};
+use yadefoam::backends::openfoam::OpenFoamBackend;
 use yadefoam::backends::{CfdBackend, FluidInput};
 use yadefoam::case::fluid::{CfdSection, FluidSection, MeshSection};
 
-const RHO: f64 = 1000.0;
-const MU: f64 = 0.984e-3;
-const D: f64 = 1.0e-3;
-const N_PACKED: f64 = 0.4764;
 const U_STAR: f64 = 0.005;
-const NZ: usize = 52;
 const DT: f64 = 1.0e-5;
 const STEPS: u64 = 400;
 
-fn programs(test: &str) -> Option<OpenFoamPrograms> {
-    match OpenFoamPrograms::locate() {
-        Ok(p) => Some(p),
-        Err(e) => {
-            let msg = format!("{test}: {e}");
-            if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
-                panic!("{msg}");
-            }
-            let banner =
-                format!("SKIPPED: {msg}\nSKIPPED: ***** OpenFOAM test {test} did NOT run *****\n");
-            let _ = std::io::stderr().write_all(banner.as_bytes());
-            None
-        }
-    }
-}
-
-/// β of SPEC §1.4, Ergun branch (n <= 0.8), kg/(m³ s).
-fn beta(n: f64, slip: f64) -> f64 {
-    let re = RHO * n * D * slip / MU;
-    MU * (1.0 - n) / (D * D * n) * (150.0 * (1.0 - n) + 1.75 * re)
-}
-
 fn sections(kind: &str) -> (FluidSection, MeshSection, CfdSection) {
-    let text = format!(
-        r#"
-        [fluid]
-        density = {RHO}
-        viscosity = {MU}
-        [mesh]
-        origin = [0.0, 0.0, -0.002]
-        cells = [1, 1, {NZ}]
-        lengths = [0.001, 0.001, 0.104]
-        [cfd.artificial_viscosity]
-        kind = "{kind}"
-        l2 = 1.0e-4
-        l2_meaning = "length_squared"
-        [cfd.solvers.p]
-        tolerance = 1e-12
-        [cfd.solvers.u]
-        tolerance = 1e-12
-        [cfd.patches.xmin]
-        u = {{ type = "empty" }}
-        p = {{ type = "empty" }}
-        [cfd.patches.xmax]
-        u = {{ type = "empty" }}
-        p = {{ type = "empty" }}
-        [cfd.patches.ymin]
-        u = {{ type = "empty" }}
-        p = {{ type = "empty" }}
-        [cfd.patches.ymax]
-        u = {{ type = "empty" }}
-        p = {{ type = "empty" }}
-        [cfd.patches.zmin]
-        u = {{ type = "superficial_inlet", value = [0.0, 0.0, {U_STAR}] }}
-        [cfd.patches.zmax]
-        u = {{ type = "zero_gradient" }}
-        p = {{ type = "fixed_value", value = 0.0 }}
-        "#
+    let av = format!(
+        "[cfd.artificial_viscosity]\nkind = \"{kind}\"\nl2 = 1.0e-4\n\
+         l2_meaning = \"length_squared\""
     );
-    #[derive(serde::Deserialize)]
-    struct Doc {
-        fluid: FluidSection,
-        mesh: MeshSection,
-        cfd: CfdSection,
-    }
-    let d: Doc = toml::from_str(&text).expect("sections parse");
-    d.cfd.validate(&d.mesh).expect("valid sections");
-    (d.fluid, d.mesh, d.cfd)
+    let (fluid, mesh, cfd) = column_sections(U_STAR, "", &av);
+    cfd.validate(&mesh).expect("valid sections");
+    (fluid, mesh, cfd)
 }
 
 /// Runs `engine` for STEPS steps with the column's fixed inputs; p [Pa] and U per step.
@@ -146,7 +83,9 @@ fn max_diff(
 
 #[test]
 fn explicit_artificial_viscosity_matches_the_native_solver() {
-    let Some(programs) = programs("explicit_artificial_viscosity_matches_the_native_solver") else {
+    let Some(programs) =
+        common::openfoam_programs("explicit_artificial_viscosity_matches_the_native_solver")
+    else {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();

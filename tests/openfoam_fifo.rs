@@ -11,6 +11,8 @@
 //! Needs `.externals/bin/porousIcoFoam` (scripts/install-externals.sh) and Debian's blockMesh:
 //! without them the tests fail when CI=true and otherwise print a SKIPPED message.
 
+mod common;
+
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Write};
 use std::os::unix::fs::OpenOptionsExt;
@@ -37,22 +39,6 @@ const U_STAR: f64 = 0.005;
 const NZ: usize = 52;
 const DT: f64 = 1.0e-5;
 const STEPS: u64 = 300;
-
-fn programs(test: &str) -> Option<OpenFoamPrograms> {
-    match OpenFoamPrograms::locate() {
-        Ok(p) => Some(p),
-        Err(e) => {
-            let msg = format!("{test}: {e}");
-            if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
-                panic!("{msg}");
-            }
-            let banner =
-                format!("SKIPPED: {msg}\nSKIPPED: ***** OpenFOAM test {test} did NOT run *****\n");
-            let _ = std::io::stderr().write_all(banner.as_bytes());
-            None
-        }
-    }
-}
 
 /// Porosity of the column: particle-free end cells.
 fn porosity() -> Vec<f64> {
@@ -128,7 +114,7 @@ fn internal_field(path: &Path) -> Vec<f64> {
 
 #[test]
 fn fifo_mode_matches_file_mode() {
-    let Some(programs) = programs("fifo_mode_matches_file_mode") else {
+    let Some(programs) = common::openfoam_programs("fifo_mode_matches_file_mode") else {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -309,7 +295,7 @@ impl RawSolver {
 
 #[test]
 fn closed_pipe_without_end_exits_2() {
-    let Some(programs) = programs("closed_pipe_without_end_exits_2") else {
+    let Some(programs) = common::openfoam_programs("closed_pipe_without_end_exits_2") else {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -325,7 +311,7 @@ fn closed_pipe_without_end_exits_2() {
 
 #[test]
 fn short_read_exits_2() {
-    let Some(programs) = programs("short_read_exits_2") else {
+    let Some(programs) = common::openfoam_programs("short_read_exits_2") else {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -356,7 +342,7 @@ fn short_read_exits_2() {
 
 #[test]
 fn bad_magic_exits_3() {
-    let Some(programs) = programs("bad_magic_exits_3") else {
+    let Some(programs) = common::openfoam_programs("bad_magic_exits_3") else {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -372,7 +358,7 @@ fn bad_magic_exits_3() {
 
 #[test]
 fn killed_solver_gives_child_failed() {
-    let Some(programs) = programs("killed_solver_gives_child_failed") else {
+    let Some(programs) = common::openfoam_programs("killed_solver_gives_child_failed") else {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -418,7 +404,7 @@ fn killed_solver_gives_child_failed() {
 
 #[test]
 fn box_3d_cell_order_and_conditions() {
-    let Some(programs) = programs("box_3d_cell_order_and_conditions") else {
+    let Some(programs) = common::openfoam_programs("box_3d_cell_order_and_conditions") else {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();

@@ -16,7 +16,7 @@
 //! Needs `.externals/bin/porousIcoFoam` (scripts/install-externals.sh) and Debian's OpenFOAM
 //! utilities: without them the test fails when CI=true and otherwise prints SKIPPED.
 
-use std::io::Write;
+mod common;
 
 use nalgebra::Vector3;
 use yadefoam::backends::openfoam::mesh_edit::read_boundary;
@@ -31,22 +31,6 @@ use sheet_pile_fixture::{beta, N, P_KB, RHO};
 const DT: f64 = 1.0e-4;
 const MAX_STEPS: usize = 20_000;
 const NC: usize = 72;
-
-fn programs(test: &str) -> Option<OpenFoamPrograms> {
-    match OpenFoamPrograms::locate() {
-        Ok(p) => Some(p),
-        Err(e) => {
-            let msg = format!("{test}: {e}");
-            if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
-                panic!("{msg}");
-            }
-            let banner =
-                format!("SKIPPED: {msg}\nSKIPPED: ***** OpenFOAM test {test} did NOT run *****\n");
-            let _ = std::io::stderr().write_all(banner.as_bytes());
-            None
-        }
-    }
-}
 
 /// Steps a fluid engine to steady state: `step(ksl)` runs one step and returns p in Pa and U.
 fn to_steady(
@@ -98,7 +82,9 @@ fn native(rhie_chow: bool) -> (usize, Vec<f64>, Vec<Vector3<f64>>) {
 
 #[test]
 fn sheet_pile_parts_and_baffle_match_the_native_solver() {
-    let Some(programs) = programs("sheet_pile_parts_and_baffle_match_the_native_solver") else {
+    let Some(programs) =
+        common::openfoam_programs("sheet_pile_parts_and_baffle_match_the_native_solver")
+    else {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();

@@ -96,3 +96,19 @@ pub fn part_not_run(what: &str, reason: &str) {
     }
     eprintln!("SKIPPED: {msg}\nSKIPPED: ***** {what} did NOT run *****");
 }
+
+/// The OpenFOAM programs for `test`, or `None` after a loud SKIPPED message (a failure when
+/// CI=true).
+pub fn openfoam_programs(test: &str) -> Option<yadefoam::backends::openfoam::OpenFoamPrograms> {
+    match yadefoam::backends::openfoam::OpenFoamPrograms::locate() {
+        Ok(p) => Some(p),
+        Err(e) => {
+            let msg = format!("{test}: {e}");
+            if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
+                panic!("{msg}");
+            }
+            eprintln!("SKIPPED: {msg}\nSKIPPED: ***** OpenFOAM test {test} did NOT run *****");
+            None
+        }
+    }
+}
