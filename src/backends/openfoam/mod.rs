@@ -10,8 +10,8 @@
 //!
 //! Units: the frames carry the kinematic pressure p/ρ_f; this module converts to and from Pa
 //! (SPEC §1.3). The solver (and blockMesh) run under [`ChildProcess`] like every engine
-//! process: own process group, log drained on a thread into `log.<program>` and a ring of
-//! last lines, killed and reaped on drop. Frame reads go through [`ChannelReader`], which
+//! process: own process group, log written by the process itself into `log.<program>` (its
+//! last lines read back for errors), killed and reaped on drop. Frame reads go through [`ChannelReader`], which
 //! checks that the solver is still alive, so a crashed solver gives an error with the end of
 //! its log instead of a hang. Dropping a running backend first offers the solver an END
 //! frame (so the last time folder is written) and kills it if it does not exit promptly.
