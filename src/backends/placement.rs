@@ -112,7 +112,8 @@ impl Schedule {
             return Plan::default();
         }
         // With two CPUs the orchestrator shares the fluid engine's core (see `place`).
-        let cfd_shares = dem_external && cfd_external && allowed_cpus().len() < 3;
+        let cfd_shares =
+            dem_external && cfd_external && orchestrator_beside_cfd(allowed_cpus().len());
         let on = |b: bool| if b { s } else { Duration::ZERO };
         Plan {
             dem: on(dem_external),
@@ -158,6 +159,7 @@ impl Placement {
             // third core if there is one, else beside the fluid engine (with an in-process
             // engine: on the core the external one does not use).
             LockStep::Spin => match (dem.is_empty(), cfd.is_empty()) {
+                (false, false) if orchestrator_beside_cfd(cpus.len()) => (cpu(0), cpu(1), cpu(1)),
                 (false, false) => (cpu(0), cpu(1), cpu(2)),
                 (true, false) => (cpu(1), cpu(0), cpu(1)),
                 _ => (cpu(0), cpu(1), cpu(1)),
@@ -191,6 +193,12 @@ impl Drop for Placement {
     fn drop(&mut self) {
         let _ = sched_setaffinity(Pid::from_raw(0), &self.saved);
     }
+}
+
+/// With two external engines and fewer than three CPUs the orchestrator shares the fluid
+/// engine's core (which then blocks instead of polling: [`Schedule::plan`]).
+fn orchestrator_beside_cfd(cpus: usize) -> bool {
+    cpus < 3
 }
 
 fn single(cpu: usize) -> Option<CpuSet> {

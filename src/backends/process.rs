@@ -64,7 +64,8 @@ pub struct SpawnOptions {
     pub stdout: StdoutUse,
     /// Pipe stdin to the driver (frames or commands); otherwise stdin is /dev/null.
     pub stdin: bool,
-    /// Full log of the child's log output (created or truncated).
+    /// Full log of the child's log output (created or truncated), written by the child
+    /// itself; the last lines of errors are read back from its end.
     pub log_file: Option<PathBuf>,
     /// Number of last log lines kept for error reports.
     pub ring_lines: usize,
