@@ -360,7 +360,7 @@ fn run_pair_once(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Re
     let ndf = cc.coupling.ndf;
     let dt_f = ndf as f64 * case.dem.dt;
     // Resolved before anything is placed; every part runs under it.
-    let schedule = cc.run.schedule();
+    let schedule = Schedule::of_run(&cc.run);
 
     // Coupled, alternating block by block with the DEM alone on the same engine.
     let t = Instant::now();
@@ -626,7 +626,7 @@ impl Engines for ExternalEngines<'_> {
 /// folders go to a temporary folder that is removed afterwards.
 pub fn coupling(steps: u64, sets: &[String]) -> Result<CouplingBench> {
     anyhow::ensure!(steps >= 1, "--steps must be at least 1");
-    let case = crate::verify::cases::load_reference("upward_seepage", sets)?;
+    let case = crate::reference::load("upward_seepage", sets)?;
     let cc = case
         .coupled
         .as_ref()

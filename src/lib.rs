@@ -1,5 +1,6 @@
 //! yadefoam: coupled CFD–DEM for saturated granular media.
 //!
+//! * [`error`]: the leaf error module (case-file errors naming the key, range checks).
 //! * [`case`]: case files (schema, validation, overrides).
 //! * [`dem`]: the native DEM.
 //! * [`backends`]: the `DemBackend` / `CfdBackend` traits and their engines.
@@ -7,6 +8,7 @@
 //! * [`output`]: run folder, summary, CSV.
 //! * [`verify`]: analytical references and verification of the reference cases.
 //! * [`compare`]: run-to-run comparison.
+//! * [`reference`]: where the reference cases and the installed external programs are.
 //! * [`bench`], [`bench_coupling`]: `yadefoam bench dem` and `yadefoam bench coupling`.
 
 // `!(x > 0.0)` is used on purpose: it rejects NaN together with the out-of-range values.
@@ -21,6 +23,8 @@ pub mod cli;
 pub mod compare;
 pub mod coupling;
 pub mod dem;
+pub mod error;
 pub mod orchestrator;
 pub mod output;
+pub mod reference;
 pub mod verify;

@@ -39,24 +39,9 @@ use std::time::Duration;
 
 use nix::sched::{sched_getaffinity, sched_getcpu, sched_setaffinity, CpuSet};
 use nix::unistd::Pid;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
-/// `run.lock_step`: how the orchestrator and its external engines wait for one another.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum LockStep {
-    /// Each external engine on its own core; waiters poll before they block.
-    #[default]
-    Spin,
-    /// Everything on one core; blocking waits.
-    OneCore,
-    /// No placement; blocking waits.
-    Free,
-}
-
-/// Default of `run.spin_wait` [s]: longer than a fluid step or an NDF-step DEM advance of
-/// the reference cases, so those waits never block.
-pub const DEFAULT_SPIN_WAIT: f64 = 5e-3;
+pub use crate::case::coupled::{LockStep, DEFAULT_SPIN_WAIT};
 
 /// The waiting policy of one run, resolved once before any engine starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -103,6 +88,12 @@ pub struct Plan {
 }
 
 impl Schedule {
+    /// The waiting policy of a run's `[run]` section on this machine (resolve it before any
+    /// engine starts: the orchestrator's placement narrows the CPUs its thread may use).
+    pub fn of_run(run: &crate::case::coupled::RunSection) -> Schedule {
+        Schedule::resolve(run.lock_step, run.spin_wait)
+    }
+
     /// The [`Plan`] of a run whose DEM / fluid engine is an external process (or not). Make
     /// it before any engine starts, like [`Schedule::resolve`]. The cores follow the same
     /// rule in [`Placement::place`].

@@ -8,9 +8,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::error::{check, CaseError};
-use crate::backends::placement::{LockStep, Schedule, DEFAULT_SPIN_WAIT};
 use crate::coupling::{CouplingConfig, DragModel, PorosityModel};
+use crate::error::{check, CaseError};
 
 fn d_ndf() -> u64 {
     1
@@ -253,10 +252,21 @@ impl RunSection {
         check::non_negative("run.quick_hold_time", self.quick_hold_time)?;
         check::within("run.spin_wait", self.spin_wait, 0.0, 1.0)
     }
-
-    /// The run's waiting policy on this machine (resolve it before any engine starts:
-    /// the orchestrator's placement narrows the CPUs its thread may use).
-    pub fn schedule(&self) -> Schedule {
-        Schedule::resolve(self.lock_step, self.spin_wait)
-    }
 }
+
+/// `run.lock_step`: how the orchestrator and its external engines wait for one another.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LockStep {
+    /// Each external engine on its own core; waiters poll before they block.
+    #[default]
+    Spin,
+    /// Everything on one core; blocking waits.
+    OneCore,
+    /// No placement; blocking waits.
+    Free,
+}
+
+/// Default of `run.spin_wait` [s]: longer than a fluid step or an NDF-step DEM advance of
+/// the reference cases, so those waits never block.
+pub const DEFAULT_SPIN_WAIT: f64 = 5e-3;

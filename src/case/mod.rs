@@ -8,15 +8,19 @@
 
 pub mod coupled;
 pub mod dem;
-pub mod error;
-pub mod fluid;
 pub mod overrides;
+
+/// The fluid sections `[fluid]`, `[mesh]`, `[cfd]`: their schema lives with the solver
+/// that reads them ([`crate::cfd::config`]).
+pub use crate::cfd::config as fluid;
+/// Case-file errors (the crate's leaf error module, re-exported under the case).
+pub use crate::error;
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-pub use error::CaseError;
+pub use crate::error::CaseError;
 
 use crate::dem::setup::DemSetup;
 

@@ -5,7 +5,7 @@
 //! that is not valid TOML is taken as a string (`--set dem.damping.kind=viscous`).
 //! Path segments that are numbers index arrays (`dem.particles.list.0.radius`).
 
-use super::error::CaseError;
+use crate::error::CaseError;
 
 /// Apply one `key.path=value` override to `root`.
 pub fn apply(root: &mut toml::Value, spec: &str) -> Result<(), CaseError> {

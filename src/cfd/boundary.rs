@@ -16,8 +16,8 @@
 use nalgebra::Vector3;
 
 use super::mesh::StructuredMesh;
-use crate::case::fluid::{CfdSection, PressureBc, VelocityBc, BOX_FACE_NAMES, GEOMETRY_TOLERANCE};
-use crate::case::CaseError;
+use crate::cfd::config::{CfdSection, PressureBc, VelocityBc, BOX_FACE_NAMES, GEOMETRY_TOLERANCE};
+use crate::error::CaseError;
 
 /// Velocity condition of one side.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -136,7 +136,7 @@ impl Boundary {
     /// `density` (kg/m³) to convert pressures to kinematic.
     pub fn new(mesh: &StructuredMesh, cfd: &CfdSection, density: f64) -> Result<Self, CaseError> {
         cfd.validate(&mesh.to_section())?;
-        crate::case::error::check::positive("fluid.density", density)?;
+        crate::error::check::positive("fluid.density", density)?;
         let mut patch_names: Vec<String> = BOX_FACE_NAMES.iter().map(|s| s.to_string()).collect();
         let mut empty_axis = [false; 3];
         let mut sides = Vec::new();
@@ -148,7 +148,7 @@ impl Boundary {
             let patch = match cfd.patches.get(side) {
                 Some(p) => p,
                 None => {
-                    default_patch = crate::case::fluid::Patch {
+                    default_patch = crate::cfd::config::Patch {
                         u: VelocityBc::wall(),
                         p: PressureBc::ZeroGradient,
                         parts: Vec::new(),

@@ -22,7 +22,7 @@
 // Numerical kernels loop over several parallel per-cell / per-face arrays by index.
 #![allow(clippy::needless_range_loop)]
 
-pub use crate::case::fluid::{Preconditioner, SolverControls};
+pub use crate::cfd::config::{Preconditioner, SolverControls};
 
 /// Below this a scalar product is treated as zero (OpenFOAM `solverPerformance::vsmall_`).
 const VSMALL: f64 = 1e-300;

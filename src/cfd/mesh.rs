@@ -20,8 +20,8 @@ use std::ops::Range;
 
 use nalgebra::Vector3;
 
-use crate::case::fluid::MeshSection;
-use crate::case::CaseError;
+use crate::cfd::config::MeshSection;
+use crate::error::CaseError;
 
 /// A cell addressed both by index and by (i, j, k).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

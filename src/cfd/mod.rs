@@ -15,6 +15,7 @@
 //! condition into `boundary.rs`.
 
 pub mod boundary;
+pub mod config;
 pub mod fields;
 pub mod linear_solver;
 pub mod mesh;
@@ -28,7 +29,7 @@ pub use linear_solver::SolverPerformance;
 pub use mesh::{CellId, StructuredMesh};
 pub use piso::{PisoSolver, StepReport};
 
-use crate::case::CaseError;
+use crate::error::CaseError;
 
 /// Per-cell data the fluid step needs from the particles (all slices of length n_cells).
 #[derive(Debug, Clone, Copy)]

@@ -45,7 +45,7 @@ use super::fields::FlowState;
 use super::linear_solver::{LduAddressing, LduMatrix, PBiCgStab, Pcg, SolverControls};
 use super::mesh::{CellId, StructuredMesh};
 use super::{CfdError, FluidInput};
-use crate::case::fluid::{
+use crate::cfd::config::{
     ArtificialViscosityKind, ArtificialViscosityScale, CfdSection, Convection, DragTreatment,
     FluidSection, MeshSection,
 };

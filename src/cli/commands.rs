@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
-use crate::backends::placement::Plan;
+use crate::backends::placement::{Plan, Schedule};
 use crate::backends::{CfdKind, DemBackend, DemKind};
 use crate::case::{Case, CoupledCase};
 use crate::dem::NativeDem;
@@ -22,9 +22,8 @@ pub fn resolve_case_path(case: &str) -> Result<PathBuf> {
     if p.is_dir() && p.join("case.toml").is_file() {
         return Ok(p.join("case.toml"));
     }
-    let r = Path::new("reference").join(case).join("case.toml");
-    if r.is_file() {
-        return Ok(r);
+    if let Ok(dir) = crate::reference::case_dir(case) {
+        return Ok(dir.join("case.toml"));
     }
     bail!(
         "case `{case}` not found: no such file, no folder with a case.toml, and no reference/{case}/case.toml \
@@ -94,9 +93,7 @@ pub fn run(
         .with_context(|| format!("cannot create the run folder for `{}`", loaded.case.name))?;
     // Who polls, decided before any engine starts (backends::placement).
     let plan = loaded.coupled.as_ref().map_or(Plan::default(), |cc| {
-        cc.run
-            .schedule()
-            .plan(dem == DemKind::Yade, cfd == CfdKind::Openfoam)
+        Schedule::of_run(&cc.run).plan(dem == DemKind::Yade, cfd == CfdKind::Openfoam)
     });
     let mut engine = start_dem(dem, &loaded, &run_dir, &plan)?;
     let result = match &loaded.coupled {

@@ -7,8 +7,8 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::case::error::check;
-use crate::case::CaseError;
+use crate::error::check;
+use crate::error::CaseError;
 
 /// A structured grid of `dims[0] × dims[1] × dims[2]` equal cells.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

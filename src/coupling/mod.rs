@@ -26,8 +26,8 @@ pub mod schedule;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::case::error::check;
-use crate::case::CaseError;
+use crate::error::check;
+use crate::error::CaseError;
 
 pub use drag::{DragLaw, DragModel};
 pub use forces::ExchangeFields;

@@ -5,7 +5,7 @@
 //! carries f_D), then every NDF steps: k = 0, NDF, 2·NDF, … Between exchanges the DEM keeps
 //! adding the stored f_D (held constant).
 
-use crate::case::CaseError;
+use crate::error::CaseError;
 
 /// The FluidDragForceEngine counter of SPEC §3.9.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,11 +1,10 @@
-//! The native DEM engine behind [`DemBackend`].
-
-use nalgebra::Vector3;
+//! The native DEM engine: a scene, its state and the step scratch. The `DemBackend`
+//! seam is implemented in `crate::backends::native_dem`.
 
 use super::pipeline::{contact_forces, DemPipeline};
 use super::setup::DemSetup;
 use super::state::DemState;
-use crate::backends::{BackendError, ContactForce, DemBackend, DemStats};
+use super::stats::{ContactForce, DemStats};
 
 /// Native engine: the scene, its state and the step scratch.
 #[derive(Debug, Clone)]
@@ -35,56 +34,15 @@ impl NativeDem {
     pub fn step(&mut self) {
         self.pipeline.step(&self.setup, &mut self.state);
     }
-}
 
-impl DemBackend for NativeDem {
-    fn name(&self) -> &'static str {
-        "native"
-    }
-    fn time(&self) -> f64 {
-        self.state.time
-    }
-    fn steps_done(&self) -> u64 {
-        self.state.step
-    }
-    fn advance(
-        &mut self,
-        steps: u64,
-        external_forces: &[Vector3<f64>],
-    ) -> Result<(), BackendError> {
-        if external_forces.len() != self.state.particles.len() {
-            return Err(BackendError::Other(format!(
-                "{} external forces given for {} particles",
-                external_forces.len(),
-                self.state.particles.len()
-            )));
-        }
-        self.state
-            .particles
-            .external_force
-            .copy_from_slice(external_forces);
-        for _ in 0..steps {
-            self.step();
-        }
-        Ok(())
-    }
-    fn positions(&self) -> &[Vector3<f64>] {
-        &self.state.particles.position
-    }
-    fn velocities(&self) -> &[Vector3<f64>] {
-        &self.state.particles.velocity
-    }
-    fn radii(&self) -> &[f64] {
-        &self.state.particles.radius
-    }
-    fn stats(&self) -> DemStats {
+    /// Statistics of the last step.
+    pub fn stats(&self) -> DemStats {
         self.pipeline.stats()
     }
-    fn contact_forces(&self) -> Vec<ContactForce> {
+
+    /// Normal forces of the current contacts (walls numbered `particles + wall`).
+    pub fn contact_forces(&self) -> Vec<ContactForce> {
         contact_forces(&self.state)
-    }
-    fn finish(&mut self) -> Result<(), BackendError> {
-        Ok(())
     }
 }
 
@@ -92,6 +50,7 @@ impl DemBackend for NativeDem {
 mod tests {
     use super::*;
     use crate::dem::setup::*;
+    use nalgebra::Vector3;
 
     fn falling(mode: FirstStepMode, local_alpha: f64) -> NativeDem {
         falling_with(mode, local_alpha, LocalDampingVelocity::Lagged)

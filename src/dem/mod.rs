@@ -6,7 +6,9 @@
 //!   (`contact_sphere_sphere`, `contact_sphere_wall`).
 //! * [`dynamics`]: contact law and leap-frog integrator.
 //! * [`pipeline`]: one step in YADE's engine order; holds scratch only.
-//! * [`engine`]: the native engine behind the `DemBackend` trait.
+//! * [`stats`]: contact statistics every engine reports ([`stats::DemStats`]).
+//! * [`engine`]: the native engine ([`NativeDem`]); its `DemBackend` seam is in
+//!   `crate::backends::native_dem`.
 
 pub mod dynamics;
 pub mod engine;
@@ -14,5 +16,6 @@ pub mod geometry;
 pub mod pipeline;
 pub mod setup;
 pub mod state;
+pub mod stats;
 
 pub use engine::NativeDem;

@@ -14,7 +14,7 @@ use super::geometry::broad_phase::BroadPhase;
 use super::geometry::narrow_phase::{contact_sphere_sphere, contact_sphere_wall};
 use super::setup::{DampingMass, DemSetup, FirstStepMode};
 use super::state::{Contact, DemState};
-use crate::backends::{ContactForce, DemStats};
+use super::stats::{ContactForce, DemStats};
 
 /// Scratch of the DEM step.
 #[derive(Debug, Clone)]

@@ -178,7 +178,7 @@ fn coupled_stages(
     )?;
     // The waiting policy, resolved before anything is placed (the engines were started
     // with the same one); the placement lasts the run (dropped on return, error or not).
-    let schedule = cc.run.schedule();
+    let schedule = Schedule::of_run(&cc.run);
     let mut cfd = cfds.start(Stage::Settle)?;
     // Who polls (the same plan the engines were started with).
     let plan = schedule.plan(!dem.processes().is_empty(), !cfd.processes().is_empty());
@@ -514,7 +514,7 @@ pub fn run_reference_native(
     sets: &[String],
     dir: &std::path::Path,
 ) -> anyhow::Result<LoadedCase> {
-    let case = crate::verify::cases::load_reference(name, sets)?;
+    let case = crate::reference::load(name, sets)?;
     run_native(&case, dir)?;
     Ok(case)
 }

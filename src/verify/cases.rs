@@ -16,7 +16,7 @@ use super::free_fall::{Damping, FreeFall, FreeFallParams};
 use super::report::{Check, Report};
 use super::two_particle::{TwoParticle, TwoParticleParams};
 use crate::case::dem::Derived;
-use crate::case::{Case, LoadedCase};
+use crate::case::LoadedCase;
 use crate::dem::NativeDem;
 use crate::orchestrator::coupled::run_reference_native;
 use crate::orchestrator::dem_run::{run_dem, DemRun};
@@ -133,18 +133,9 @@ fn slug(s: &str) -> String {
         .join("_")
 }
 
-/// Load a reference case with overrides.
+/// Load a reference case with overrides ([`crate::reference::load`]).
 pub fn load_reference(name: &str, sets: &[String]) -> Result<LoadedCase> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("reference")
-        .join(name)
-        .join("case.toml");
-    let path = if path.is_file() {
-        path
-    } else {
-        Path::new("reference").join(name).join("case.toml")
-    };
-    Ok(Case::load(&path, sets)?)
+    Ok(crate::reference::load(name, sets)?)
 }
 
 /// Run a DEM-only case natively into `dir`.

@@ -74,7 +74,8 @@ impl OpenFoamPrograms {
             program: program.to_string(),
             reason,
         };
-        let project_bin = Path::new(env!("CARGO_MANIFEST_DIR")).join(".externals/bin");
+        let project_bin = crate::reference::externals_bin()
+            .unwrap_or_else(|| PathBuf::from("<project>/.externals/bin"));
         let solver = std::env::var_os("YADEFOAM_POROUS_ICO_FOAM")
             .map(PathBuf::from)
             .filter(|p| p.is_file())

@@ -31,8 +31,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::error::check;
-use super::CaseError;
+use crate::error::check;
+use crate::error::CaseError;
 
 /// `[fluid]`: the pore fluid (SPEC §1.3). Both keys are required: the cases use different
 /// waters (SPEC §6 item 27).

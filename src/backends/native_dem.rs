@@ -1,0 +1,57 @@
+//! The native DEM ([`crate::dem::NativeDem`]) behind the [`DemBackend`] seam.
+
+use nalgebra::Vector3;
+
+use super::{BackendError, ContactForce, DemBackend, DemStats};
+use crate::dem::NativeDem;
+
+impl DemBackend for NativeDem {
+    fn name(&self) -> &'static str {
+        "native"
+    }
+    fn time(&self) -> f64 {
+        self.state.time
+    }
+    fn steps_done(&self) -> u64 {
+        self.state.step
+    }
+    fn advance(
+        &mut self,
+        steps: u64,
+        external_forces: &[Vector3<f64>],
+    ) -> Result<(), BackendError> {
+        if external_forces.len() != self.state.particles.len() {
+            return Err(BackendError::Other(format!(
+                "{} external forces given for {} particles",
+                external_forces.len(),
+                self.state.particles.len()
+            )));
+        }
+        self.state
+            .particles
+            .external_force
+            .copy_from_slice(external_forces);
+        for _ in 0..steps {
+            NativeDem::step(self);
+        }
+        Ok(())
+    }
+    fn positions(&self) -> &[Vector3<f64>] {
+        &self.state.particles.position
+    }
+    fn velocities(&self) -> &[Vector3<f64>] {
+        &self.state.particles.velocity
+    }
+    fn radii(&self) -> &[f64] {
+        &self.state.particles.radius
+    }
+    fn stats(&self) -> DemStats {
+        NativeDem::stats(self)
+    }
+    fn contact_forces(&self) -> Vec<ContactForce> {
+        NativeDem::contact_forces(self)
+    }
+    fn finish(&mut self) -> Result<(), BackendError> {
+        Ok(())
+    }
+}

@@ -1,0 +1,133 @@
+//! The `[dem]` section of a case file: time stepping here, and one file per sub-section
+//! ([`contact`], [`damping`], [`materials`], [`particles`], [`walls`]), resolved into a
+//! [`DemSetup`](crate::dem::setup::DemSetup); [`overlaps`] checks the initial scene and
+//! [`derived`] reports what follows from it.
+//!
+//! To add a particle generator, add an optional field to [`ParticlesSection`] and its
+//! expansion in [`particles::resolve`]; a wall kind, a [`WallSection`] variant and its arm
+//! in [`walls::resolve`].
+
+pub mod contact;
+pub mod damping;
+pub mod derived;
+pub mod materials;
+pub mod overlaps;
+pub mod particles;
+pub mod walls;
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use crate::dem::dynamics::integrator::BlockedDofs;
+use crate::dem::setup::{DemSetup, FirstStepMode};
+use crate::error::{check, CaseError};
+
+pub use contact::{ContactSection, StiffnessKind};
+pub use damping::{DampingKind, DampingSection};
+pub use derived::Derived;
+pub use materials::{MaterialLookup, MaterialSection};
+pub use particles::{ColumnGenerator, LatticeGenerator, ParticleEntry, ParticlesSection};
+pub use walls::WallSection;
+
+fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -9.81]
+}
+
+/// `[dem]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DemSection {
+    /// DEM time step [s].
+    pub dt: f64,
+    /// Simulated time of a DEM-only run [s] (coupled cases use `run.duration`).
+    pub duration: Option<f64>,
+    /// Gravity [m/s²].
+    #[serde(default = "default_gravity")]
+    pub gravity: [f64; 3],
+    /// First leap-frog step: "yade" (half kick), "pfc", "leapfrog".
+    #[serde(default)]
+    pub first_step: FirstStepMode,
+    /// Blocked degrees of freedom of every particle, YADE notation ("xyXYZ").
+    #[serde(default)]
+    pub blocked_dofs: String,
+    /// Accept initial overlaps (e.g. the pre-compressed two-particle stack).
+    #[serde(default)]
+    pub allow_initial_overlap: bool,
+    pub contact: ContactSection,
+    #[serde(default)]
+    pub damping: DampingSection,
+    pub materials: Vec<MaterialSection>,
+    pub particles: ParticlesSection,
+    #[serde(default)]
+    pub walls: Vec<WallSection>,
+}
+
+pub(crate) fn v3(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+pub(crate) fn finite3(key: &str, a: &[f64; 3]) -> Result<(), CaseError> {
+    for (i, x) in a.iter().enumerate() {
+        check::finite(&format!("{key}[{i}]"), *x)?;
+    }
+    Ok(())
+}
+
+impl DemSection {
+    /// Validate and resolve into the engine scene.
+    pub fn resolve(&self) -> Result<DemSetup, CaseError> {
+        check::positive("dem.dt", self.dt)?;
+        if let Some(d) = self.duration {
+            check::positive("dem.duration", d)?;
+        }
+        finite3("dem.gravity", &self.gravity)?;
+        if BlockedDofs::parse(&self.blocked_dofs).is_none() {
+            return Err(CaseError::invalid(
+                "dem.blocked_dofs",
+                format!("`{}` has a letter outside x y z X Y Z", self.blocked_dofs),
+            ));
+        }
+        let materials = materials::resolve(&self.materials)?;
+        let lookup = MaterialLookup {
+            materials: &materials,
+            default: self.particles.material.as_ref(),
+        };
+        let particles = particles::resolve(&self.particles, &lookup)?;
+        let walls = walls::resolve(&self.walls, &lookup)?;
+        let contact = contact::resolve(&self.contact, &materials)?;
+        let damping = damping::resolve(&self.damping)?;
+        let setup = DemSetup {
+            dt: self.dt,
+            gravity: v3(self.gravity),
+            first_step: self.first_step,
+            blocked_dofs: self.blocked_dofs.clone(),
+            materials,
+            particles,
+            walls,
+            stiffness: contact.stiffness,
+            friction_pp: contact.friction_pp,
+            friction_pw: contact.friction_pw,
+            damping,
+        };
+        let derived = Derived::of(&setup);
+        if self.dt > derived.critical_dt {
+            return Err(CaseError::invalid(
+                "dem.dt",
+                format!(
+                    "time step {} s exceeds the critical time step sqrt(m_min/k_max) = {:.6e} s by a factor {:.3} \
+                     (m_min = {:.6e} kg, k_max = {:.6e} N/m; SPEC §3.7); use dem.dt <= {:.6e}",
+                    self.dt,
+                    derived.critical_dt,
+                    self.dt / derived.critical_dt,
+                    derived.mass_min,
+                    derived.k_max,
+                    derived.critical_dt
+                ),
+            ));
+        }
+        if !self.allow_initial_overlap {
+            overlaps::check(&setup)?;
+        }
+        Ok(setup)
+    }
+}
