@@ -40,7 +40,6 @@ use std::process::{Command, Stdio};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use nalgebra::Vector3;
 use serde::Serialize;
 
 use crate::backends::native_cfd::NativeCfd;
@@ -50,9 +49,10 @@ use crate::backends::placement::{LockStep, Placement, Plan, Schedule};
 use crate::backends::yade::{YadeDem, YadeOptions};
 use crate::backends::{CfdBackend, DemBackend, FluidInput};
 use crate::case::{CoupledCase, LoadedCase};
-use crate::dem::setup::DemSetup;
 use crate::dem::NativeDem;
 use crate::orchestrator::exchange::Exchange;
+use crate::orchestrator::loads::StageLoads;
+use crate::orchestrator::step::CoupledStep;
 
 /// Repetitions of every part of the YADE/OpenFOAM pair; each figure is the fastest (least
 /// disturbed by other load on the machine), all samples are reported.
@@ -225,80 +225,49 @@ fn fixed_field_steps(cfd: &mut dyn CfdBackend, ex: &Exchange, steps: u64, dt: f6
     Ok(start.elapsed().as_secs_f64())
 }
 
-/// The loading-stage loop body of `orchestrator::coupled`, run in blocks of fluid steps
-/// that continue one another.
+/// The loading stage's coupled step ([`CoupledStep`], the one the runs use), run in blocks
+/// of fluid steps that continue one another, with the stage's loads and the series' read
+/// of the contact statistics.
 struct CoupledLoop {
-    ex: Exchange,
-    forces: Vec<Vector3<f64>>,
-    p_col: Vec<f64>,
-    step: u64,
+    step: CoupledStep,
+    loads: StageLoads,
     t0: f64,
-    dt_f: f64,
-    ndf: u64,
 }
 
 impl CoupledLoop {
-    fn new(cc: &CoupledCase, dem: &dyn DemBackend, cfd: &dyn CfdBackend, setup: &DemSetup) -> Self {
-        let mut ex = Exchange::new(cc, cfd.layout(), setup);
-        ex.reset_fluid();
-        ex.bin(dem.positions(), dem.velocities(), dem.radii());
-        ex.roll();
-        CoupledLoop {
-            ex,
-            forces: vec![Vector3::zeros(); setup.particles.len()],
-            p_col: vec![0.0; cfd.layout().dims[2]],
-            step: 0,
+    fn new(case: &LoadedCase, dem: &dyn DemBackend, cfd: &dyn CfdBackend) -> Result<Self> {
+        let cc = case
+            .coupled
+            .as_ref()
+            .context("the benchmark case is not a coupled case")?;
+        let mut step = CoupledStep::new(cc, cfd, &case.dem);
+        step.begin_stage(dem);
+        let info = crate::observe::RunInfo::new(case);
+        let top = crate::orchestrator::run::top_particle(dem, info.vertical);
+        let loads = match cc.surcharge_force() {
+            Some(f) => StageLoads::surcharge(top, info.down(), f),
+            None => StageLoads::none(),
+        };
+        Ok(CoupledLoop {
+            step,
+            loads,
             t0: dem.time(),
-            dt_f: cc.coupling.ndf as f64 * setup.dt,
-            ndf: cc.coupling.ndf,
-        }
+        })
     }
 
     /// `steps` more fluid steps; returns their wall time and leaves the last particle
-    /// forces in `self.forces`.
+    /// forces in `self.step.forces()`.
     fn block(
         &mut self,
         dem: &mut dyn DemBackend,
         cfd: &mut dyn CfdBackend,
         steps: u64,
     ) -> Result<f64> {
-        let ex = &mut self.ex;
         let start = Instant::now();
         for _ in 0..steps {
-            self.step += 1;
-            let step = self.step;
             let t = dem.time() - self.t0;
-            ex.bin(dem.positions(), dem.velocities(), dem.radii());
-            let out = cfd.step(&FluidInput {
-                step,
-                time: t + self.dt_f,
-                dt: self.dt_f,
-                porosity: ex.porosity(),
-                porosity_old: ex.porosity_old(),
-                ksl: ex.ksl(),
-                particle_velocity: ex.particle_velocity(),
-            })?;
-            ex.store_fluid(out);
-            ex.particle_forces(
-                dem.positions(),
-                dem.velocities(),
-                dem.radii(),
-                &mut self.forces,
-            );
-            dem.advance(self.ndf, &self.forces)?;
-            // The runner's divergence check of the particles after every advance.
-            let finite = dem
-                .positions()
-                .iter()
-                .zip(dem.velocities())
-                .all(|(x, v)| x.iter().chain(v.iter()).all(|c| c.is_finite()));
-            anyhow::ensure!(finite, "the DEM diverged after fluid step {step}");
-            ex.roll();
-            let st = dem.stats();
-            for (k, p) in self.p_col.iter_mut().enumerate() {
-                *p = ex.pressure()[ex.column_cell(k)];
-            }
-            std::hint::black_box((st, &self.p_col));
+            self.step.step(dem, cfd, t, &self.loads)?;
+            std::hint::black_box(dem.stats());
         }
         Ok(start.elapsed().as_secs_f64())
     }
@@ -306,8 +275,7 @@ impl CoupledLoop {
     /// After the DEM moved on its own: the next fluid step starts from the particles'
     /// current porosity (nᵒ = n), so the fluid sees no continuity source from the moves.
     fn resync(&mut self, dem: &dyn DemBackend) {
-        self.ex.bin(dem.positions(), dem.velocities(), dem.radii());
-        self.ex.roll();
+        self.step.resync(dem);
     }
 }
 
@@ -360,7 +328,7 @@ fn run_pair_once(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Re
     let ndf = cc.coupling.ndf;
     let dt_f = ndf as f64 * case.dem.dt;
     // Resolved before anything is placed; every part runs under it.
-    let schedule = Schedule::of_run(&cc.run);
+    let schedule = Schedule::of_run(&case.case.run);
 
     // Coupled, alternating block by block with the DEM alone on the same engine.
     let t = Instant::now();
@@ -375,10 +343,10 @@ fn run_pair_once(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Re
     let cpus = placed
         .as_ref()
         .map(|p| [p.dem_cpu, p.cfd_cpu, p.orchestrator_cpu]);
-    let mut lp = CoupledLoop::new(cc, dem.as_ref(), cfd.as_ref(), &case.dem);
+    let mut lp = CoupledLoop::new(case, dem.as_ref(), cfd.as_ref())?;
     // The inputs of the first coupled fluid step (initial column, fluid at rest): the fixed
     // fields of the fluid alone, which then runs the same start-up transient from rest.
-    let ex0 = lp.ex.clone();
+    let ex0 = lp.step.exchange().clone();
     let (mut coupled_wall, mut chunked_wall, mut single_wall) = (0.0, 0.0, 0.0);
     for b in 0..BLOCKS {
         let k = block_len(steps, b);
@@ -388,7 +356,7 @@ fn run_pair_once(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Re
         coupled_wall += lp.block(dem.as_mut(), cfd.as_mut(), k)?;
         // DEM alone: the same k·NDF steps with the last coupled forces held, in the same
         // chunking (k calls of advance(NDF)) and as one call.
-        let forces = lp.forces.clone();
+        let forces = lp.step.forces().to_vec();
         let start = Instant::now();
         for _ in 0..k {
             dem.advance(ndf, &forces)?;
@@ -409,8 +377,8 @@ fn run_pair_once(case: &LoadedCase, engines: &mut dyn Engines, steps: u64) -> Re
     let positions = dem.positions().to_vec();
     let velocities = dem.velocities().to_vec();
     let radii = dem.radii().to_vec();
-    let mut forces = lp.forces.clone();
-    let mut ex = lp.ex;
+    let mut forces = lp.step.forces().to_vec();
+    let mut ex = lp.step.exchange().clone();
     drop(dem);
     drop(cfd);
     drop(placed);

@@ -24,6 +24,7 @@ pub mod compare;
 pub mod coupling;
 pub mod dem;
 pub mod error;
+pub mod observe;
 pub mod orchestrator;
 pub mod output;
 pub mod reference;

@@ -43,7 +43,7 @@ fn run(out: &Path) -> std::process::Output {
             "--set",
             "run.duration=3e-4",
             "--set",
-            "run.profile_times=[]",
+            "observe.pressure_profiles.times=[]",
         ])
         .arg("--out")
         .arg(out)

@@ -9,7 +9,7 @@
 //!   by index and (i, j, k), with index = i + nx·(j + ny·k) inside the mesh and the cell
 //!   in the packed part of the column (the particle-free end cells have no drag and cannot
 //!   start the instability);
-//! * have written exactly the rows of the completed steps (run.series_interval = 1), all
+//! * have written exactly the rows of the completed steps (observe.settling.interval = 1), all
 //!   finite, no loading rows, and a "failed" summary carrying the same message;
 //! * leave no process behind.
 //!
@@ -31,7 +31,7 @@ const DIMS: [usize; 3] = [1, 1, 52];
 const SETS: [&str; 3] = [
     "cfd.drag_treatment=explicit",
     "fluid.viscosity=10",
-    "run.series_interval=1",
+    "observe.settling.interval=1",
 ];
 
 #[derive(Debug, PartialEq)]

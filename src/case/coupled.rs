@@ -56,9 +56,6 @@ fn d_settle_max() -> f64 {
 fn d_settle_min() -> f64 {
     0.0
 }
-fn d_quick_eps() -> f64 {
-    1e-6
-}
 
 /// `[settle]`: settling under gravity and buoyancy with the coupled drag active, until
 /// the convergence ratio R = max|F_unbal|/max|F_contact| < `tolerance` (SPEC §3.8, §4.3).
@@ -112,35 +109,13 @@ pub struct SurchargeSection {
     pub area: Option<f64>,
 }
 
-/// `[run]`: the loading stage.
+/// `[run]`: the main stage: the loading of a coupled case (inlet or surcharge on, time
+/// counted from the loading), or the whole of a DEM-only case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunSection {
-    /// Simulated time after the loading is applied [s].
+    /// Simulated time of the stage [s].
     pub duration: f64,
-    /// Times (from the loading) of the pressure-profile outputs [s]; those after
-    /// `duration` are not reached.
-    #[serde(default)]
-    pub profile_times: Vec<f64>,
-    /// Fluid steps between rows of the time series.
-    #[serde(default = "d_ndf")]
-    pub series_interval: u64,
-    /// Quick condition (SPEC §3.8): max contact force below `quick_epsilon` × mean
-    /// buoyant weight of a particle.
-    #[serde(default = "d_quick_eps")]
-    pub quick_epsilon: f64,
-    /// Quick condition of a column on a base (SPEC §4.3 (a)): the bottom excess pressure
-    /// reaches this fraction of the buoyant weight of the solids per unit cross-section,
-    /// i.e. the effective stress at the base vanishes.
-    #[serde(default = "d_quick_fraction")]
-    pub quick_pressure_fraction: f64,
-    /// A quick condition counts once it has held this long [s] (the impulsive start of an
-    /// inlet gives a one-step pressure spike that is not a quick condition).
-    #[serde(default = "d_quick_hold")]
-    pub quick_hold_time: f64,
-    /// Stop the run once a quick condition is detected (it has no steady state).
-    #[serde(default = "yes")]
-    pub stop_when_quick: bool,
     /// How the orchestrator and its external engines wait for one another (no effect on
     /// results; see `backends::placement`): "spin" (default: each external engine on a
     /// core of its own, waiters poll their pipe for up to `spin_wait` before blocking),
@@ -155,18 +130,6 @@ pub struct RunSection {
 
 fn d_spin_wait() -> f64 {
     DEFAULT_SPIN_WAIT
-}
-
-fn d_quick_hold() -> f64 {
-    1e-3
-}
-
-fn d_quick_fraction() -> f64 {
-    0.999
-}
-
-fn yes() -> bool {
-    true
 }
 
 impl CouplingSection {
@@ -235,21 +198,6 @@ impl SurchargeSection {
 impl RunSection {
     pub fn validate(&self) -> Result<(), CaseError> {
         check::positive("run.duration", self.duration)?;
-        for (i, t) in self.profile_times.iter().enumerate() {
-            // Times past the end of a (shortened) run are simply not reached.
-            check::non_negative(&format!("run.profile_times[{i}]"), *t)?;
-        }
-        if self.series_interval == 0 {
-            return Err(CaseError::invalid("run.series_interval", "must be >= 1"));
-        }
-        check::non_negative("run.quick_epsilon", self.quick_epsilon)?;
-        check::within(
-            "run.quick_pressure_fraction",
-            self.quick_pressure_fraction,
-            0.5,
-            1.0,
-        )?;
-        check::non_negative("run.quick_hold_time", self.quick_hold_time)?;
         check::within("run.spin_wait", self.spin_wait, 0.0, 1.0)
     }
 }

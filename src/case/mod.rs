@@ -5,9 +5,15 @@
 //! (unknown keys and wrong types rejected with their key path) → section validation.
 //! Each section has its own module with a `validate`/`resolve` function returning a
 //! [`CaseError`] that names the key. To add a section, add a module and a field here.
+//!
+//! There is no case kind: a case with a `[fluid]` is coupled, one without is DEM-only;
+//! what a run measures is the list of observers of `[observe.<name>]` ([`observe`]); its
+//! stages are `[settle]` (optional for a DEM-only case, always run for a coupled one) and
+//! `[run]`.
 
 pub mod coupled;
 pub mod dem;
+pub mod observe;
 pub mod overrides;
 
 /// The fluid sections `[fluid]`, `[mesh]`, `[cfd]`: their schema lives with the solver
@@ -24,34 +30,12 @@ pub use crate::error::CaseError;
 
 use crate::dem::setup::DemSetup;
 
-/// What a case is: selects its results and its verification.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum CaseKind {
-    /// SPEC §4.1: one sphere falling onto a fixed wall.
-    FreeFall,
-    /// SPEC §4.2: two stacked spheres between two walls.
-    TwoParticle,
-    /// Any DEM-only scene.
-    Dem,
-    /// SPEC §4.3 (a): 1D upward seepage through a particle column.
-    UpwardSeepage,
-    /// SPEC §4.3 (b): 1D consolidation of a particle column under a surcharge.
-    Consolidation,
-}
-
-impl CaseKind {
-    /// Whether the case couples a fluid to the particles.
-    pub fn is_coupled(self) -> bool {
-        matches!(self, CaseKind::UpwardSeepage | CaseKind::Consolidation)
-    }
-}
-
 /// `[output]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSection {
-    /// DEM steps between two rows of `trajectory.csv`.
+    /// DEM steps a DEM-only run advances between two observations (rows of
+    /// `trajectory.csv`, ...); a coupled run observes every fluid step.
     #[serde(default = "one")]
     pub interval: u64,
 }
@@ -73,13 +57,12 @@ pub struct Case {
     /// Case name (default: the name of the folder holding case.toml).
     #[serde(default)]
     pub name: String,
-    pub kind: CaseKind,
     #[serde(default)]
     pub description: String,
     pub dem: dem::DemSection,
     #[serde(default)]
     pub output: OutputSection,
-    /// Pore fluid (coupled cases).
+    /// Pore fluid: its presence makes the case coupled.
     pub fluid: Option<fluid::FluidSection>,
     /// Fluid mesh (coupled cases).
     pub mesh: Option<fluid::MeshSection>,
@@ -87,14 +70,19 @@ pub struct Case {
     pub cfd: Option<fluid::CfdSection>,
     /// Exchange models and schedule (coupled cases).
     pub coupling: Option<coupled::CouplingSection>,
-    /// Preparation: settling to the hydrostatic state (coupled cases).
+    /// Preparation: settling to the hydrostatic state (coupled cases; defaults apply when
+    /// absent) or to rest (DEM-only cases, only when present).
     pub settle: Option<coupled::SettleSection>,
-    /// Upward-seepage loading.
+    /// Upward-seepage loading: a superficial inlet switched on for the run stage.
     pub inlet: Option<coupled::InletSection>,
-    /// Surcharge loading.
+    /// Surcharge loading: a force on the top particle during the run stage.
     pub surcharge: Option<coupled::SurchargeSection>,
-    /// Loading stage and its outputs (coupled cases).
-    pub run: Option<coupled::RunSection>,
+    /// The main stage.
+    pub run: coupled::RunSection,
+    /// What the run measures and writes ([`observe`]); [`observe::default_observers`] when
+    /// the file has no `[observe]` table.
+    #[serde(default)]
+    pub observe: std::collections::BTreeMap<String, observe::ObserverSpec>,
 }
 
 /// The resolved coupled part of a case.
@@ -104,13 +92,8 @@ pub struct CoupledCase {
     pub mesh: fluid::MeshSection,
     pub cfd: fluid::CfdSection,
     pub coupling: coupled::CouplingSection,
-    pub settle: coupled::SettleSection,
     pub inlet: Option<coupled::InletSection>,
     pub surcharge: Option<coupled::SurchargeSection>,
-    pub run: coupled::RunSection,
-    /// Height of the bottom of the particle column (lowest sphere bottom) [m]: the origin
-    /// of the z of every profile output.
-    pub column_base: f64,
 }
 
 impl CoupledCase {
@@ -170,6 +153,13 @@ pub struct LoadedCase {
     pub dem: DemSetup,
     /// The resolved fluid side, for coupled cases.
     pub coupled: Option<CoupledCase>,
+    /// The settling stage, if the run has one.
+    pub settle: Option<coupled::SettleSection>,
+    /// The observers (declared, or the defaults), by name.
+    pub observers: std::collections::BTreeMap<String, observe::ObserverSpec>,
+    /// Height of the base of the particle bed (lowest sphere bottom of the initial scene,
+    /// along the vertical) [m]: the origin of the heights of every profile output.
+    pub bed_base: f64,
 }
 
 impl Case {
@@ -193,9 +183,29 @@ impl Case {
             )
             .in_file(path)
         })?;
+        if value.get("kind").is_some() {
+            return Err(CaseError::invalid(
+                "kind",
+                "case kinds are gone: a case with a [fluid] table is coupled, one without is \
+                 DEM-only, and what a run measures is declared in [observe.<name>] tables \
+                 (README, \"Observers\"); remove `kind`",
+            )
+            .in_file(path));
+        }
+        // A case that declares no observer gets the defaults, as if written in the file, so
+        // that `--set observe.<name>.<key>` reaches them.
+        if let Some(root) = value.as_table_mut() {
+            if !root.contains_key("observe") {
+                let coupled = root.contains_key("fluid");
+                let defaults = toml::Value::try_from(observe::default_observers(coupled))
+                    .expect("the default observers serialise");
+                root.insert("observe".into(), defaults);
+            }
+        }
         for s in sets {
             overrides::apply(&mut value, s).map_err(|e| e.in_file(path))?;
         }
+        observe::name_kinds(&mut value).map_err(|e| e.in_file(path))?;
         let mut case: Case = serde_path_to_error::deserialize(value).map_err(|e| {
             let key = e.path().to_string();
             CaseError::invalid(
@@ -227,35 +237,53 @@ impl Case {
             );
         }
         let dem = case.dem.resolve().map_err(|e| e.in_file(path))?;
-        let coupled = resolve_coupled(&case, &dem).map_err(|e| e.in_file(path))?;
+        let coupled = resolve_coupled(&case).map_err(|e| e.in_file(path))?;
+        case.run.validate().map_err(|e| e.in_file(path))?;
+        let settle = match (&case.settle, coupled.is_some()) {
+            (Some(s), _) => Some(s.clone()),
+            (None, true) => Some(coupled::SettleSection::default()),
+            (None, false) => None,
+        };
+        if let Some(s) = &settle {
+            s.validate().map_err(|e| e.in_file(path))?;
+        }
+        let observers = case.observe.clone();
+        for (name, o) in &observers {
+            o.validate(
+                &format!("observe.{name}"),
+                coupled.is_some(),
+                dem.particles.len(),
+            )
+            .map_err(|e| e.in_file(path))?;
+            if o.stage() == observe::StageName::Settle && settle.is_none() {
+                return Err(CaseError::invalid(
+                    format!("observe.{name}.stage"),
+                    "watches the settling stage, and the case has no [settle]",
+                )
+                .in_file(path));
+            }
+        }
+        let bed_base = dem
+            .particles
+            .iter()
+            .map(|p| p.position.z - p.radius)
+            .fold(f64::INFINITY, f64::min);
         Ok(LoadedCase {
             case,
             path: path.to_path_buf(),
             dem,
             coupled,
+            settle,
+            observers,
+            bed_base,
         })
     }
 }
 
-fn missing(key: &str, kind: CaseKind) -> CaseError {
-    CaseError::invalid(
-        key,
-        format!("section required by kind = {kind:?} (a coupled case)"),
-    )
-}
-
-/// Validate and resolve the coupled sections.
-fn resolve_coupled(case: &Case, dem: &DemSetup) -> Result<Option<CoupledCase>, CaseError> {
-    let kind = case.kind;
-    if !kind.is_coupled() && case.dem.duration.is_none() {
-        return Err(CaseError::invalid(
-            "dem.duration",
-            "required for a DEM-only case (simulated time, s)",
-        ));
-    }
-    if !kind.is_coupled() {
+/// Validate and resolve the coupled sections (present iff `[fluid]` is).
+fn resolve_coupled(case: &Case) -> Result<Option<CoupledCase>, CaseError> {
+    let Some(fluid) = case.fluid.clone() else {
         for (present, key) in [
-            (case.fluid.is_some(), "fluid"),
             (case.mesh.is_some(), "mesh"),
             (case.cfd.is_some(), "cfd"),
             (case.coupling.is_some(), "coupling"),
@@ -265,54 +293,34 @@ fn resolve_coupled(case: &Case, dem: &DemSetup) -> Result<Option<CoupledCase>, C
             if present {
                 return Err(CaseError::invalid(
                     key,
-                    format!(
-                        "a {kind:?} case has no fluid; remove this section or use a coupled kind"
-                    ),
+                    "belongs to a coupled case, and this case has no [fluid]: add [fluid] or remove this section",
                 ));
             }
         }
         return Ok(None);
-    }
-    let fluid = case.fluid.clone().ok_or_else(|| missing("fluid", kind))?;
-    let mesh = case.mesh.clone().ok_or_else(|| missing("mesh", kind))?;
+    };
+    let mesh = case.mesh.clone().ok_or_else(|| {
+        CaseError::invalid("mesh", "required by a coupled case (one with [fluid])")
+    })?;
     let cfd = case.cfd.clone().unwrap_or_default();
     let coupling = case.coupling.clone().unwrap_or_default();
-    let settle = case.settle.clone().unwrap_or_default();
-    let run = case.run.clone().ok_or_else(|| missing("run", kind))?;
     fluid.validate()?;
     mesh.validate()?;
     cfd.validate(&mesh)?;
     coupling.validate()?;
-    settle.validate()?;
-    run.validate()?;
     if let Some(i) = &case.inlet {
         i.validate()?;
     }
     if let Some(s) = &case.surcharge {
         s.validate()?;
     }
-    match kind {
-        CaseKind::UpwardSeepage if case.inlet.is_none() => return Err(missing("inlet", kind)),
-        CaseKind::Consolidation if case.surcharge.is_none() => {
-            return Err(missing("surcharge", kind))
-        }
-        _ => {}
-    }
-    let column_base = dem
-        .particles
-        .iter()
-        .map(|p| p.position.z - p.radius)
-        .fold(f64::INFINITY, f64::min);
     let cc = CoupledCase {
         fluid,
         mesh,
         cfd,
         coupling,
-        settle,
         inlet: case.inlet.clone(),
         surcharge: case.surcharge.clone(),
-        run,
-        column_base,
     };
     // Both stage variants must be valid meshes/BCs.
     cc.cfd_for_stage(true).validate(&cc.mesh)?;

@@ -8,8 +8,8 @@ use crate::backends::placement::{Plan, Schedule};
 use crate::backends::{CfdKind, DemBackend, DemKind};
 use crate::case::{Case, CoupledCase};
 use crate::dem::NativeDem;
-use crate::orchestrator::coupled::{run_coupled, CfdFactory, NativeCfdFactory, OpenFoamCfdFactory};
-use crate::orchestrator::dem_run::run_dem;
+use crate::orchestrator::engines::{cfd_factory, CfdFactory};
+use crate::orchestrator::run_case;
 use crate::output::RunDir;
 
 /// `CASE` may be a path to a case file, a folder holding `case.toml`, or the name of a
@@ -56,13 +56,6 @@ pub fn start_dem(
     }
 }
 
-fn cfd_name(kind: CfdKind) -> &'static str {
-    match kind {
-        CfdKind::Native => "native",
-        CfdKind::Openfoam => "openfoam",
-    }
-}
-
 /// The fluid-engine factory chosen on the command line.
 pub fn start_cfd<'a>(
     kind: CfdKind,
@@ -71,12 +64,7 @@ pub fn start_cfd<'a>(
     run: &RunDir,
     plan: &Plan,
 ) -> Result<Box<dyn CfdFactory + 'a>> {
-    match kind {
-        CfdKind::Native => Ok(Box::new(NativeCfdFactory { case: cc })),
-        CfdKind::Openfoam => Ok(Box::new(OpenFoamCfdFactory::new(
-            cc, dem_dt, &run.path, *plan,
-        )?)),
-    }
+    Ok(cfd_factory(kind, cc, dem_dt, &run.path, plan)?)
 }
 
 /// `yadefoam run`.
@@ -92,24 +80,20 @@ pub fn run(
     let run_dir = RunDir::create(out, &loaded.case.name)
         .with_context(|| format!("cannot create the run folder for `{}`", loaded.case.name))?;
     // Who polls, decided before any engine starts (backends::placement).
-    let plan = loaded.coupled.as_ref().map_or(Plan::default(), |cc| {
-        Schedule::of_run(&cc.run).plan(dem == DemKind::Yade, cfd == CfdKind::Openfoam)
+    let plan = loaded.coupled.as_ref().map_or(Plan::default(), |_| {
+        Schedule::of_run(&loaded.case.run).plan(dem == DemKind::Yade, cfd == CfdKind::Openfoam)
     });
     let mut engine = start_dem(dem, &loaded, &run_dir, &plan)?;
     let result = match &loaded.coupled {
-        None => run_dem(&loaded, engine.as_mut(), &run_dir, "none").map(|r| r.summary),
-        Some(cc) => {
-            let mut factory = start_cfd(cfd, cc, loaded.dem.dt, &run_dir, &plan)?;
-            run_coupled(
-                &loaded,
-                cc,
-                engine.as_mut(),
-                factory.as_mut(),
-                &run_dir,
-                cfd_name(cfd),
-            )
-            .map(|r| r.summary)
-        }
+        None => run_case(&loaded, engine.as_mut(), None, &run_dir),
+        Some(cc) => match start_cfd(cfd, cc, loaded.dem.dt, &run_dir, &plan) {
+            Ok(mut factory) => run_case(&loaded, engine.as_mut(), Some(factory.as_mut()), &run_dir),
+            Err(e) => {
+                // Stop the DEM engine before the error is reported.
+                let _ = engine.finish();
+                return Err(e);
+            }
+        },
     };
     let finish = engine.finish();
     let summary = result.with_context(|| {

@@ -24,8 +24,6 @@ pub struct Exchange {
     grad_p: Vec<Vector3<f64>>,
     drag: Vec<Vector3<f64>>,
     buoyancy: Vec<Vector3<f64>>,
-    column: Vec<usize>,
-    column_z: Vec<f64>,
 }
 
 impl Exchange {
@@ -38,8 +36,6 @@ impl Exchange {
         };
         let nc = grid.n_cells();
         let np = setup.particles.len();
-        let column: Vec<usize> = (0..layout.dims[2]).map(|k| grid.index(0, 0, k)).collect();
-        let column_z = column.iter().map(|&c| grid.centre(c).z).collect();
         Exchange {
             cfg: cc.coupling.config(),
             grid,
@@ -55,8 +51,6 @@ impl Exchange {
             grad_p: vec![Vector3::zeros(); nc],
             drag: vec![Vector3::zeros(); np],
             buoyancy: vec![Vector3::zeros(); np],
-            column,
-            column_z,
         }
     }
 
@@ -124,6 +118,10 @@ impl Exchange {
         }
     }
 
+    /// The fluid cells.
+    pub fn grid(&self) -> &CellGrid {
+        &self.grid
+    }
     pub fn porosity(&self) -> &[f64] {
         &self.fields.cells.porosity
     }
@@ -141,16 +139,6 @@ impl Exchange {
     }
     pub fn velocity(&self) -> &[Vector3<f64>] {
         &self.u
-    }
-
-    /// Heights of the cell centres of the first column (i = j = 0), bottom to top [m].
-    pub fn cell_z(&self) -> &[f64] {
-        &self.column_z
-    }
-
-    /// Cell index of the k-th cell of the first column.
-    pub fn column_cell(&self, k: usize) -> usize {
-        self.column[k]
     }
 
     /// Mean porosity of the cells that hold particles (a solid fraction of at least 1 %, so

@@ -17,11 +17,9 @@ use super::report::{Check, Report};
 use super::two_particle::{TwoParticle, TwoParticleParams};
 use crate::case::dem::Derived;
 use crate::case::LoadedCase;
-use crate::dem::NativeDem;
-use crate::orchestrator::coupled::run_reference_native;
-use crate::orchestrator::dem_run::{run_dem, DemRun};
+use crate::observe::trajectory::Trajectory;
 use crate::output::plot::{line_plot, Series, SeriesStyle as Style};
-use crate::output::RunDir;
+use crate::output::Summary;
 
 /// Verification context: where to write, whether to run the full-length versions.
 pub struct Ctx {
@@ -138,11 +136,30 @@ pub fn load_reference(name: &str, sets: &[String]) -> Result<LoadedCase> {
     Ok(crate::reference::load(name, sets)?)
 }
 
-/// Run a DEM-only case natively into `dir`.
+/// A DEM-only run: its summary and the trajectory it wrote.
+pub struct DemRun {
+    pub summary: Summary,
+    pub trajectory: Trajectory,
+}
+
+/// Run a DEM-only case natively into `dir` and read back its `trajectory.csv`.
 pub fn run_native(case: &LoadedCase, dir: &Path) -> Result<DemRun> {
-    let run = RunDir::create(Some(dir), &case.case.name)?;
-    let mut dem = NativeDem::new(case.dem.clone());
-    Ok(run_dem(case, &mut dem, &run, "none")?)
+    let summary = crate::orchestrator::run::run_native(case, dir)?;
+    let file = dir.join("trajectory.csv");
+    let trajectory =
+        Trajectory::read(&file).with_context(|| format!("cannot read {}", file.display()))?;
+    Ok(DemRun {
+        summary,
+        trajectory,
+    })
+}
+
+/// Run the named reference case natively with `sets` overrides into `dir`; returns the
+/// loaded case.
+pub fn run_reference_native(name: &str, sets: &[String], dir: &Path) -> Result<LoadedCase> {
+    let case = load_reference(name, sets)?;
+    crate::orchestrator::run::run_native(&case, dir)?;
+    Ok(case)
 }
 
 /// The three damping variants of Ch. 2 as (label, --set overrides, reference damping).
@@ -204,7 +221,7 @@ fn free_fall(ctx: &Ctx) -> Result<Vec<Report>> {
             // The first full bounce: up to the apex after the rebound.
             let until = ev.apex_time;
             let mut sets_run = case_sets(&sets, dt);
-            sets_run.push(format!("dem.duration={}", (until * 1.02 / dt).ceil() * dt));
+            sets_run.push(format!("run.duration={}", (until * 1.02 / dt).ceil() * dt));
             let case = load_reference("free_fall", &ctx.with(sets_run))?;
             let run = run_native(&case, &ctx.out.join(format!("{}-dt{dt:e}", slug(label))))?;
             let t = &run.trajectory.t;
@@ -423,14 +440,14 @@ pub const SEEPAGE_CI_DURATION: f64 = 0.15;
 /// version runs the case's duration (0.1 s, U_z > 0.99).
 pub const CONSOLIDATION_CI_DURATION: f64 = 0.05;
 
-/// `run.profile_times` override of the consolidation verification: every 0.5 ms up to
+/// `observe.pressure_profiles.times` override of the consolidation verification: every 0.5 ms up to
 /// `duration`. This contains the SPEC's build-up outputs (0.0005…0.0055 s) and 0.0155, 0.0255,
 /// 0.0355 s, and keeps the profiles ΔT_v ≈ 0.013 apart, below the 0.02 interpolation limit
 /// of [`column::MAX_PROFILE_GAP_TV`].
 pub fn consolidation_profile_times(duration: f64) -> String {
     let n = (duration / 5e-4 + 1e-9).floor() as usize;
     let t: Vec<String> = (1..=n).map(|k| format!("{:.4}", k as f64 * 5e-4)).collect();
-    format!("run.profile_times=[{}]", t.join(", "))
+    format!("observe.pressure_profiles.times=[{}]", t.join(", "))
 }
 
 /// SPEC §4.3(a) verification: native coupled runs at [`SEEPAGE_VELOCITIES`].
@@ -447,7 +464,10 @@ fn upward_seepage(ctx: &Ctx) -> Result<Vec<Report>> {
                 .filter(|t| **t <= SEEPAGE_CI_DURATION)
                 .map(|t| t.to_string())
                 .collect();
-            sets.push(format!("run.profile_times=[{}]", times.join(", ")));
+            sets.push(format!(
+                "observe.pressure_profiles.times=[{}]",
+                times.join(", ")
+            ));
         }
         let case = run_reference_native("upward_seepage", &ctx.with(sets), &dir)?;
         reports.push(column::verify_seepage(&dir, &case)?);
@@ -460,12 +480,7 @@ fn upward_seepage(ctx: &Ctx) -> Result<Vec<Report>> {
 fn consolidation(ctx: &Ctx) -> Result<Vec<Report>> {
     let dir = ctx.out.join("run");
     let duration = if ctx.full {
-        load_reference("consolidation", &[])?
-            .case
-            .run
-            .as_ref()
-            .map(|r| r.duration)
-            .context("the consolidation case has no [run]")?
+        load_reference("consolidation", &[])?.case.run.duration
     } else {
         CONSOLIDATION_CI_DURATION
     };

@@ -1077,7 +1077,7 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
         let rms = pr.as_ref().map(|p| a.rms_error(p)).unwrap_or(f64::NAN);
         report.push(
             Check::absolute(format!("RMS (p - p_Terzaghi)/P0 at T_v = {tv} (t = {t:.5} s)"), 0.0, rms, 0.05, "-")
-                .with_note("issue acceptance 0.05 P0 over the porous cells (Eq. 6.21); NaN = no output profile within dT_v = 0.02 of t (add run.profile_times)"),
+                .with_note("issue acceptance 0.05 P0 over the porous cells (Eq. 6.21); NaN = no output profile within dT_v = 0.02 of t (add observe.pressure_profiles.times)"),
         );
         let us = interpolate(&st, &ss, t).unwrap_or(f64::NAN) / a.s_c;
         report.push(
@@ -1351,10 +1351,10 @@ mod tests {
     use crate::output::SeriesWriter;
 
     const CASE: &str = r#"
-kind = "dem"
+[run]
+duration = 0.1
 [dem]
 dt = 1.0e-5
-duration = 0.1
 gravity = [0.0, 0.0, -9.80665]
 [dem.contact]
 stiffness = "direct"

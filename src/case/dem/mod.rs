@@ -39,7 +39,9 @@ fn default_gravity() -> [f64; 3] {
 pub struct DemSection {
     /// DEM time step [s].
     pub dt: f64,
-    /// Simulated time of a DEM-only run [s] (coupled cases use `run.duration`).
+    /// No longer read: the simulated time of every run is `run.duration` (refused with a
+    /// message saying so).
+    #[serde(default, skip_serializing)]
     pub duration: Option<f64>,
     /// Gravity [m/s²].
     #[serde(default = "default_gravity")]
@@ -77,8 +79,11 @@ impl DemSection {
     /// Validate and resolve into the engine scene.
     pub fn resolve(&self) -> Result<DemSetup, CaseError> {
         check::positive("dem.dt", self.dt)?;
-        if let Some(d) = self.duration {
-            check::positive("dem.duration", d)?;
+        if self.duration.is_some() {
+            return Err(CaseError::invalid(
+                "dem.duration",
+                "the simulated time is `run.duration` for every case: move it to a [run] table",
+            ));
         }
         finite3("dem.gravity", &self.gravity)?;
         if BlockedDofs::parse(&self.blocked_dofs).is_none() {

@@ -1,0 +1,584 @@
+//! `[observe.<name>]`: what a run measures and writes, one table per observer.
+//!
+//! A run's outputs are not chosen by the kind of case but declared here; each table names an
+//! observer `kind` (default: the table's name, so `[observe.series]` is a `series`) and its
+//! parameters. The observers themselves are in `crate::observe`.
+//!
+//! ```toml
+//! [observe.series]                    # series.csv during the loading stage
+//! interval = 1
+//! [observe.profiles]
+//! kind = "profile"
+//! field = "pressure"
+//! times = [0.01, 0.02]
+//! [observe.quick]                     # quick-condition detection; stops the run
+//! ```
+//!
+//! A case without any `[observe]` table gets the defaults of [`default_observers`].
+//! To add an observer: a variant of [`ObserverSpec`] with its parameter struct here, its
+//! validation in [`ObserverSpec::validate`], and its implementation in `crate::observe`.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check, CaseError};
+
+/// The stage of a run an observer watches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, PartialOrd, Ord, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum StageName {
+    /// Settling to the hydrostatic state (coupled) or to rest (`[settle]`).
+    Settle,
+    /// The main stage (`[run]`): loading of a coupled case, or the whole of a DEM run.
+    Run,
+}
+
+impl std::fmt::Display for StageName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            StageName::Settle => "settling",
+            StageName::Run => "run",
+        })
+    }
+}
+
+fn d_run() -> StageName {
+    StageName::Run
+}
+fn d_one() -> u64 {
+    1
+}
+
+/// A quantity of a time-series row (`series` observer columns).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, PartialOrd, Ord, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum SeriesColumn {
+    /// Time since the start of the stage [s].
+    T,
+    /// Excess pore pressure at the base of the particle bed, interpolated along the
+    /// vertical line of the observer [Pa].
+    PBottom,
+    /// Height of the top particle's centre (the highest at the start of the stage) [m].
+    TopZ,
+    /// Rise of the top particle since the start of the stage [m].
+    Displacement,
+    /// Fall of the top particle since the start of the stage [m].
+    Settlement,
+    /// Height of the top particle's upper surface above the bed base [m].
+    ColumnHeight,
+    /// Largest contact force [N].
+    MaxContactForce,
+    /// Largest unbalanced force of a free particle [N].
+    MaxUnbalancedForce,
+    /// Convergence ratio R = max |F_unbal| / max |F_contact| (SPEC §3.8).
+    Ratio,
+    /// Translational kinetic energy of the particles [J].
+    KineticEnergy,
+    /// Number of contacts.
+    Contacts,
+    /// Continuity error of the fluid step (OpenFOAM "sum local").
+    ContinuityError,
+    /// Largest Courant number of the fluid step.
+    MaxCourant,
+}
+
+impl SeriesColumn {
+    /// The CSV header of the column.
+    pub fn header(self) -> &'static str {
+        match self {
+            SeriesColumn::T => "t",
+            SeriesColumn::PBottom => "p_bottom",
+            SeriesColumn::TopZ => "top_z",
+            SeriesColumn::Displacement => "displacement",
+            SeriesColumn::Settlement => "settlement",
+            SeriesColumn::ColumnHeight => "column_height",
+            SeriesColumn::MaxContactForce => "max_contact_force",
+            SeriesColumn::MaxUnbalancedForce => "max_unbalanced_force",
+            SeriesColumn::Ratio => "ratio",
+            SeriesColumn::KineticEnergy => "kinetic_energy",
+            SeriesColumn::Contacts => "contacts",
+            SeriesColumn::ContinuityError => "continuity_error",
+            SeriesColumn::MaxCourant => "max_courant",
+        }
+    }
+
+    /// Whether the column needs a fluid.
+    pub fn needs_fluid(self) -> bool {
+        matches!(
+            self,
+            SeriesColumn::PBottom | SeriesColumn::ContinuityError | SeriesColumn::MaxCourant
+        )
+    }
+}
+
+/// Where a vertical line of an observer stands: the point in the horizontal plane
+/// (the two axes other than the vertical; default the centre of the mesh).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct LineSpec {
+    /// Coordinates [m] of the line along the two horizontal axes, in axis order (x, y for
+    /// a vertical z); default the mesh centre.
+    pub at: Option<[f64; 2]>,
+}
+
+/// `kind = "series"`: one CSV row of chosen quantities every `interval` steps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeriesSpec {
+    #[serde(default = "d_run")]
+    pub stage: StageName,
+    /// Output file in the run folder (default `<name>.csv`).
+    pub file: Option<String>,
+    /// Steps between rows: fluid steps in a coupled run, DEM chunks of `output.interval`
+    /// steps otherwise; >= 1.
+    #[serde(default = "d_one")]
+    pub interval: u64,
+    /// The columns, in order (default: t, p_bottom, top_z, displacement,
+    /// max_contact_force, ratio, continuity_error, max_courant for a coupled run; t,
+    /// top_z, max_contact_force, ratio, kinetic_energy otherwise).
+    pub columns: Option<Vec<SeriesColumn>>,
+    /// CSV header names replacing the column names (same length as `columns`).
+    pub header: Option<Vec<String>>,
+    /// Results (summary.json key → column) taken from the stage's last step. Default:
+    /// `bottom_excess_pressure_pa` (p_bottom), `surface_displacement_m` (displacement) and
+    /// `column_height_m` (column_height), for those of the columns present.
+    pub results: Option<BTreeMap<String, SeriesColumn>>,
+    #[serde(flatten)]
+    pub line: LineSpec,
+}
+
+/// Field sampled by a `profile` observer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProfileField {
+    /// Excess pore pressure [Pa] (header `p`).
+    Pressure,
+    /// Cell porosity [-] (header `n`).
+    Porosity,
+    /// Vertical interstitial velocity [m/s] (header `u`).
+    VelocityVertical,
+    /// Vertical superficial velocity n·U [m/s] (header `q`).
+    SuperficialVelocityVertical,
+}
+
+impl ProfileField {
+    /// The CSV header of the value column.
+    pub fn header(self) -> &'static str {
+        match self {
+            ProfileField::Pressure => "p",
+            ProfileField::Porosity => "n",
+            ProfileField::VelocityVertical => "u",
+            ProfileField::SuperficialVelocityVertical => "q",
+        }
+    }
+}
+
+/// `kind = "profile"`: a fluid field along a vertical line of cells, z measured from the
+/// base of the particle bed (the lowest sphere bottom of the initial scene).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileSpec {
+    #[serde(default = "d_run")]
+    pub stage: StageName,
+    /// Output file (default `<name>.csv`).
+    pub file: Option<String>,
+    pub field: ProfileField,
+    /// Times since the start of the stage [s] at which a profile is written (rows
+    /// `t,z,value`); times after the end of the stage are not reached.
+    #[serde(default)]
+    pub times: Vec<f64>,
+    /// Write one profile at the end of the stage instead (rows `z,value`).
+    #[serde(default)]
+    pub at_stage_end: bool,
+    #[serde(flatten)]
+    pub line: LineSpec,
+}
+
+fn d_eps() -> f64 {
+    1e-6
+}
+fn d_fraction() -> f64 {
+    0.999
+}
+fn d_hold() -> f64 {
+    1e-3
+}
+fn d_true() -> bool {
+    true
+}
+
+/// `kind = "quick"`: the quick condition (SPEC §3.8, §4.3 (a)): contacts lost (the largest
+/// contact force below `contacts_epsilon` × the mean buoyant weight of a particle), or the
+/// base of the bed unloaded (the bottom excess pressure reaches `pressure_fraction` of the
+/// buoyant weight of the solids per unit cross-section), held for `hold_time`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuickSpec {
+    #[serde(default = "d_eps")]
+    pub contacts_epsilon: f64,
+    #[serde(default = "d_fraction")]
+    pub pressure_fraction: f64,
+    /// [s]; the impulsive start of an inlet gives a one-step pressure spike that is not a
+    /// quick condition.
+    #[serde(default = "d_hold")]
+    pub hold_time: f64,
+    /// Stop the stage once the condition holds (it has no steady state).
+    #[serde(default = "d_true")]
+    pub stop: bool,
+    #[serde(flatten)]
+    pub line: LineSpec,
+}
+
+/// `kind = "trajectory"`: the vertical position of every particle every step
+/// (`trajectory.csv`: `t` and `z`, or `z1`, `z2`, …), and the final and time-averaged
+/// positions as results (`final_z_m`, `equilibrium_z_m`: mean over the second half).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectorySpec {
+    #[serde(default = "d_run")]
+    pub stage: StageName,
+    pub file: Option<String>,
+}
+
+/// One body of a contact pair: a particle index, or `"wall:<index>"`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum BodyRef {
+    Particle(usize),
+    Named(String),
+}
+
+/// `kind = "contact_forces"`: the normal force of chosen contacts every step (0 when the
+/// bodies do not touch): rows `t` and one column per pair.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactForcesSpec {
+    #[serde(default = "d_run")]
+    pub stage: StageName,
+    pub file: Option<String>,
+    /// Pairs of bodies, e.g. `[[0, "wall:0"], [0, 1]]`.
+    pub pairs: Vec<[BodyRef; 2]>,
+    /// Column names, one per pair (default `F<a>_<b>`).
+    pub names: Option<Vec<String>>,
+}
+
+/// `kind = "bounce"`: the events of a sphere bouncing on a wall below it (SPEC §4.1):
+/// impact, lowest point, exit, apex, return to the start height, as results.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BounceSpec {
+    #[serde(default)]
+    pub particle: usize,
+    /// Height of the wall surface the sphere falls on [m].
+    #[serde(default)]
+    pub wall_height: f64,
+}
+
+/// One observer of a case (`[observe.<name>]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ObserverSpec {
+    Series(SeriesSpec),
+    Profile(ProfileSpec),
+    Quick(QuickSpec),
+    Trajectory(TrajectorySpec),
+    ContactForces(ContactForcesSpec),
+    Bounce(BounceSpec),
+}
+
+/// The observer kinds, for messages and for naming a table after its kind.
+pub const OBSERVER_KINDS: &[&str] = &[
+    "series",
+    "profile",
+    "quick",
+    "trajectory",
+    "contact_forces",
+    "bounce",
+];
+
+impl ObserverSpec {
+    /// The stage the observer watches.
+    pub fn stage(&self) -> StageName {
+        match self {
+            ObserverSpec::Series(s) => s.stage,
+            ObserverSpec::Profile(s) => s.stage,
+            ObserverSpec::Trajectory(s) => s.stage,
+            ObserverSpec::ContactForces(s) => s.stage,
+            ObserverSpec::Quick(_) | ObserverSpec::Bounce(_) => StageName::Run,
+        }
+    }
+
+    /// Whether the observer needs a fluid.
+    pub fn needs_fluid(&self) -> bool {
+        match self {
+            ObserverSpec::Series(s) => s
+                .columns
+                .as_ref()
+                .is_some_and(|c| c.iter().any(|c| c.needs_fluid())),
+            ObserverSpec::Profile(_) | ObserverSpec::Quick(_) => true,
+            _ => false,
+        }
+    }
+
+    /// Check the parameters; `key` is `observe.<name>`, `coupled` whether the case has a
+    /// fluid, `particles` its number of particles.
+    pub fn validate(&self, key: &str, coupled: bool, particles: usize) -> Result<(), CaseError> {
+        if self.needs_fluid() && !coupled {
+            return Err(CaseError::invalid(
+                key,
+                "this observer measures the fluid, and the case has no [fluid]",
+            ));
+        }
+        let file = |f: &Option<String>| -> Result<(), CaseError> {
+            if let Some(f) = f {
+                let ok = !f.is_empty()
+                    && !f.contains('/')
+                    && !f.contains('\\')
+                    && !f.starts_with('.')
+                    && f.chars().all(|c| !c.is_control());
+                if !ok {
+                    return Err(CaseError::invalid(
+                        format!("{key}.file"),
+                        format!("`{f}` must be a plain file name inside the run folder (no `/`, no leading `.`)"),
+                    ));
+                }
+            }
+            Ok(())
+        };
+        match self {
+            ObserverSpec::Series(s) => {
+                file(&s.file)?;
+                if s.interval == 0 {
+                    return Err(CaseError::out_of_range(
+                        format!("{key}.interval"),
+                        0.0,
+                        ">= 1",
+                    ));
+                }
+                if let Some(c) = &s.columns {
+                    if c.is_empty() {
+                        return Err(CaseError::invalid(
+                            format!("{key}.columns"),
+                            "give at least one column",
+                        ));
+                    }
+                    if let Some(h) = &s.header {
+                        if h.len() != c.len() {
+                            return Err(CaseError::invalid(
+                                format!("{key}.header"),
+                                format!("{} names for {} columns", h.len(), c.len()),
+                            ));
+                        }
+                    }
+                } else if s.header.is_some() {
+                    return Err(CaseError::invalid(
+                        format!("{key}.header"),
+                        "renames `columns`: give the columns too",
+                    ));
+                }
+                line(key, &s.line)
+            }
+            ObserverSpec::Profile(s) => {
+                file(&s.file)?;
+                for (i, t) in s.times.iter().enumerate() {
+                    check::non_negative(&format!("{key}.times[{i}]"), *t)?;
+                }
+                if s.at_stage_end && !s.times.is_empty() {
+                    return Err(CaseError::invalid(
+                        format!("{key}.at_stage_end"),
+                        "give either `times` or `at_stage_end = true`, not both",
+                    ));
+                }
+                line(key, &s.line)
+            }
+            ObserverSpec::Quick(s) => {
+                check::non_negative(&format!("{key}.contacts_epsilon"), s.contacts_epsilon)?;
+                check::within(
+                    &format!("{key}.pressure_fraction"),
+                    s.pressure_fraction,
+                    0.5,
+                    1.0,
+                )?;
+                check::non_negative(&format!("{key}.hold_time"), s.hold_time)?;
+                line(key, &s.line)
+            }
+            ObserverSpec::Trajectory(s) => file(&s.file),
+            ObserverSpec::ContactForces(s) => {
+                file(&s.file)?;
+                if s.pairs.is_empty() {
+                    return Err(CaseError::invalid(
+                        format!("{key}.pairs"),
+                        "give at least one pair of bodies",
+                    ));
+                }
+                if let Some(n) = &s.names {
+                    if n.len() != s.pairs.len() {
+                        return Err(CaseError::invalid(
+                            format!("{key}.names"),
+                            format!("{} names for {} pairs", n.len(), s.pairs.len()),
+                        ));
+                    }
+                }
+                for (i, pair) in s.pairs.iter().enumerate() {
+                    for (j, b) in pair.iter().enumerate() {
+                        let k = format!("{key}.pairs[{i}][{j}]");
+                        match b {
+                            BodyRef::Particle(p) if *p >= particles => {
+                                return Err(CaseError::invalid(
+                                    k,
+                                    format!("particle {p} does not exist (0..{particles})"),
+                                ))
+                            }
+                            BodyRef::Named(w)
+                                if w.strip_prefix("wall:")
+                                    .and_then(|s| s.parse::<usize>().ok())
+                                    .is_none() =>
+                            {
+                                return Err(CaseError::invalid(
+                                    k,
+                                    format!(
+                                        "`{w}`: a body is a particle index or \"wall:<index>\""
+                                    ),
+                                ))
+                            }
+                            _ => {}
+                        }
+                    }
+                }
+                Ok(())
+            }
+            ObserverSpec::Bounce(s) => {
+                check::finite(&format!("{key}.wall_height"), s.wall_height)?;
+                if s.particle >= particles {
+                    return Err(CaseError::invalid(
+                        format!("{key}.particle"),
+                        format!("particle {} does not exist (0..{particles})", s.particle),
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+fn line(key: &str, l: &LineSpec) -> Result<(), CaseError> {
+    if let Some(at) = l.at {
+        for (i, v) in at.iter().enumerate() {
+            check::finite(&format!("{key}.at[{i}]"), *v)?;
+        }
+    }
+    Ok(())
+}
+
+/// The observers of a case that declares none: for a coupled case `settling` (settle-stage
+/// series), `porosity_profile` (at the end of settling), `series` and `top_particle`; for a
+/// DEM-only case `trajectory`.
+pub fn default_observers(coupled: bool) -> BTreeMap<String, ObserverSpec> {
+    let mut m = BTreeMap::new();
+    if coupled {
+        m.insert("settling".into(), settling_series());
+        m.insert(
+            "porosity_profile".into(),
+            ObserverSpec::Profile(ProfileSpec {
+                stage: StageName::Settle,
+                file: None,
+                field: ProfileField::Porosity,
+                times: Vec::new(),
+                at_stage_end: true,
+                line: LineSpec::default(),
+            }),
+        );
+        m.insert(
+            "series".into(),
+            ObserverSpec::Series(SeriesSpec {
+                stage: StageName::Run,
+                file: None,
+                interval: 1,
+                columns: None,
+                header: None,
+                results: None,
+                line: LineSpec::default(),
+            }),
+        );
+        m.insert("top_particle".into(), top_particle_series());
+    } else {
+        m.insert(
+            "trajectory".into(),
+            ObserverSpec::Trajectory(TrajectorySpec {
+                stage: StageName::Run,
+                file: None,
+            }),
+        );
+    }
+    m
+}
+
+/// The settling series (`settling.csv`): t, top_z, ratio, max_contact_force,
+/// max_unbalanced_force.
+fn settling_series() -> ObserverSpec {
+    ObserverSpec::Series(SeriesSpec {
+        stage: StageName::Settle,
+        file: None,
+        interval: 1,
+        columns: Some(vec![
+            SeriesColumn::T,
+            SeriesColumn::TopZ,
+            SeriesColumn::Ratio,
+            SeriesColumn::MaxContactForce,
+            SeriesColumn::MaxUnbalancedForce,
+        ]),
+        header: None,
+        results: Some(BTreeMap::new()),
+        line: LineSpec::default(),
+    })
+}
+
+/// The top-particle series (`top_particle.csv`: t, z).
+fn top_particle_series() -> ObserverSpec {
+    ObserverSpec::Series(SeriesSpec {
+        stage: StageName::Run,
+        file: None,
+        interval: 1,
+        columns: Some(vec![SeriesColumn::T, SeriesColumn::TopZ]),
+        header: Some(vec!["t".into(), "z".into()]),
+        results: Some(BTreeMap::new()),
+        line: LineSpec::default(),
+    })
+}
+
+/// Give every `[observe.<name>]` table without a `kind` the kind named like the table (a
+/// table named after no kind must say its kind). Runs on the TOML tree before typing.
+pub fn name_kinds(root: &mut toml::Value) -> Result<(), CaseError> {
+    let Some(observe) = root.get_mut("observe") else {
+        return Ok(());
+    };
+    let Some(table) = observe.as_table_mut() else {
+        return Err(CaseError::invalid(
+            "observe",
+            "must be a table of observers: [observe.<name>]",
+        ));
+    };
+    for (name, v) in table.iter_mut() {
+        let Some(t) = v.as_table_mut() else {
+            return Err(CaseError::invalid(
+                format!("observe.{name}"),
+                "must be a table: [observe.<name>] with its parameters",
+            ));
+        };
+        if !t.contains_key("kind") {
+            if OBSERVER_KINDS.contains(&name.as_str()) {
+                t.insert("kind".into(), toml::Value::String(name.clone()));
+            } else {
+                return Err(CaseError::invalid(
+                    format!("observe.{name}.kind"),
+                    format!(
+                        "missing; `{name}` is not an observer kind, so give one of: {}",
+                        OBSERVER_KINDS.join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,199 @@
+//! Observers: what a run measures and writes, chosen by the case file
+//! (`[observe.<name>]`, schema in [`crate::case::observe`]).
+//!
+//! The run loop (`crate::orchestrator`) knows nothing of what a case measures: after each
+//! step it hands a [`StepView`] (the DEM engine, the fluid fields of the step, the time)
+//! to every observer of the current stage. An observer writes its own files, may ask the
+//! stage to stop ([`Verdict::Stop`], e.g. a quick condition), and puts its results into
+//! `summary.json` at the end of its stage.
+//!
+//! * [`series`]: one CSV row of chosen quantities every N steps (`series.csv`,
+//!   `settling.csv`, `top_particle.csv`, `settlement.csv`, ...);
+//! * [`profile`]: a fluid field along a vertical line of cells, at given times or at the
+//!   end of a stage (`pressure_profiles.csv`, `porosity_profile.csv`);
+//! * [`quick`]: the quick condition (contacts lost or the base of the bed unloaded);
+//! * [`trajectory`]: the height of every particle (`trajectory.csv`);
+//! * [`contact_forces`]: the normal force of chosen contacts (`contacts.csv`);
+//! * [`bounce`]: the events of a sphere bouncing on a wall (SPEC §4.1).
+//!
+//! To add an observer: its spec in `crate::case::observe`, a file here implementing
+//! [`Observer`], and its arm in [`build`].
+
+pub mod bounce;
+pub mod contact_forces;
+pub mod line;
+pub mod profile;
+pub mod quick;
+pub mod series;
+pub mod trajectory;
+
+use nalgebra::Vector3;
+use serde_json::{Map, Value};
+use thiserror::Error;
+
+use crate::backends::DemBackend;
+use crate::case::observe::{ObserverSpec, StageName};
+use crate::case::LoadedCase;
+use crate::coupling::CellGrid;
+use crate::output::RunDir;
+
+/// Failure of an observer (its output could not be written).
+#[derive(Debug, Error)]
+pub enum ObserveError {
+    #[error("observer `{observer}` cannot write {file}: {source}")]
+    Io {
+        observer: String,
+        file: String,
+        source: std::io::Error,
+    },
+}
+
+impl ObserveError {
+    pub(crate) fn io(observer: &str, file: &str, source: std::io::Error) -> Self {
+        ObserveError::Io {
+            observer: observer.to_string(),
+            file: file.to_string(),
+            source,
+        }
+    }
+}
+
+/// What an observer says after a step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Verdict {
+    Continue,
+    /// End the stage now (not an error), with the reason.
+    Stop(String),
+}
+
+/// Facts of the whole run, fixed before it starts.
+#[derive(Debug, Clone, Copy)]
+pub struct RunInfo<'a> {
+    pub case: &'a LoadedCase,
+    /// The vertical axis (0, 1, 2): the dominant component of gravity (z without gravity).
+    pub vertical: usize,
+    /// Height of the base of the particle bed along the vertical [m] (the lowest sphere
+    /// bottom of the initial scene): the origin of profile heights.
+    pub bed_base: f64,
+}
+
+impl<'a> RunInfo<'a> {
+    pub fn new(case: &'a LoadedCase) -> Self {
+        let g = case.dem.gravity;
+        let vertical = if g.norm() > 0.0 { g.iamax() } else { 2 };
+        RunInfo {
+            case,
+            vertical,
+            bed_base: case.bed_base,
+        }
+    }
+
+    /// Unit vector of gravity (−z without gravity).
+    pub fn down(&self) -> Vector3<f64> {
+        let g = self.case.dem.gravity;
+        if g.norm() > 0.0 {
+            g.normalize()
+        } else {
+            -Vector3::z()
+        }
+    }
+}
+
+/// Facts of a stage, fixed when it starts.
+#[derive(Debug, Clone, Copy)]
+pub struct StageInfo {
+    pub stage: StageName,
+    /// The particle highest along the vertical at the start of the stage.
+    pub top_particle: usize,
+    /// Its height then [m].
+    pub top_z0: f64,
+    /// DEM time at the start of the stage [s].
+    pub t0: f64,
+    /// Simulated time of one step of the stage (a fluid step, or a DEM chunk) [s].
+    pub step_dt: f64,
+}
+
+/// The fluid side of a step.
+#[derive(Debug, Clone, Copy)]
+pub struct FluidView<'a> {
+    /// The fluid cells (index = i + nx·(j + ny·k)).
+    pub grid: &'a CellGrid,
+    /// Cell porosity n of the step [-].
+    pub porosity: &'a [f64],
+    /// Interstitial velocity U [m/s].
+    pub velocity: &'a [Vector3<f64>],
+    /// Excess pore pressure p [Pa].
+    pub pressure: &'a [f64],
+    /// K_sl = β/ρ_f [1/s].
+    pub ksl: &'a [f64],
+    /// Fluid force on each particle (drag, pressure gradient and buoyancy) held over the
+    /// DEM steps of the step [N].
+    pub particle_forces: &'a [Vector3<f64>],
+    pub continuity_error: f64,
+    pub max_courant: f64,
+}
+
+/// What an observer sees after a step (or at the start or end of a stage).
+#[derive(Clone, Copy)]
+pub struct StepView<'a> {
+    pub run: &'a RunInfo<'a>,
+    pub stage: &'a StageInfo,
+    /// Steps done in the stage (0 at its start).
+    pub step: u64,
+    /// Time since the start of the stage [s].
+    pub t: f64,
+    pub dem: &'a dyn DemBackend,
+    /// The fluid, in a coupled run.
+    pub fluid: Option<FluidView<'a>>,
+}
+
+impl StepView<'_> {
+    /// Height of particle `i` along the vertical [m].
+    pub fn height(&self, i: usize) -> f64 {
+        self.dem.positions()[i][self.run.vertical]
+    }
+}
+
+/// One observer of a run.
+pub trait Observer {
+    /// The stage it watches.
+    fn stage(&self) -> StageName;
+    /// The stage starts (create files here: a stage that never starts leaves none).
+    fn start(&mut self, view: &StepView) -> Result<(), ObserveError>;
+    /// After each step of the stage.
+    fn observe(&mut self, view: &StepView) -> Result<Verdict, ObserveError>;
+    /// The stage ended (normally or stopped by an observer): close files, add results.
+    fn finish(
+        &mut self,
+        view: &StepView,
+        results: &mut Map<String, Value>,
+    ) -> Result<(), ObserveError>;
+}
+
+/// The file an observer writes: `file`, or `<name>.csv`.
+pub(crate) fn file_name(name: &str, file: &Option<String>) -> String {
+    file.clone().unwrap_or_else(|| format!("{name}.csv"))
+}
+
+/// Build the observer `name` of `spec` writing into `out`.
+pub fn build(name: &str, spec: &ObserverSpec, run: &RunInfo, out: &RunDir) -> Box<dyn Observer> {
+    match spec {
+        ObserverSpec::Series(s) => Box::new(series::Series::new(name, s, run, out)),
+        ObserverSpec::Profile(s) => Box::new(profile::Profile::new(name, s, out)),
+        ObserverSpec::Quick(s) => Box::new(quick::Quick::new(s, run)),
+        ObserverSpec::Trajectory(s) => Box::new(trajectory::TrajectoryObserver::new(name, s, out)),
+        ObserverSpec::ContactForces(s) => {
+            Box::new(contact_forces::ContactForces::new(name, s, run, out))
+        }
+        ObserverSpec::Bounce(s) => Box::new(bounce::Bounce::new(s, run)),
+    }
+}
+
+/// Build every observer of the case.
+pub fn build_all(run: &RunInfo, out: &RunDir) -> Vec<Box<dyn Observer>> {
+    run.case
+        .observers
+        .iter()
+        .map(|(name, spec)| build(name, spec, run, out))
+        .collect()
+}

@@ -1,0 +1,115 @@
+//! The fluid engine of each stage: a fresh fluid at rest per stage, with the stage's
+//! boundary conditions (the inlet closed while settling, open in the run stage).
+
+use super::error::RunError;
+use crate::backends::placement::Plan;
+use crate::backends::{BackendError, CfdBackend};
+use crate::case::observe::StageName;
+use crate::case::CoupledCase;
+
+/// Builds the fluid engine of a stage.
+pub trait CfdFactory {
+    /// The engine for `stage`, which lasts at most `end` [s] of simulated time.
+    fn start(&mut self, stage: StageName, end: f64) -> Result<Box<dyn CfdBackend>, BackendError>;
+    /// The engine's name for reports ("native", "openfoam").
+    fn name(&self) -> &'static str;
+}
+
+/// Fluid engines of the native solver, one fresh instance per stage.
+pub struct NativeCfdFactory<'a> {
+    pub case: &'a CoupledCase,
+}
+
+impl CfdFactory for NativeCfdFactory<'_> {
+    fn start(&mut self, stage: StageName, _end: f64) -> Result<Box<dyn CfdBackend>, BackendError> {
+        let cfd = self.case.cfd_for_stage(stage == StageName::Run);
+        let engine =
+            crate::backends::native_cfd::NativeCfd::new(&self.case.fluid, &self.case.mesh, &cfd)
+                .map_err(|e| BackendError::Other(format!("native fluid solver: {e}")))?;
+        Ok(Box::new(engine))
+    }
+    fn name(&self) -> &'static str {
+        "native"
+    }
+}
+
+/// Fluid engines of the project's porousIcoFoam (OpenFOAM v1912), one solver process per
+/// stage, each in its own case folder under the run folder (`openfoam-settle/`,
+/// `openfoam-load/`), so every stage can be opened in ParaView.
+pub struct OpenFoamCfdFactory<'a> {
+    pub case: &'a CoupledCase,
+    pub dt_fluid: f64,
+    pub run_dir: std::path::PathBuf,
+    pub programs: crate::backends::openfoam::OpenFoamPrograms,
+    /// Who polls (`backends::placement::Plan`): `cfd` for the solvers, `driver` for the
+    /// orchestrator's reads of their frames. Made before anything is placed.
+    pub plan: Plan,
+}
+
+impl<'a> OpenFoamCfdFactory<'a> {
+    /// Locate the OpenFOAM programs (error with an install hint when missing).
+    pub fn new(
+        case: &'a CoupledCase,
+        dem_dt: f64,
+        run_dir: &std::path::Path,
+        plan: Plan,
+    ) -> Result<Self, BackendError> {
+        Ok(OpenFoamCfdFactory {
+            case,
+            dt_fluid: case.coupling.ndf as f64 * dem_dt,
+            run_dir: run_dir.to_path_buf(),
+            programs: crate::backends::openfoam::OpenFoamPrograms::locate()?,
+            plan,
+        })
+    }
+}
+
+impl CfdFactory for OpenFoamCfdFactory<'_> {
+    fn start(&mut self, stage: StageName, end: f64) -> Result<Box<dyn CfdBackend>, BackendError> {
+        use crate::backends::openfoam::render::{FoamCase, FoamInitial, WriteControl};
+        let cfd = self.case.cfd_for_stage(stage == StageName::Run);
+        // Time folders at the profile cadence (at most ~20 per stage).
+        let every = ((end / self.dt_fluid) / 20.0).ceil().max(1.0) as u64;
+        let foam = FoamCase::from_sections(
+            &self.case.fluid,
+            &self.case.mesh,
+            &cfd,
+            self.dt_fluid,
+            end + 10.0 * self.dt_fluid,
+            WriteControl::TimeStep(every),
+            FoamInitial::default(),
+        )
+        .map_err(|e| BackendError::Other(format!("OpenFOAM case: {e}")))?;
+        let foam = FoamCase {
+            spin_wait: self.plan.cfd.as_secs_f64(),
+            ..foam
+        };
+        let dir = self.run_dir.join(match stage {
+            StageName::Settle => "openfoam-settle",
+            StageName::Run => "openfoam-load",
+        });
+        let mut engine =
+            crate::backends::openfoam::OpenFoamBackend::start(&self.programs, &foam, &dir)?;
+        engine.set_driver_spin(self.plan.driver);
+        Ok(Box::new(engine))
+    }
+    fn name(&self) -> &'static str {
+        "openfoam"
+    }
+}
+
+/// The fluid-engine factory of a coupled case by engine name.
+pub fn cfd_factory<'a>(
+    kind: crate::backends::CfdKind,
+    cc: &'a CoupledCase,
+    dem_dt: f64,
+    run_dir: &std::path::Path,
+    plan: &Plan,
+) -> Result<Box<dyn CfdFactory + 'a>, RunError> {
+    Ok(match kind {
+        crate::backends::CfdKind::Native => Box::new(NativeCfdFactory { case: cc }),
+        crate::backends::CfdKind::Openfoam => {
+            Box::new(OpenFoamCfdFactory::new(cc, dem_dt, run_dir, *plan)?)
+        }
+    })
+}

@@ -1,0 +1,443 @@
+//! A run: the stages of a case on a DEM engine (and, for a coupled case, a fluid engine
+//! per stage), observed by the case's observers, with `summary.json` written when the run
+//! starts (`status = "running"`) and when it ends (`completed` or `failed`, with the error
+//! and the steps done).
+//!
+//! Stages (SPEC §3.9, §4.3):
+//! 1. `settle` (always for a coupled case, and for a DEM-only case with `[settle]`): gravity
+//!    and buoyancy, the inlet closed, until R = max|F_unbal|/max|F_contact| <
+//!    `settle.tolerance` after `settle.min_time`, or an error at `settle.max_time`;
+//! 2. `run`: a fresh fluid at rest with p = 0, the loads of the case (inlet, surcharge)
+//!    switched on, time counted from here, for `run.duration` or until an observer stops
+//!    it (a quick condition).
+//!
+//! A step of a coupled stage is one [`CoupledStep`]; a DEM-only step is `output.interval`
+//! DEM steps ([`DryStep`]). The loop knows nothing of what the case measures: that is the
+//! observers' (`crate::observe`).
+
+use std::time::Instant;
+
+use serde_json::{json, Map, Value};
+
+use super::engines::CfdFactory;
+use super::error::RunError;
+use super::loads::StageLoads;
+use super::progress::Progress;
+use super::step::{CoupledStep, DryStep};
+use crate::backends::placement::{Placement, Schedule};
+use crate::backends::{CfdBackend, DemBackend};
+use crate::case::dem::Derived;
+use crate::case::observe::StageName;
+use crate::case::LoadedCase;
+use crate::observe::{self, FluidView, Observer, RunInfo, StageInfo, StepView, Verdict};
+use crate::output::summary::Backends;
+use crate::output::{RunDir, Summary};
+
+/// Run `case` on `dem` (with the fluid engines of `cfds` for a coupled case) into `out`.
+/// Returns the final summary (also written to `summary.json`).
+pub fn run_case(
+    case: &LoadedCase,
+    dem: &mut dyn DemBackend,
+    cfds: Option<&mut dyn CfdFactory>,
+    out: &RunDir,
+) -> Result<Summary, RunError> {
+    let start = Instant::now();
+    let setup = &case.dem;
+    if case.coupled.is_some() != cfds.is_some() {
+        return Err(RunError::Setup(if cfds.is_some() {
+            format!(
+                "`{}` has no [fluid]: it runs without a fluid engine",
+                case.case.name
+            )
+        } else {
+            format!(
+                "`{}` is a coupled case: it needs a fluid engine",
+                case.case.name
+            )
+        }));
+    }
+    let mut summary = Summary {
+        case: case.case.name.clone(),
+        status: "running".into(),
+        backends: Backends {
+            dem: dem.name().into(),
+            cfd: cfds.as_ref().map_or("none", |c| c.name()).into(),
+        },
+        parameters: serde_json::to_value(&case.case).unwrap_or(Value::Null),
+        derived: serde_json::to_value(Derived::of(setup)).unwrap_or(Value::Null),
+        results: Value::Null,
+        wall_time_s: 0.0,
+        dem_steps: 0,
+        fluid_steps: 0,
+        particles: setup.particles.len(),
+        error: None,
+    };
+    summary.write(&out.file("summary.json"))?;
+    let info = RunInfo::new(case);
+    let mut sim = Simulation {
+        case,
+        info: &info,
+        dem,
+        cfds,
+        out,
+        observers: observe::build_all(&info, out),
+        results: Map::new(),
+        fluid_steps: 0,
+        step: None,
+        placed: None,
+        schedule: None,
+        progress: Progress::new(
+            case.settle.as_ref().map_or(0.0, |s| s.max_time) + case.case.run.duration,
+            &case.case.name,
+        ),
+    };
+    let outcome = sim.run();
+    sim.progress.finish();
+    summary.dem_steps = sim.dem.steps_done();
+    summary.fluid_steps = sim.fluid_steps;
+    summary.wall_time_s = start.elapsed().as_secs_f64();
+    summary.results = Value::Object(std::mem::take(&mut sim.results));
+    drop(sim);
+    match outcome {
+        Ok(()) => {
+            summary.status = "completed".into();
+            summary.write(&out.file("summary.json"))?;
+            Ok(summary)
+        }
+        Err(e) => {
+            summary.status = "failed".into();
+            summary.error = Some(e.to_string());
+            summary.write(&out.file("summary.json"))?;
+            Err(e)
+        }
+    }
+}
+
+/// The state of a run between its stages (scratch and bookkeeping; the evolving physical
+/// state is the engines').
+struct Simulation<'a, 'f> {
+    case: &'a LoadedCase,
+    info: &'a RunInfo<'a>,
+    dem: &'a mut dyn DemBackend,
+    cfds: Option<&'a mut (dyn CfdFactory + 'f)>,
+    out: &'a RunDir,
+    observers: Vec<Box<dyn Observer>>,
+    results: Map<String, Value>,
+    fluid_steps: u64,
+    /// The coupled step (built with the first fluid engine).
+    step: Option<CoupledStep>,
+    placed: Option<Placement>,
+    schedule: Option<Schedule>,
+    progress: Progress,
+}
+
+/// How a stage ends.
+enum StageEnd {
+    /// The stage's own criterion (duration, or settled at this time).
+    Done(f64),
+    /// An observer stopped it.
+    Stopped,
+    /// Settling reached its maximum time unsettled.
+    NotSettled,
+}
+
+impl Simulation<'_, '_> {
+    fn run(&mut self) -> Result<(), RunError> {
+        let _ = self.out;
+        if let Some(settle) = self.case.settle.clone() {
+            let end = self.stage(StageName::Settle, settle.max_time)?;
+            let ratio = self.dem.stats().ratio();
+            let StageEnd::Done(time) = end else {
+                return Err(RunError::NotSettled {
+                    ratio,
+                    tolerance: settle.tolerance,
+                    max_time: settle.max_time,
+                });
+            };
+            let top = top_particle(self.dem, self.info.vertical);
+            let top_z = self.dem.positions()[top][self.info.vertical];
+            self.results.insert(
+                "settling".into(),
+                json!({
+                    "time_s": time,
+                    "ratio": ratio,
+                    "top_z_m": top_z,
+                    "settlement_from_initial_m":
+                        self.case.dem.particles[top].position[self.info.vertical] - top_z,
+                }),
+            );
+            if let Some(step) = &self.step {
+                self.results.insert(
+                    "mean_porosity".into(),
+                    json!(step.exchange().mean_porosity_of_occupied_cells()),
+                );
+            }
+        }
+        let t0 = self.dem.time();
+        self.stage(StageName::Run, self.case.case.run.duration)?;
+        self.results
+            .insert("loading_time_s".into(), json!(self.dem.time() - t0));
+        if let Some(step) = &self.step {
+            self.results.insert("dt_fluid_s".into(), json!(step.dt()));
+            self.results.insert("ndf".into(), json!(step.ndf()));
+        }
+        Ok(())
+    }
+
+    /// The loads of `stage` on the particles.
+    fn loads(&self, stage: StageName, top: usize) -> StageLoads {
+        match (stage, &self.case.coupled) {
+            (StageName::Run, Some(cc)) => match cc.surcharge_force() {
+                Some(f) => StageLoads::surcharge(top, self.info.down(), f),
+                None => StageLoads::none(),
+            },
+            _ => StageLoads::none(),
+        }
+    }
+
+    /// Run one stage of at most `end` simulated seconds.
+    fn stage(&mut self, stage: StageName, end: f64) -> Result<StageEnd, RunError> {
+        let mut cfd = match self.cfds.as_mut() {
+            Some(f) => Some(f.start(stage, end)?),
+            None => None,
+        };
+        if let Some(c) = &cfd {
+            self.place(c.as_ref());
+            let step = self.step.get_or_insert_with(|| {
+                CoupledStep::new(
+                    self.case.coupled.as_ref().expect("coupled"),
+                    c.as_ref(),
+                    &self.case.dem,
+                )
+            });
+            step.begin_stage(self.dem);
+        }
+        let vertical = self.info.vertical;
+        let top = top_particle(self.dem, vertical);
+        let chunk = self.case.case.output.interval;
+        let info = StageInfo {
+            stage,
+            top_particle: top,
+            top_z0: self.dem.positions()[top][vertical],
+            t0: self.dem.time(),
+            step_dt: match &self.step {
+                Some(s) if cfd.is_some() => s.dt(),
+                _ => chunk as f64 * self.case.dem.dt,
+            },
+        };
+        let loads = self.loads(stage, top);
+        let mut dry = DryStep::new(self.case.dem.particles.len(), chunk);
+        let watching: Vec<usize> = (0..self.observers.len())
+            .filter(|&i| self.observers[i].stage() == stage)
+            .collect();
+        let fluid = cfd.is_some();
+        {
+            let view = make_view(
+                self.info,
+                &info,
+                &*self.dem,
+                self.step.as_ref().filter(|_| fluid),
+                0,
+                0.0,
+            );
+            for &i in &watching {
+                self.observers[i].start(&view)?;
+            }
+        }
+        let settle = self
+            .case
+            .settle
+            .clone()
+            .filter(|_| stage == StageName::Settle);
+        let progress_base = match stage {
+            StageName::Settle => 0.0,
+            StageName::Run => self.case.settle.as_ref().map_or(0.0, |s| {
+                self.results
+                    .get("settling")
+                    .and_then(|v| v["time_s"].as_f64())
+                    .unwrap_or(0.0)
+                    .min(s.max_time)
+            }),
+        };
+        // DEM-only stages advance a whole number of DEM steps.
+        let total_dem_steps = (end / self.case.dem.dt).round() as u64;
+        let mut dem_steps_done = 0u64;
+        let mut n = 0u64;
+        let end_state = loop {
+            let t = self.dem.time() - info.t0;
+            if settle.is_none() {
+                let done = match &cfd {
+                    Some(_) => t >= end - 1e-12 * end,
+                    None => dem_steps_done >= total_dem_steps,
+                };
+                if done {
+                    break StageEnd::Done(t);
+                }
+            }
+            match (cfd.as_mut(), self.step.as_mut()) {
+                (Some(c), Some(step)) => {
+                    step.step(self.dem, c.as_mut(), t, &loads)
+                        .map_err(|e| e.in_stage(stage, t + step.dt()))?;
+                    self.fluid_steps += 1;
+                }
+                _ => {
+                    let k = match &settle {
+                        Some(_) => dry.chunk(),
+                        None => dry.chunk().min(total_dem_steps - dem_steps_done),
+                    };
+                    dry.step(self.dem, k, t, &loads)?;
+                    dem_steps_done += k;
+                }
+            }
+            n += 1;
+            let t = self.dem.time() - info.t0;
+            let mut stop = None;
+            {
+                let view = make_view(
+                    self.info,
+                    &info,
+                    &*self.dem,
+                    self.step.as_ref().filter(|_| fluid),
+                    n,
+                    t,
+                );
+                for &i in &watching {
+                    if let Verdict::Stop(why) = self.observers[i].observe(&view)? {
+                        stop.get_or_insert(why);
+                    }
+                }
+            }
+            self.progress
+                .set_fluid(progress_base + t, self.fluid_steps.max(n));
+            if let Some(s) = &settle {
+                if t >= s.min_time && self.dem.stats().ratio() < s.tolerance {
+                    break StageEnd::Done(t);
+                }
+                if t >= s.max_time {
+                    break StageEnd::NotSettled;
+                }
+            }
+            if stop.is_some() {
+                break StageEnd::Stopped;
+            }
+        };
+        if !matches!(end_state, StageEnd::NotSettled) {
+            let t = self.dem.time() - info.t0;
+            let view = make_view(
+                self.info,
+                &info,
+                &*self.dem,
+                self.step.as_ref().filter(|_| fluid),
+                n,
+                t,
+            );
+            let mut results = Map::new();
+            for &i in &watching {
+                self.observers[i].finish(&view, &mut results)?;
+            }
+            self.results.extend(results);
+        }
+        if let Some(mut c) = cfd.take() {
+            c.finish()?;
+        }
+        Ok(end_state)
+    }
+
+    /// Puts the external processes of the engines on their cores per the run's waiting
+    /// policy (placing the calling thread too at the first stage); the placement lasts the
+    /// run.
+    fn place(&mut self, cfd: &dyn CfdBackend) {
+        let schedule = *self
+            .schedule
+            .get_or_insert_with(|| Schedule::of_run(&self.case.case.run));
+        match &mut self.placed {
+            Some(p) => {
+                self.dem
+                    .processes()
+                    .into_iter()
+                    .for_each(|pid| p.add_dem(pid));
+                cfd.processes().into_iter().for_each(|pid| p.add_cfd(pid));
+            }
+            None => {
+                let plan = schedule.plan(
+                    !self.dem.processes().is_empty(),
+                    !cfd.processes().is_empty(),
+                );
+                self.placed = Placement::place(&schedule, &self.dem.processes(), &cfd.processes());
+                self.results.insert(
+                    "lock_step".into(),
+                    json!({
+                        "policy": schedule.lock_step,
+                        "spin_wait_s": schedule.spin_wait.as_secs_f64(),
+                        "polling_s": json!({
+                            "dem": plan.dem.as_secs_f64(),
+                            "cfd": plan.cfd.as_secs_f64(),
+                            "orchestrator": plan.driver.as_secs_f64(),
+                        }),
+                        "cpus": self.placed.as_ref().map(|p: &Placement| json!({
+                            "dem": p.dem_cpu, "cfd": p.cfd_cpu, "orchestrator": p.orchestrator_cpu
+                        })),
+                    }),
+                );
+            }
+        }
+    }
+}
+
+/// The view of the current state for the observers (`step`: the coupled step, when the
+/// stage has a fluid).
+fn make_view<'v>(
+    run: &'v RunInfo<'v>,
+    stage: &'v StageInfo,
+    dem: &'v dyn DemBackend,
+    step: Option<&'v CoupledStep>,
+    n: u64,
+    t: f64,
+) -> StepView<'v> {
+    let fluid = step.map(|s| {
+        let ex = s.exchange();
+        let info = s.info();
+        FluidView {
+            grid: ex.grid(),
+            porosity: ex.porosity(),
+            velocity: ex.velocity(),
+            pressure: ex.pressure(),
+            ksl: ex.ksl(),
+            particle_forces: s.forces(),
+            continuity_error: info.continuity_error,
+            max_courant: info.max_courant,
+        }
+    });
+    StepView {
+        run,
+        stage,
+        step: n,
+        t,
+        dem,
+        fluid,
+    }
+}
+
+/// Index of the particle highest along `vertical` (the last of equals).
+pub fn top_particle(dem: &dyn DemBackend, vertical: usize) -> usize {
+    dem.positions()
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1[vertical].total_cmp(&b.1[vertical]))
+        .map(|(i, _)| i)
+        .unwrap_or(0)
+}
+
+/// Run `case` with the native DEM (and the native fluid solver, for a coupled case) into
+/// the run folder `dir`.
+pub fn run_native(case: &LoadedCase, dir: &std::path::Path) -> Result<Summary, RunError> {
+    let run = RunDir::create(Some(dir), &case.case.name)?;
+    let mut dem = crate::dem::NativeDem::new(case.dem.clone());
+    match &case.coupled {
+        Some(cc) => {
+            let mut cfds = super::engines::NativeCfdFactory { case: cc };
+            run_case(case, &mut dem, Some(&mut cfds), &run)
+        }
+        None => run_case(case, &mut dem, None, &run),
+    }
+}
