@@ -79,7 +79,6 @@ pub fn run_case(
         info: &info,
         dem,
         cfds,
-        out,
         observers: observe::build_all(&info, out),
         results: Map::new(),
         fluid_steps: 0,
@@ -120,7 +119,6 @@ struct Simulation<'a, 'f> {
     info: &'a RunInfo<'a>,
     dem: &'a mut dyn DemBackend,
     cfds: Option<&'a mut (dyn CfdFactory + 'f)>,
-    out: &'a RunDir,
     observers: Vec<Box<dyn Observer>>,
     results: Map<String, Value>,
     fluid_steps: u64,
@@ -143,7 +141,6 @@ enum StageEnd {
 
 impl Simulation<'_, '_> {
     fn run(&mut self) -> Result<(), RunError> {
-        let _ = self.out;
         if let Some(settle) = self.case.settle.clone() {
             let end = self.stage(StageName::Settle, settle.max_time)?;
             let ratio = self.dem.stats().ratio();
