@@ -2,7 +2,8 @@
 # install-externals.sh — install and build the external programs yadefoam drives.
 #
 # What it does (each step is skipped quickly when its result is already present):
-#   1. apt packages: yade, openfoam (Debian 12 ships OpenFOAM v1912 without headers), g++, bzip2.
+#   1. apt packages: yade, openfoam (Debian 12 ships OpenFOAM v1912 without headers), g++, bzip2,
+#      python3-vtk9 (VTK for /usr/bin/python3: tests/vtk_readback.rs reads the ParaView files back).
 #   2. a deb-src entry for bookworm/main, derived from the existing `deb` entry
 #      (/etc/apt/sources.list.d/debian.sources, deb822; fallback /etc/apt/sources.list).
 #   3. `apt-get source --download-only openfoam` (the source of the installed binary version)
@@ -12,7 +13,8 @@
 #      <project>/.externals/openfoam-src/, and create their lnInclude/ folders.
 #   5. compile openfoam_solver/porousIcoFoam with g++ into <project>/.externals/bin/porousIcoFoam,
 #      only when the solver sources (or the compile command) changed (stamp file).
-#   6. smoke-test the binary and write <project>/.externals/env.sh for callers to source.
+#   6. smoke-test the binary and Python VTK, and write <project>/.externals/env.sh for callers to
+#      source.
 #
 # Run as root on a fresh Debian 12 machine (CI); on a machine where everything is present it
 # needs no root and finishes in seconds. Environment overrides:
@@ -36,7 +38,7 @@ FOAM_BASHRC="/usr/share/openfoam/etc/bashrc"
 FOAM_PROJECT_DIR="/usr/share/openfoam"
 DEBSRC_FILE="/etc/apt/sources.list.d/yadefoam-bookworm-src.sources"
 DEBSRC_LIST_FILE="/etc/apt/sources.list.d/yadefoam-bookworm-src.list"
-APT_PACKAGES=(yade openfoam g++ bzip2)
+APT_PACKAGES=(yade openfoam g++ bzip2 python3-vtk9)
 # Library folders (relative to the source tree root) that need lnInclude/ folders.
 FOAM_LIBS=(src/OpenFOAM src/finiteVolume src/meshTools src/OSspecific/POSIX)
 # Everything unpacked from the orig tarball.
@@ -292,6 +294,9 @@ EOF
 # Check the env file under the strictest shell options, then that the solver starts.
 bash -c "set -euo pipefail; . '$ENV_FILE'; command -v $SOLVER_NAME >/dev/null; command -v blockMesh >/dev/null; $SOLVER_NAME -help >/dev/null"
 log "env file sources cleanly under set -euo pipefail; $SOLVER_NAME -help runs"
+# Debian's python3-vtk9 is built for the system interpreter, not for a python3 earlier on PATH.
+/usr/bin/python3 -c "import vtk" || { log "python3-vtk9 is installed but /usr/bin/python3 cannot import vtk" >&2; false; }
+log "VTK $(/usr/bin/python3 -c 'import vtk; print(vtk.vtkVersion.GetVTKVersion())') imports under /usr/bin/python3"
 
 step "summary"
 log "solver binary:    $SOLVER_BIN"

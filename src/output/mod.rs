@@ -8,6 +8,7 @@ pub mod plot;
 pub mod run_dir;
 pub mod series;
 pub mod summary;
+pub mod vtk;
 
 pub use run_dir::RunDir;
 pub use series::SeriesWriter;
