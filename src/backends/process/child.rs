@@ -1,0 +1,544 @@
+//! [`ChildProcess`]: an engine process in its own process group, its frame channel on stdout,
+//! its log output, and its end (the whole group killed and the child reaped on
+//! [`ChildProcess::kill`] and on `Drop`).
+
+use std::fs::File;
+use std::io::{self, Read, Write};
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::PathBuf;
+use std::process::{Child, ChildStdin, ChildStdout, Command, ExitStatus, Stdio};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use nix::errno::Errno;
+use nix::sys::signal::{killpg, Signal};
+use nix::sys::wait::{waitid, Id, WaitPidFlag, WaitStatus};
+use nix::unistd::Pid;
+
+use super::channel::{ChannelReader, Liveness};
+use super::log_ring::{spawn_drain, LogRing};
+use crate::backends::BackendError;
+
+/// Lines kept for error reports by default.
+pub const DEFAULT_RING_LINES: usize = 40;
+
+/// How long to wait for a child that closed its frame channel to exit before it is
+/// reported (and killed) anyway.
+const EXIT_GRACE: Duration = Duration::from_secs(3);
+
+/// What the child's stdout is used for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StdoutUse {
+    /// Binary frames to the driver: read with [`ChildProcess::read_exact`].
+    Frames,
+    /// Log output: drained like stderr.
+    Log,
+}
+
+/// Options of [`ChildProcess::spawn`].
+#[derive(Debug, Clone)]
+pub struct SpawnOptions {
+    pub stdout: StdoutUse,
+    /// Pipe stdin to the driver (frames or commands); otherwise stdin is /dev/null.
+    pub stdin: bool,
+    /// Full log of the child's log output (created or truncated), written by the child
+    /// itself; the last lines of errors are read back from its end.
+    pub log_file: Option<PathBuf>,
+    /// Number of last log lines kept for error reports.
+    pub ring_lines: usize,
+    /// How long a frame read polls before it blocks (`backends::placement`).
+    pub spin_wait: Duration,
+}
+
+impl Default for SpawnOptions {
+    fn default() -> Self {
+        SpawnOptions {
+            stdout: StdoutUse::Frames,
+            stdin: true,
+            log_file: None,
+            ring_lines: DEFAULT_RING_LINES,
+            spin_wait: Duration::ZERO,
+        }
+    }
+}
+
+/// A supervised child process (see the module documentation).
+#[derive(Debug)]
+pub struct ChildProcess {
+    program: String,
+    child: Child,
+    stdin: Option<ChildStdin>,
+    frames: Option<ChildStdout>,
+    ring: Arc<LogRing>,
+    drains: Vec<JoinHandle<()>>,
+    /// Exit status once the child has been reaped.
+    status: Option<ExitStatus>,
+    spin_wait: Duration,
+}
+
+impl ChildProcess {
+    /// Start `command` in a new process group. `program` names it in errors. A program
+    /// that cannot be started at all is [`BackendError::Unavailable`].
+    pub fn spawn(
+        program: impl Into<String>,
+        mut command: Command,
+        options: &SpawnOptions,
+    ) -> Result<Self, BackendError> {
+        let program = program.into();
+        command
+            .stdin(if options.stdin {
+                Stdio::piped()
+            } else {
+                Stdio::null()
+            })
+            .process_group(0);
+        // With a log file the child writes its log there itself: no pipe, no drain
+        // thread, so a chatty engine never wakes the driver (OpenFOAM flushes every line).
+        // The last lines are then read back from the file's end.
+        let file = match &options.log_file {
+            Some(p) => Some(File::create(p).map_err(|e| {
+                BackendError::Other(format!("cannot create log file {}: {e}", p.display()))
+            })?),
+            None => None,
+        };
+        let log_to = |what: &str| -> Result<Stdio, BackendError> {
+            match &file {
+                // Duplicates share the file offset, so stdout and stderr lines append.
+                Some(f) => f.try_clone().map(Stdio::from).map_err(|e| {
+                    BackendError::Other(format!("cannot attach the log file to {what}: {e}"))
+                }),
+                None => Ok(Stdio::piped()),
+            }
+        };
+        command.stderr(log_to("stderr")?);
+        command.stdout(match options.stdout {
+            StdoutUse::Frames => Stdio::piped(),
+            StdoutUse::Log => log_to("stdout")?,
+        });
+        let mut child = command.spawn().map_err(|e| BackendError::Unavailable {
+            program: program.clone(),
+            reason: format!("cannot start {:?}: {e}", command.get_program()),
+        })?;
+        let stdout = child.stdout.take();
+        let stderr = child.stderr.take();
+        let (frames, log_stdout) = match options.stdout {
+            StdoutUse::Frames => (stdout, None),
+            StdoutUse::Log => (None, stdout),
+        };
+        let streams = usize::from(stderr.is_some()) + usize::from(log_stdout.is_some());
+        let ring = Arc::new(LogRing::new(
+            options.ring_lines,
+            streams,
+            options.log_file.clone(),
+        ));
+        let mut drains = Vec::new();
+        if let Some(err) = stderr {
+            drains.push(spawn_drain(&program, "stderr", err, Arc::clone(&ring)));
+        }
+        if let Some(out) = log_stdout {
+            drains.push(spawn_drain(&program, "stdout", out, Arc::clone(&ring)));
+        }
+        Ok(ChildProcess {
+            program,
+            stdin: child.stdin.take(),
+            child,
+            frames,
+            ring,
+            drains,
+            status: None,
+            spin_wait: options.spin_wait,
+        })
+    }
+
+    /// How long frame reads poll before they block, from now on.
+    pub fn set_spin_wait(&mut self, spin_wait: Duration) {
+        self.spin_wait = spin_wait;
+    }
+
+    /// The program name used in errors.
+    pub fn program(&self) -> &str {
+        &self.program
+    }
+
+    /// Process id (also the process-group id) of the child.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// Exit status, once the child has been reaped.
+    pub fn exit_status(&self) -> Option<ExitStatus> {
+        self.status
+    }
+
+    /// The last lines of the child's log output, oldest first.
+    pub fn last_lines(&self) -> String {
+        self.ring.text()
+    }
+
+    /// Write all of `data` to the child's stdin.
+    pub fn write_all(&mut self, data: &[u8]) -> Result<(), BackendError> {
+        let res = match self.stdin.as_mut() {
+            Some(w) => w.write_all(data).and_then(|_| w.flush()),
+            None => {
+                return Err(BackendError::Protocol {
+                    program: self.program.clone(),
+                    reason: "stdin of the child is closed".into(),
+                })
+            }
+        };
+        res.map_err(|e| self.failure(&format!("writing to its stdin failed: {e}")))
+    }
+
+    /// Close the child's stdin (an engine reading commands sees EOF).
+    pub fn close_stdin(&mut self) {
+        self.stdin = None;
+    }
+
+    /// Fill `buf` from the frame channel. Blocks while the child computes, but notices
+    /// within the liveness poll interval (0.2 s) when the child has exited, even if a
+    /// grandchild still holds the pipe open.
+    pub fn read_exact(&mut self, buf: &mut [u8]) -> Result<(), BackendError> {
+        let Some(mut out) = self.frames.take() else {
+            return Err(BackendError::Protocol {
+                program: self.program.clone(),
+                reason: "the child has no frame channel".into(),
+            });
+        };
+        let res = ChannelReader {
+            file: &mut out,
+            child: self,
+            deadline: None,
+        }
+        .read_exact(buf);
+        self.frames = Some(out);
+        res.map_err(|e| {
+            let what = match e.kind() {
+                io::ErrorKind::UnexpectedEof => {
+                    format!(
+                        "closed its output while a frame of {} bytes was expected",
+                        buf.len()
+                    )
+                }
+                io::ErrorKind::BrokenPipe => "exited while a frame was expected".to_string(),
+                _ => format!("reading its stdout failed: {e}"),
+            };
+            self.failure(&what)
+        })
+    }
+
+    /// True once the child has exited (it is not reaped, so its process group stays
+    /// reserved until [`ChildProcess::kill`] or [`ChildProcess::wait_timeout`]).
+    pub fn has_exited(&mut self) -> bool {
+        if self.status.is_some() {
+            return true;
+        }
+        let pid = Pid::from_raw(self.child.id() as i32);
+        match waitid(
+            Id::Pid(pid),
+            WaitPidFlag::WEXITED | WaitPidFlag::WNOHANG | WaitPidFlag::WNOWAIT,
+        ) {
+            Ok(WaitStatus::StillAlive) => false,
+            Ok(_) => true,
+            // ECHILD: already reaped elsewhere; treat as gone.
+            Err(_) => true,
+        }
+    }
+
+    /// Wait up to `timeout` for the child to exit on its own; reaps it (after killing
+    /// what is left of its process group) and returns its status.
+    pub fn wait_timeout(&mut self, timeout: Duration) -> Option<ExitStatus> {
+        if let Some(s) = self.status {
+            return Some(s);
+        }
+        let deadline = Instant::now().checked_add(timeout);
+        loop {
+            if self.has_exited() {
+                self.kill_group();
+                let status = self.reap();
+                self.ring.wait_closed(Duration::from_secs(1));
+                return status;
+            }
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// Wait for the child to exit on its own (no time limit), then end what is left of
+    /// its process group and reap it.
+    pub fn wait(&mut self) -> Option<ExitStatus> {
+        if self.status.is_none() {
+            let pid = Pid::from_raw(self.child.id() as i32);
+            // Block until it exits, without reaping, so the group id stays ours.
+            while let Err(Errno::EINTR) =
+                waitid(Id::Pid(pid), WaitPidFlag::WEXITED | WaitPidFlag::WNOWAIT)
+            {}
+            self.kill_group();
+        }
+        let status = self.reap();
+        self.ring.wait_closed(Duration::from_secs(1));
+        status
+    }
+
+    /// End the child: SIGKILL to its whole process group, then reap it.
+    pub fn kill(&mut self) -> Option<ExitStatus> {
+        if self.status.is_none() {
+            self.kill_group();
+        }
+        self.stdin = None;
+        let status = self.reap();
+        self.ring.wait_closed(Duration::from_millis(500));
+        status
+    }
+
+    /// Build the [`BackendError::ChildFailed`] of a child that stopped answering:
+    /// waits briefly for its exit status (killing it if it does not exit) and for its
+    /// last log lines.
+    pub fn failure(&mut self, what: &str) -> BackendError {
+        let status = match self.wait_timeout(EXIT_GRACE) {
+            Some(s) => describe_status(s),
+            None => {
+                self.kill();
+                "did not exit and was killed".to_string()
+            }
+        };
+        self.ring.wait_closed(Duration::from_secs(1));
+        BackendError::ChildFailed {
+            program: self.program.clone(),
+            reason: format!("{what}; {status}"),
+            last_lines: self.last_lines(),
+        }
+    }
+
+    fn kill_group(&mut self) {
+        if self.status.is_none() {
+            // The child is alive or a zombie, so its process-group id is still ours.
+            let _ = killpg(Pid::from_raw(self.child.id() as i32), Signal::SIGKILL);
+        }
+    }
+
+    fn reap(&mut self) -> Option<ExitStatus> {
+        if self.status.is_none() {
+            self.status = self.child.wait().ok();
+        }
+        self.status
+    }
+}
+
+impl Drop for ChildProcess {
+    fn drop(&mut self) {
+        self.kill();
+        for h in self.drains.drain(..) {
+            if h.is_finished() {
+                let _ = h.join();
+            }
+        }
+    }
+}
+
+impl Liveness for ChildProcess {
+    fn exited(&mut self) -> bool {
+        // Does not reap, so the process group stays reserved for the final kill.
+        self.has_exited()
+    }
+    fn spin_wait(&self) -> Duration {
+        self.spin_wait
+    }
+}
+
+/// "exited with status 1", "killed by signal 9 (SIGKILL)".
+pub fn describe_status(status: ExitStatus) -> String {
+    if let Some(code) = status.code() {
+        format!("exited with status {code}")
+    } else if let Some(sig) = status.signal() {
+        match Signal::try_from(sig) {
+            Ok(s) => format!("killed by signal {sig} ({})", s.as_str()),
+            Err(_) => format!("killed by signal {sig}"),
+        }
+    } else {
+        format!("ended with {status}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backends::process::find_program;
+
+    fn sh(script: &str) -> Command {
+        let mut c = Command::new("/bin/sh");
+        c.arg("-c").arg(script);
+        c
+    }
+
+    #[test]
+    fn ring_keeps_last_lines_and_failure_names_exit_status() {
+        let opts = SpawnOptions {
+            ring_lines: 3,
+            ..Default::default()
+        };
+        let mut p = ChildProcess::spawn(
+            "demo",
+            sh("for i in 1 2 3 4 5; do echo line$i >&2; done; exit 7"),
+            &opts,
+        )
+        .unwrap();
+        let mut buf = [0u8; 4];
+        let err = p.read_exact(&mut buf).unwrap_err();
+        match err {
+            BackendError::ChildFailed {
+                program,
+                reason,
+                last_lines,
+            } => {
+                assert_eq!(program, "demo");
+                assert!(reason.contains("exited with status 7"), "{reason}");
+                assert_eq!(last_lines, "line3\nline4\nline5");
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+
+    #[test]
+    fn frames_pass_and_log_file_gets_everything() {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("child.log");
+        let opts = SpawnOptions {
+            log_file: Some(log.clone()),
+            ..Default::default()
+        };
+        let mut p = ChildProcess::spawn(
+            "demo",
+            sh("echo a >&2; echo b >&2; head -c 5 >/dev/null; printf 'HELLO'"),
+            &opts,
+        )
+        .unwrap();
+        p.write_all(b"12345").unwrap();
+        let mut buf = [0u8; 5];
+        p.read_exact(&mut buf).unwrap();
+        assert_eq!(&buf, b"HELLO");
+        let status = p.wait_timeout(Duration::from_secs(5)).unwrap();
+        assert!(status.success());
+        p.kill();
+        assert_eq!(std::fs::read_to_string(&log).unwrap(), "a\nb\n");
+    }
+
+    #[test]
+    fn exit_is_noticed_while_a_grandchild_holds_the_pipe() {
+        // The shell leaves a sleeping grandchild holding stdout, then is killed: the
+        // read must not wait for the grandchild, and kill() ends the whole group.
+        let mut p = ChildProcess::spawn(
+            "demo",
+            sh("sleep 30 & echo started >&2; kill -9 $$"),
+            &SpawnOptions::default(),
+        )
+        .unwrap();
+        let t0 = Instant::now();
+        let mut buf = [0u8; 1];
+        let err = p.read_exact(&mut buf).unwrap_err();
+        assert!(t0.elapsed() < Duration::from_secs(5));
+        let BackendError::ChildFailed { reason, .. } = err else {
+            panic!("unexpected {err:?}")
+        };
+        assert!(reason.contains("SIGKILL"), "{reason}");
+    }
+
+    #[test]
+    fn log_mode_drains_stdout_and_wait_returns_the_status() {
+        let opts = SpawnOptions {
+            stdout: StdoutUse::Log,
+            stdin: false,
+            ..Default::default()
+        };
+        let mut p =
+            ChildProcess::spawn("demo", sh("echo out; echo err >&2; exit 3"), &opts).unwrap();
+        let status = p.wait().unwrap();
+        assert_eq!(status.code(), Some(3));
+        let lines = p.last_lines();
+        assert!(lines.contains("out") && lines.contains("err"), "{lines}");
+        assert_eq!(describe_status(status), "exited with status 3");
+    }
+
+    #[test]
+    fn two_streams_into_one_log_file_keep_lines_whole_and_in_order() {
+        // Two streams into one log file, many small writes: every line must arrive
+        // whole (never interleaved within a line) and each stream in its order.
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("both.log");
+        let opts = SpawnOptions {
+            stdout: StdoutUse::Log,
+            stdin: false,
+            log_file: Some(log.clone()),
+            ring_lines: 5,
+            ..Default::default()
+        };
+        let script =
+            "i=0; while [ $i -lt 3000 ]; do i=$((i+1)); echo out$i; echo err$i >&2; done; \
+                      printf 'no newline'";
+        let mut p = ChildProcess::spawn("demo", sh(script), &opts).unwrap();
+        assert!(p.wait().unwrap().success());
+        let text = std::fs::read_to_string(&log).unwrap();
+        let (mut out, mut err) = (0, 0);
+        for line in text.lines() {
+            if let Some(k) = line.strip_prefix("out") {
+                out += 1;
+                assert_eq!(k.parse::<usize>().unwrap(), out, "{line}");
+            } else if let Some(k) = line.strip_prefix("err") {
+                err += 1;
+                assert_eq!(k.parse::<usize>().unwrap(), err, "{line}");
+            } else {
+                assert_eq!(line, "no newline");
+            }
+        }
+        assert_eq!((out, err), (3000, 3000));
+        let last = p.last_lines();
+        assert_eq!(last.lines().count(), 5, "{last}");
+        assert!(
+            last.contains("no newline") && last.contains("3000"),
+            "{last}"
+        );
+    }
+
+    #[test]
+    fn spinning_reads_get_frames_early_or_late_and_notice_an_exit() {
+        // Replies after 50 ms: once within the spin budget (200 ms), once after it (5 ms,
+        // then the blocking wait takes over); then the child exits mid-spin.
+        for spin_ms in [200, 5] {
+            let opts = SpawnOptions {
+                spin_wait: Duration::from_millis(spin_ms),
+                ..Default::default()
+            };
+            let mut p = ChildProcess::spawn(
+                "demo",
+                sh("head -c 1 >/dev/null; sleep 0.05; printf 'AB'; head -c 1 >/dev/null; exit 3"),
+                &opts,
+            )
+            .unwrap();
+            p.write_all(b"x").unwrap();
+            let mut buf = [0u8; 2];
+            p.read_exact(&mut buf).unwrap();
+            assert_eq!(&buf, b"AB");
+            p.write_all(b"y").unwrap();
+            let err = p.read_exact(&mut buf[..1]).unwrap_err();
+            let BackendError::ChildFailed { reason, .. } = err else {
+                panic!("unexpected {err:?}")
+            };
+            assert!(reason.contains("status 3"), "{reason}");
+        }
+    }
+
+    #[test]
+    fn missing_program_is_unavailable() {
+        let err = ChildProcess::spawn(
+            "nothing",
+            Command::new("/nonexistent/bin/prog"),
+            &SpawnOptions::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(err, BackendError::Unavailable { .. }), "{err:?}");
+        assert!(find_program("surely-not-a-program-name").is_err());
+        assert!(find_program("sh").is_ok());
+    }
+}
