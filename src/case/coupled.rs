@@ -8,6 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::cfd::BoxFace;
 use crate::coupling::{CouplingConfig, DragModel, PorosityModel};
 use crate::error::{check, CaseError};
 
@@ -170,17 +171,7 @@ impl SettleSection {
 
 impl InletSection {
     pub fn validate(&self) -> Result<(), CaseError> {
-        const SIDES: [&str; 6] = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"];
-        if !SIDES.contains(&self.patch.as_str()) {
-            return Err(CaseError::invalid(
-                "inlet.patch",
-                format!(
-                    "`{}` is not a mesh side; allowed: {}",
-                    self.patch,
-                    SIDES.join(", ")
-                ),
-            ));
-        }
+        BoxFace::parse("inlet.patch", &self.patch)?;
         check::non_negative("inlet.superficial_velocity", self.superficial_velocity)
     }
 }

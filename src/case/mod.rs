@@ -111,14 +111,10 @@ impl CoupledCase {
     pub fn cfd_for_stage(&self, loading: bool) -> fluid::CfdSection {
         let mut cfd = self.cfd.clone();
         if let Some(inlet) = &self.inlet {
-            let side = fluid::BOX_FACE_NAMES
-                .iter()
-                .position(|n| *n == inlet.patch)
-                .expect("validated patch name");
-            let axis = side / 2;
-            let sign = if side % 2 == 0 { 1.0 } else { -1.0 };
+            let face = fluid::BoxFace::from_name(&inlet.patch).expect("validated patch name");
+            // Inflow: along the inward normal.
             let mut value = vec![0.0; 3];
-            value[axis] = sign * inlet.superficial_velocity;
+            value[face.axis()] = -face.sign() * inlet.superficial_velocity;
             let u = if loading {
                 fluid::VelocityBc::SuperficialInlet { value }
             } else {
@@ -129,15 +125,7 @@ impl CoupledCase {
                 p: fluid::PressureBc::ZeroGradient,
                 parts: Vec::new(),
             };
-            let slot = match side {
-                0 => &mut cfd.patches.xmin,
-                1 => &mut cfd.patches.xmax,
-                2 => &mut cfd.patches.ymin,
-                3 => &mut cfd.patches.ymax,
-                4 => &mut cfd.patches.zmin,
-                _ => &mut cfd.patches.zmax,
-            };
-            *slot = Some(patch);
+            *cfd.patches.get_mut(face) = Some(patch);
         }
         cfd
     }

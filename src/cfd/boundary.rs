@@ -16,7 +16,8 @@
 use nalgebra::Vector3;
 
 use super::mesh::StructuredMesh;
-use crate::cfd::config::{CfdSection, PressureBc, VelocityBc, BOX_FACE_NAMES, GEOMETRY_TOLERANCE};
+use crate::cfd::config::{CfdSection, PressureBc, VelocityBc};
+use crate::cfd::BoxFace;
 use crate::error::CaseError;
 
 /// Velocity condition of one side.
@@ -137,15 +138,19 @@ impl Boundary {
     pub fn new(mesh: &StructuredMesh, cfd: &CfdSection, density: f64) -> Result<Self, CaseError> {
         cfd.validate(&mesh.to_section())?;
         crate::error::check::positive("fluid.density", density)?;
-        let mut patch_names: Vec<String> = BOX_FACE_NAMES.iter().map(|s| s.to_string()).collect();
+        let mut patch_names: Vec<String> = BoxFace::ALL.iter().map(|f| f.to_string()).collect();
         let mut empty_axis = [false; 3];
         let mut sides = Vec::new();
         let h = mesh.spacing();
-        for side in 0..6 {
-            let axis = side / 2;
-            let sign = if side % 2 == 0 { -1.0 } else { 1.0 };
+        // The faces of the parts and baffles: the rule the OpenFOAM backend shares.
+        let selection = mesh.face_grid().select_section(cfd);
+        // Index of the first part of the current box face in the selection's part order.
+        let mut first_part = 0;
+        for face in BoxFace::ALL {
+            let axis = face.axis();
+            let sign = face.sign();
             let default_patch;
-            let patch = match cfd.patches.get(side) {
+            let patch = match cfd.patches.get(face) {
                 Some(p) => p,
                 None => {
                     default_patch = crate::cfd::config::Patch {
@@ -156,6 +161,8 @@ impl Boundary {
                     &default_patch
                 }
             };
+            let base = first_part;
+            first_part += patch.parts.len();
             if matches!(patch.u, VelocityBc::Empty) {
                 empty_axis[axis] = true;
                 continue;
@@ -168,26 +175,20 @@ impl Boundary {
                     patch_names.len() - 1
                 })
                 .collect();
-            for f in mesh.box_face_range(side) {
-                let x = mesh.face_centre(f);
-                let mut u_bc = &patch.u;
-                let mut p_bc = &patch.p;
-                let mut id = side;
-                for (q, part) in patch.parts.iter().enumerate() {
-                    let inside = (0..3).all(|t| {
-                        let tol = GEOMETRY_TOLERANCE * h[t];
-                        x[t] >= part.from[t] - tol && x[t] <= part.to[t] + tol
-                    });
-                    if inside {
-                        id = part_ids[q];
-                        if let Some(u) = &part.u {
-                            u_bc = u;
-                        }
-                        if let Some(p) = &part.p {
-                            p_bc = p;
-                        }
+            let range = mesh.box_face_range(face);
+            for f in range.clone() {
+                // A face of a part takes the part's conditions, each defaulting to the face's.
+                let (u_bc, p_bc, id) = match selection.owners[face.index()][f - range.start] {
+                    Some(q) => {
+                        let part = &patch.parts[q - base];
+                        (
+                            part.u.as_ref().unwrap_or(&patch.u),
+                            part.p.as_ref().unwrap_or(&patch.p),
+                            part_ids[q - base],
+                        )
                     }
-                }
+                    None => (&patch.u, &patch.p, face.index()),
+                };
                 let u = match u_bc {
                     VelocityBc::FixedValue { value } => {
                         SideVelocity::Fixed(Vector3::new(value[0], value[1], value[2]))
@@ -199,7 +200,7 @@ impl Boundary {
                     VelocityBc::Slip => SideVelocity::Slip,
                     VelocityBc::Empty => {
                         return Err(CaseError::invalid(
-                            format!("cfd.patches.{}", BOX_FACE_NAMES[side]),
+                            format!("cfd.patches.{face}"),
                             "`empty` is not allowed here",
                         ))
                     }
@@ -209,7 +210,7 @@ impl Boundary {
                     PressureBc::ZeroGradient => SidePressure::ZeroGradient,
                     PressureBc::Empty => {
                         return Err(CaseError::invalid(
-                            format!("cfd.patches.{}.p", BOX_FACE_NAMES[side]),
+                            format!("cfd.patches.{face}.p"),
                             "`empty` pressure with a non-empty velocity",
                         ))
                     }
@@ -228,26 +229,20 @@ impl Boundary {
             }
         }
         let mut blocked = vec![false; mesh.n_internal_faces()];
-        for (b, baffle) in cfd.baffles.iter().enumerate() {
+        for (b, (baffle, faces)) in cfd.baffles.iter().zip(&selection.baffles).enumerate() {
             patch_names.push(format!("baffles[{b}]"));
             let id = patch_names.len() - 1;
+            if faces.is_empty() {
+                return Err(CaseError::invalid(
+                    format!("cfd.baffles[{b}]"),
+                    "selects no internal face",
+                ));
+            }
             let a = baffle.axis.index();
-            let mut count = 0;
-            for f in 0..mesh.n_internal_faces() {
-                if mesh.face_axis(f) != a {
-                    continue;
-                }
-                let x = mesh.face_centre(f);
-                let on_plane = (x[a] - baffle.position).abs() <= GEOMETRY_TOLERANCE * h[a];
-                let inside = (0..3).filter(|t| *t != a).all(|t| {
-                    let tol = GEOMETRY_TOLERANCE * h[t];
-                    x[t] >= baffle.from[t] - tol && x[t] <= baffle.to[t] + tol
-                });
-                if !(on_plane && inside) || blocked[f] {
-                    continue;
-                }
+            let mut faces: Vec<usize> = faces.iter().map(|g| mesh.grid_face_index(g)).collect();
+            faces.sort_unstable();
+            for f in faces {
                 blocked[f] = true;
-                count += 1;
                 let (o, n) = mesh.face_cells(f);
                 for (cell, sign) in [(o, 1.0), (n, -1.0)] {
                     sides.push(Side {
@@ -262,12 +257,6 @@ impl Boundary {
                         patch: id,
                     });
                 }
-            }
-            if count == 0 {
-                return Err(CaseError::invalid(
-                    format!("cfd.baffles[{b}]"),
-                    "selects no internal face",
-                ));
             }
         }
         Ok(Boundary {

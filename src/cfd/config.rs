@@ -31,6 +31,8 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use super::box_face::BoxFace;
+use super::faces::FaceGrid;
 use crate::error::check;
 use crate::error::CaseError;
 
@@ -336,20 +338,28 @@ pub struct Patches {
     pub zmax: Option<Patch>,
 }
 
-/// Names of the six box faces, in the order (xmin, xmax, ymin, ymax, zmin, zmax).
-pub const BOX_FACE_NAMES: [&str; 6] = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"];
-
 impl Patches {
-    /// The table of box face `side` (0..6, order of [`BOX_FACE_NAMES`]).
-    pub fn get(&self, side: usize) -> Option<&Patch> {
-        match side {
-            0 => self.xmin.as_ref(),
-            1 => self.xmax.as_ref(),
-            2 => self.ymin.as_ref(),
-            3 => self.ymax.as_ref(),
-            4 => self.zmin.as_ref(),
-            5 => self.zmax.as_ref(),
-            _ => None,
+    /// The table of box face `face`, if listed.
+    pub fn get(&self, face: BoxFace) -> Option<&Patch> {
+        match face {
+            BoxFace::Xmin => self.xmin.as_ref(),
+            BoxFace::Xmax => self.xmax.as_ref(),
+            BoxFace::Ymin => self.ymin.as_ref(),
+            BoxFace::Ymax => self.ymax.as_ref(),
+            BoxFace::Zmin => self.zmin.as_ref(),
+            BoxFace::Zmax => self.zmax.as_ref(),
+        }
+    }
+
+    /// The slot of box face `face` (to set or clear its table).
+    pub fn get_mut(&mut self, face: BoxFace) -> &mut Option<Patch> {
+        match face {
+            BoxFace::Xmin => &mut self.xmin,
+            BoxFace::Xmax => &mut self.xmax,
+            BoxFace::Ymin => &mut self.ymin,
+            BoxFace::Ymax => &mut self.ymax,
+            BoxFace::Zmin => &mut self.zmin,
+            BoxFace::Zmax => &mut self.zmax,
         }
     }
 }
@@ -594,13 +604,26 @@ pub enum Axis {
 }
 
 impl Axis {
+    /// x, y, z.
+    pub const ALL: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
+
     /// 0, 1 or 2.
     pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// "x", "y" or "z".
+    pub fn name(self) -> &'static str {
         match self {
-            Axis::X => 0,
-            Axis::Y => 1,
-            Axis::Z => 2,
+            Axis::X => "x",
+            Axis::Y => "y",
+            Axis::Z => "z",
         }
+    }
+
+    /// The name of axis index `a` (0..3).
+    pub fn name_of(a: usize) -> &'static str {
+        Axis::ALL[a].name()
     }
 }
 
@@ -657,10 +680,11 @@ impl CfdSection {
     fn validate_patches(&self, mesh: &MeshSection) -> Result<(), CaseError> {
         let mut any_fixed_p = false;
         let mut names: Vec<&str> = Vec::new();
-        for side in 0..6 {
-            let axis = side / 2;
-            let key = format!("cfd.patches.{}", BOX_FACE_NAMES[side]);
-            let Some(patch) = self.patches.get(side) else {
+        let grid = FaceGrid::of_section(mesh);
+        for face in BoxFace::ALL {
+            let axis = face.axis();
+            let key = format!("cfd.patches.{face}");
+            let Some(patch) = self.patches.get(face) else {
                 continue;
             };
             patch.u.validate(&format!("{key}.u"))?;
@@ -678,23 +702,20 @@ impl CfdSection {
                         format!("{key}.u"),
                         format!(
                             "`empty` needs exactly one cell along {} (mesh.cells[{axis}] = {})",
-                            ["x", "y", "z"][axis],
+                            Axis::name_of(axis),
                             mesh.cells[axis]
                         ),
                     ));
                 }
-                let opposite = side ^ 1;
+                let opposite = face.opposite();
                 let opposite_empty = self
                     .patches
                     .get(opposite)
                     .is_some_and(|o| matches!(o.u, VelocityBc::Empty));
                 if !opposite_empty {
                     return Err(CaseError::invalid(
-                        format!("cfd.patches.{}", BOX_FACE_NAMES[opposite]),
-                        format!(
-                            "must be `empty` as well because {} is `empty`",
-                            BOX_FACE_NAMES[side]
-                        ),
+                        format!("cfd.patches.{opposite}"),
+                        format!("must be `empty` as well because {face} is `empty`"),
                     ));
                 }
                 if !patch.parts.is_empty() {
@@ -712,7 +733,7 @@ impl CfdSection {
             for (q, part) in patch.parts.iter().enumerate() {
                 let pkey = format!("{key}.parts[{q}]");
                 if part.name.is_empty()
-                    || BOX_FACE_NAMES.contains(&part.name.as_str())
+                    || BoxFace::from_name(&part.name).is_some()
                     || names.contains(&part.name.as_str())
                 {
                     return Err(CaseError::invalid(
@@ -748,24 +769,18 @@ impl CfdSection {
                     _ => {}
                 }
                 // The part must select at least one face of its box face.
-                let plane = mesh.origin[axis]
-                    + if side % 2 == 1 {
-                        mesh.lengths[axis]
-                    } else {
-                        0.0
-                    };
+                let plane = grid.plane_coordinate(axis, grid.box_face_plane(face));
                 let tol = GEOMETRY_TOLERANCE * mesh.spacing(axis);
                 if plane < part.from[axis] - tol || plane > part.to[axis] + tol {
                     return Err(CaseError::invalid(
                         &pkey,
                         format!(
-                            "the box does not contain the plane of {} ({} = {plane})",
-                            BOX_FACE_NAMES[side],
-                            ["x", "y", "z"][axis]
+                            "the box does not contain the plane of {face} ({} = {plane})",
+                            Axis::name_of(axis)
                         ),
                     ));
                 }
-                if count_faces_in_box(mesh, axis, &part.from, &part.to) == 0 {
+                if grid.faces_in_box(axis, 0, &part.from, &part.to).is_empty() {
                     return Err(CaseError::invalid(
                         &pkey,
                         "the box contains no face centre of this face",
@@ -789,43 +804,25 @@ fn validate_baffle(key: &str, b: &Baffle, mesh: &MeshSection) -> Result<(), Case
     check::finite(&format!("{key}.position"), b.position)?;
     validate_box(key, &b.from, &b.to)?;
     let h = mesh.spacing(a);
-    let s = (b.position - mesh.origin[a]) / h;
-    let k = s.round();
-    if (s - k).abs() > GEOMETRY_TOLERANCE || k < 1.0 || k > (mesh.cells[a] - 1) as f64 {
+    let grid = FaceGrid::of_section(mesh);
+    if grid.interior_plane(a, b.position).is_none() {
         return Err(CaseError::invalid(
             format!("{key}.position"),
             format!(
                 "{} must be an interior cell-face plane along {}: origin + m·{h} with 1 <= m <= {}",
                 b.position,
-                ["x", "y", "z"][a],
+                Axis::name_of(a),
                 mesh.cells[a].saturating_sub(1)
             ),
         ));
     }
-    if count_faces_in_box(mesh, a, &b.from, &b.to) == 0 {
+    if grid.faces_in_box(a, 0, &b.from, &b.to).is_empty() {
         return Err(CaseError::invalid(
             key,
             "the box [from, to] contains no face centre of the baffle plane inside the mesh",
         ));
     }
     Ok(())
-}
-
-/// Number of face positions (a 2D grid of face centres normal to `axis`) inside [from, to]
-/// along the two other axes.
-fn count_faces_in_box(mesh: &MeshSection, axis: usize, from: &[f64], to: &[f64]) -> usize {
-    let mut count = 1;
-    for t in (0..3).filter(|t| *t != axis) {
-        let h = mesh.spacing(t);
-        let tol = GEOMETRY_TOLERANCE * h;
-        count *= (0..mesh.cells[t])
-            .filter(|m| {
-                let c = mesh.origin[t] + (*m as f64 + 0.5) * h;
-                c >= from[t] - tol && c <= to[t] + tol
-            })
-            .count();
-    }
-    count
 }
 
 fn validate_box(key: &str, from: &[f64], to: &[f64]) -> Result<(), CaseError> {

@@ -21,6 +21,8 @@ use std::ops::Range;
 use nalgebra::Vector3;
 
 use crate::cfd::config::MeshSection;
+use crate::cfd::faces::{FaceGrid, GridFace};
+use crate::cfd::BoxFace;
 use crate::error::CaseError;
 
 /// A cell addressed both by index and by (i, j, k).
@@ -114,10 +116,11 @@ impl StructuredMesh {
         let mut boundary_cell = Vec::new();
         let mut patch_start = [0; 7];
         let n_internal = owner.len();
-        for side in 0..6 {
+        for face in BoxFace::ALL {
+            let side = face.index();
             patch_start[side] = n_internal + boundary_cell.len();
-            let a = side / 2;
-            let high = side % 2 == 1;
+            let a = face.axis();
+            let high = face.is_high();
             for c in 0..n_cells {
                 let ijk = [c % nx, (c / nx) % ny, c / (nx * ny)];
                 let on = if high {
@@ -273,16 +276,42 @@ impl StructuredMesh {
         self.boundary_cell[f - self.owner.len()]
     }
 
-    /// Global face indices of box face `side` (0..6: xmin, xmax, ymin, ymax, zmin, zmax).
-    pub fn box_face_range(&self, side: usize) -> Range<usize> {
-        self.patch_start[side]..self.patch_start[side + 1]
+    /// Global face indices of box face `face`, in ascending order of their cells.
+    pub fn box_face_range(&self, face: BoxFace) -> Range<usize> {
+        self.patch_start[face.index()]..self.patch_start[face.index() + 1]
     }
 
-    /// Box face (0..6) of boundary face `f`.
-    pub fn box_face_of(&self, f: usize) -> usize {
-        (0..6)
+    /// Box face of boundary face `f`.
+    pub fn box_face_of(&self, f: usize) -> BoxFace {
+        BoxFace::ALL
+            .into_iter()
             .find(|s| self.box_face_range(*s).contains(&f))
             .expect("not a boundary face")
+    }
+
+    /// The grid geometry of the face selection (`cfd::faces`).
+    pub fn face_grid(&self) -> FaceGrid {
+        FaceGrid {
+            origin: self.origin.into(),
+            spacing: self.spacing.into(),
+            cells: self.cells,
+        }
+    }
+
+    /// Global index of grid face `g` (a boundary face on the planes 0 and `cells[axis]`,
+    /// else the internal face between the cells on either side of plane `g.plane`).
+    pub fn grid_face_index(&self, g: &GridFace) -> usize {
+        let a = g.axis;
+        if g.plane == 0 || g.plane == self.cells[a] {
+            let face = BoxFace::of_axis(a, g.plane != 0);
+            return self.box_face_range(face).start + self.face_grid().position(g);
+        }
+        let mut ijk = [0; 3];
+        ijk[a] = g.plane - 1;
+        for (t, m) in crate::cfd::faces::tangential(a).into_iter().zip(g.t) {
+            ijk[t] = m;
+        }
+        self.cell_faces[self.cell_index(ijk[0], ijk[1], ijk[2])][2 * a + 1]
     }
 
     /// Unit normal of face `f`: from owner to neighbour for internal faces, outward for
@@ -290,7 +319,7 @@ impl StructuredMesh {
     pub fn face_normal(&self, f: usize) -> Vector3<f64> {
         let a = self.face_axis(f);
         let mut n = Vector3::zeros();
-        n[a] = if self.is_boundary_face(f) && self.box_face_of(f) % 2 == 0 {
+        n[a] = if self.is_boundary_face(f) && !self.box_face_of(f).is_high() {
             -1.0
         } else {
             1.0
@@ -365,7 +394,7 @@ mod tests {
                 let d = x - m.cell_centre(c);
                 assert!((d.norm() - 0.5 * m.spacing()[side / 2]).abs() < 1e-12);
                 if m.is_boundary_face(f) {
-                    assert_eq!(m.box_face_of(f), side);
+                    assert_eq!(m.box_face_of(f).index(), side);
                     assert!(m.face_normal(f).dot(&d) > 0.0);
                     assert_eq!(m.boundary_face_cell(f), c);
                 }
@@ -374,5 +403,33 @@ mod tests {
         assert_eq!(m.locate(&Vector3::new(1.5, 0.75, 1.25)), Some(16));
         assert_eq!(m.locate(&Vector3::new(3.0, 1.0, 2.0)), Some(23));
         assert_eq!(m.locate(&Vector3::new(-0.1, 0.5, 0.5)), None);
+    }
+
+    #[test]
+    fn grid_faces_address_every_face() {
+        let m = StructuredMesh::new(
+            Vector3::new(-1.0, 0.5, 2.0),
+            [3, 2, 4],
+            Vector3::new(3.0, 1.0, 2.0),
+        );
+        let grid = m.face_grid();
+        for f in 0..m.n_faces() {
+            let a = m.face_axis(f);
+            let x = m.face_centre(f);
+            let h = m.spacing();
+            let o = m.origin();
+            let mut t = [0; 2];
+            for (slot, b) in t.iter_mut().zip(crate::cfd::faces::tangential(a)) {
+                *slot = ((x[b] - o[b]) / h[b]).floor() as usize;
+            }
+            let g = GridFace {
+                axis: a,
+                plane: ((x[a] - o[a]) / h[a]).round() as usize,
+                t,
+            };
+            assert_eq!(m.grid_face_index(&g), f, "{g:?}");
+            let c = grid.centre(&g);
+            assert!((0..3).all(|k| (c[k] - x[k]).abs() < 1e-12), "{c:?} {x:?}");
+        }
     }
 }

@@ -1,8 +1,11 @@
 //! Native porous PISO solver for the volume-averaged Navier–Stokes equations (SPEC §1.2,
 //! §1.3, §2): the Rust counterpart of the porous icoFoam variant.
 //!
+//! * [`box_face`]: [`BoxFace`], the six faces of the mesh box;
 //! * [`mesh`]: structured Cartesian mesh and its face addressing;
 //! * [`fields`]: [`FlowState`], the serialisable solver state (U, p̃, φ, time, step);
+//! * [`faces`]: which faces a patch part or a baffle selects (shared with the OpenFOAM
+//!   backend);
 //! * [`boundary`]: boundary conditions and baffles resolved per face;
 //! * [`linear_solver`]: LDU matrices, PCG and PBiCGStab with OpenFOAM's residual;
 //! * [`piso`]: [`PisoSolver::step`], one fluid step of SPEC §2.3.
@@ -15,7 +18,9 @@
 //! condition into `boundary.rs`.
 
 pub mod boundary;
+pub mod box_face;
 pub mod config;
+pub mod faces;
 pub mod fields;
 pub mod linear_solver;
 pub mod mesh;
@@ -24,6 +29,7 @@ pub mod piso;
 use nalgebra::Vector3;
 
 pub use boundary::Boundary;
+pub use box_face::BoxFace;
 pub use fields::FlowState;
 pub use linear_solver::SolverPerformance;
 pub use mesh::{CellId, StructuredMesh};

@@ -7,9 +7,7 @@ use nalgebra::Vector3;
 use crate::backends::CellLayout;
 use crate::case::fluid::Solvers;
 pub use crate::case::fluid::{ArtificialViscosityScale, Convection, DragTreatment};
-
-/// Names of the six box sides, in the order of [`FoamCase::patches`].
-pub const SIDES: [&str; 6] = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"];
+use crate::cfd::BoxFace;
 
 /// Artificial viscosity of the momentum equation (SPEC §1.8).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,14 +104,15 @@ impl FoamPatch {
 
 /// A named part of a box side with conditions of its own (the sheet pile's ground surfaces
 /// kb and hl, SPEC §4.4): the faces of `side` whose centres lie in [`from`, `to`] (inclusive,
-/// with the case tolerance `GEOMETRY_TOLERANCE` of a cell size). Where the boxes of parts
-/// of one side overlap, the later part wins; faces in no part keep the side's conditions.
+/// with the case tolerance `GEOMETRY_TOLERANCE` of a cell size; `cfd::faces`). Where the
+/// boxes of parts of one side overlap, the later part wins; faces in no part keep the side's
+/// conditions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FoamPart {
     /// Patch name; unique, not a side name and not `<baffle>_master/_slave`.
     pub name: String,
-    /// Index into [`SIDES`].
-    pub side: usize,
+    /// The side it is a part of.
+    pub side: BoxFace,
     /// Lower corner of the selection box [m].
     pub from: Vector3<f64>,
     /// Upper corner of the selection box [m].
@@ -199,7 +198,7 @@ pub struct FoamCase {
     /// End time [s] of a stand-alone run (ignored by the coupled mode).
     pub end_time: f64,
     pub write: WriteControl,
-    /// Conditions of the sides in the order of [`SIDES`].
+    /// Conditions of the sides in the order of [`BoxFace::ALL`] (index [`BoxFace::index`]).
     pub patches: [FoamPatch; 6],
     /// Named parts of sides (made after blockMesh, see the module documentation).
     pub parts: Vec<FoamPart>,

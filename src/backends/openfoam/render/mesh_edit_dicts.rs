@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 
 use super::fields::{foam_vector, side_entries};
 use super::{FoamCase, RenderError};
-use crate::case::fluid::GEOMETRY_TOLERANCE;
+use crate::cfd::faces::{tangential, FaceBlock, FaceGrid, GridFace};
 
 /// Header of a generated OpenFOAM dictionary.
 fn dict_header(object: &str) -> String {
@@ -33,10 +33,8 @@ pub fn mesh_edit_dicts(case: &FoamCase) -> Result<Vec<(String, String)>, RenderE
     if !case.needs_mesh_edit() {
         return Ok(Vec::new());
     }
-    let mut actions = String::new();
-    let boxed = |(lo, hi): (Vector3<f64>, Vector3<f64>)| {
-        format!("box {} {};", foam_vector(&lo), foam_vector(&hi))
-    };
+    let grid = case.face_grid();
+    let selection = case.face_selection();
     let action = |out: &mut String, name: &str, kind: &str, act: &str, source: String| {
         let _ = write!(
             out,
@@ -44,46 +42,31 @@ pub fn mesh_edit_dicts(case: &FoamCase) -> Result<Vec<(String, String)>, RenderE
              {source}\n    }}\n"
         );
     };
-    // Parts: the part's box minus the boxes of later parts of the same side.
-    let part_faces = case.part_faces();
-    let part_box = |q: usize| {
-        let part = &case.parts[q];
-        let a = part.side / 2;
-        let tol = GEOMETRY_TOLERANCE * case.layout.spacing[a];
-        let plane = case.side_plane(part.side);
-        if plane < part.from[a] - tol || plane > part.to[a] + tol {
-            return None;
+    // A faceSet of exactly `faces`: one box per rectangle of them, the first `new`, the
+    // others `add`.
+    let face_set = |out: &mut String, name: &str, faces: &[GridFace]| {
+        for (i, block) in grid.blocks(faces).iter().enumerate() {
+            let (lo, hi) = block_box(&grid, block);
+            action(
+                out,
+                name,
+                "faceSet",
+                if i == 0 { "new" } else { "add" },
+                format!(
+                    "source  boxToFace;\n        box {} {};",
+                    foam_vector(&lo),
+                    foam_vector(&hi)
+                ),
+            );
         }
-        case.face_block(a, &part.from, &part.to)
-            .map(|block| case.block_box(a, plane, &block))
     };
+    let mut actions = String::new();
     let mut patch_entries = String::new();
-    for (q, part) in case.parts.iter().enumerate() {
-        if part_faces[q] == 0 {
+    for (part, faces) in case.parts.iter().zip(&selection.parts) {
+        if faces.is_empty() {
             continue;
         }
-        let Some(b) = part_box(q) else { continue };
-        action(
-            &mut actions,
-            &part.name,
-            "faceSet",
-            "new",
-            format!("source  boxToFace;\n        {}", boxed(b)),
-        );
-        for r in (q + 1)..case.parts.len() {
-            if case.parts[r].side != part.side {
-                continue;
-            }
-            if let Some(b) = part_box(r) {
-                action(
-                    &mut actions,
-                    &part.name,
-                    "faceSet",
-                    "subtract",
-                    format!("source  boxToFace;\n        {}", boxed(b)),
-                );
-            }
-        }
+        face_set(&mut actions, &part.name, faces);
         let (kind, ..) = side_entries(&part.bc, case.density);
         let _ = write!(
             patch_entries,
@@ -92,35 +75,10 @@ pub fn mesh_edit_dicts(case: &FoamCase) -> Result<Vec<(String, String)>, RenderE
             part.name, part.name
         );
     }
-    // Baffles: the baffle's box minus the boxes of earlier baffles, as a faceZone.
-    let baffle_box = |k: usize| {
-        let b = &case.baffles[k];
-        case.face_block(b.axis, &b.from, &b.to)
-            .map(|block| case.block_box(b.axis, b.position, &block))
-    };
     let mut baffle_entries = String::new();
-    for (k, b) in case.baffles.iter().enumerate() {
+    for (b, faces) in case.baffles.iter().zip(&selection.baffles) {
         let set = format!("{}Faces", b.name);
-        if let Some(bx) = baffle_box(k) {
-            action(
-                &mut actions,
-                &set,
-                "faceSet",
-                "new",
-                format!("source  boxToFace;\n        {}", boxed(bx)),
-            );
-        }
-        for r in 0..k {
-            if let Some(bx) = baffle_box(r) {
-                action(
-                    &mut actions,
-                    &set,
-                    "faceSet",
-                    "subtract",
-                    format!("source  boxToFace;\n        {}", boxed(bx)),
-                );
-            }
-        }
+        face_set(&mut actions, &set, faces);
         action(
             &mut actions,
             &b.name,
@@ -138,8 +96,8 @@ pub fn mesh_edit_dicts(case: &FoamCase) -> Result<Vec<(String, String)>, RenderE
     let mut out = vec![(
         "system/topoSetDict".to_string(),
         format!(
-            "{}// Face selections of the parts and baffles (boxes a quarter cell around the\n\
-             // selected face centres).\nactions\n(\n{actions});\n",
+            "{}// The faces of the parts and baffles (selected as by the native solver), as boxes\n\
+             // a quarter cell around rectangles of their face centres.\nactions\n(\n{actions});\n",
             dict_header("topoSetDict")
         ),
     )];
@@ -165,4 +123,22 @@ pub fn mesh_edit_dicts(case: &FoamCase) -> Result<Vec<(String, String)>, RenderE
         ));
     }
     Ok(out)
+}
+
+/// The topoSet box of a block of faces: a quarter cell around its plane and around its
+/// outermost face centres, so that it holds exactly the block's faces whatever the round-off
+/// of OpenFOAM's face centres (no other face centre is within a quarter cell).
+fn block_box(grid: &FaceGrid, block: &FaceBlock) -> (Vector3<f64>, Vector3<f64>) {
+    let a = block.axis;
+    let mut lo = Vector3::zeros();
+    let mut hi = Vector3::zeros();
+    let plane = grid.plane_coordinate(a, block.plane);
+    lo[a] = plane - 0.25 * grid.spacing[a];
+    hi[a] = plane + 0.25 * grid.spacing[a];
+    for (t, (m0, m1)) in tangential(a).into_iter().zip(block.t) {
+        let h = grid.spacing[t];
+        lo[t] = grid.origin[t] + (m0 as f64 + 0.25) * h;
+        hi[t] = grid.origin[t] + (m1 as f64 + 0.75) * h;
+    }
+    (lo, hi)
 }

@@ -1,154 +1,66 @@
 //! The faces of the parts of sides and of the baffles of a [`FoamCase`], and the patches the
-//! mesh edit leaves (their names and face counts).
+//! mesh edit leaves (their names and face counts). The faces are selected by `cfd::faces`,
+//! the rule the native solver's boundary uses, so both engines give a part or a baffle the
+//! same faces.
 
-use nalgebra::Vector3;
-
-use super::{FoamCase, SIDES};
-use crate::case::fluid::GEOMETRY_TOLERANCE;
+use super::FoamCase;
+use crate::cfd::faces::{BaffleBox, FaceGrid, FaceSelection, PartBox};
+use crate::cfd::BoxFace;
 
 impl FoamCase {
-    /// Index range (inclusive) along tangential axis `t` of the face centres inside
-    /// [`lo`, `hi`] (tolerance `GEOMETRY_TOLERANCE` of a cell), or `None`.
-    fn centre_range(&self, t: usize, lo: f64, hi: f64) -> Option<(usize, usize)> {
-        let h = self.layout.spacing[t];
-        let tol = GEOMETRY_TOLERANCE * h;
-        let inside: Vec<usize> = (0..self.layout.dims[t])
-            .filter(|m| {
-                let c = self.layout.origin[t] + (*m as f64 + 0.5) * h;
-                c >= lo - tol && c <= hi + tol
+    /// The grid of the mesh, for the face selection.
+    pub fn face_grid(&self) -> FaceGrid {
+        let l = &self.layout;
+        FaceGrid {
+            origin: l.origin.into(),
+            spacing: l.spacing.into(),
+            cells: l.dims,
+        }
+    }
+
+    /// The faces of every part (later parts of a side win) and baffle (earlier baffles keep
+    /// their faces), in the order of `parts` and `baffles`; a baffle with an axis outside
+    /// 0..3 selects none.
+    pub fn face_selection(&self) -> FaceSelection {
+        let parts: Vec<PartBox> = self
+            .parts
+            .iter()
+            .map(|p| PartBox {
+                face: p.side,
+                from: p.from.as_slice(),
+                to: p.to.as_slice(),
             })
             .collect();
-        Some((*inside.first()?, *inside.last()?))
-    }
-
-    /// The faces of plane `axis` selected by the box [`from`, `to`]: index ranges along the
-    /// two tangential axes (increasing axis order).
-    pub(super) fn face_block(
-        &self,
-        axis: usize,
-        from: &Vector3<f64>,
-        to: &Vector3<f64>,
-    ) -> Option<[(usize, (usize, usize)); 2]> {
-        let [t1, t2] = tangential(axis);
-        Some([
-            (t1, self.centre_range(t1, from[t1], to[t1])?),
-            (t2, self.centre_range(t2, from[t2], to[t2])?),
-        ])
-    }
-
-    /// The topoSet box of a face block on the plane `axis = plane`: a quarter cell around
-    /// the plane and around the outermost selected face centres, so that it holds exactly
-    /// the block's faces whatever the round-off of OpenFOAM's face centres.
-    pub(super) fn block_box(
-        &self,
-        axis: usize,
-        plane: f64,
-        block: &[(usize, (usize, usize)); 2],
-    ) -> (Vector3<f64>, Vector3<f64>) {
-        let l = &self.layout;
-        let mut lo = Vector3::zeros();
-        let mut hi = Vector3::zeros();
-        lo[axis] = plane - 0.25 * l.spacing[axis];
-        hi[axis] = plane + 0.25 * l.spacing[axis];
-        for (t, (m0, m1)) in block {
-            let h = l.spacing[*t];
-            lo[*t] = l.origin[*t] + (*m0 as f64 + 0.25) * h;
-            hi[*t] = l.origin[*t] + (*m1 as f64 + 0.75) * h;
-        }
-        (lo, hi)
-    }
-
-    pub(super) fn side_plane(&self, side: usize) -> f64 {
-        let a = side / 2;
-        let l = &self.layout;
-        l.origin[a]
-            + if side % 2 == 1 {
-                l.dims[a] as f64 * l.spacing[a]
-            } else {
-                0.0
-            }
-    }
-
-    /// For each face of `side` (index m1 + n1·m2 over the tangential axes), the part that
-    /// owns it (the last whose box holds its centre), if any.
-    fn side_owners(&self, side: usize) -> Vec<Option<usize>> {
-        let [t1, t2] = tangential(side / 2);
-        let (n1, n2) = (self.layout.dims[t1], self.layout.dims[t2]);
-        let mut owner = vec![None; n1 * n2];
-        for (q, part) in self.parts.iter().enumerate() {
-            if part.side != side {
-                continue;
-            }
-            let plane = self.side_plane(side);
-            let a = side / 2;
-            let tol = GEOMETRY_TOLERANCE * self.layout.spacing[a];
-            if plane < part.from[a] - tol || plane > part.to[a] + tol {
-                continue;
-            }
-            if let Some([(_, (a0, a1)), (_, (b0, b1))]) = self.face_block(a, &part.from, &part.to) {
-                for m2 in b0..=b1 {
-                    for m1 in a0..=a1 {
-                        owner[m1 + n1 * m2] = Some(q);
-                    }
-                }
-            }
-        }
-        owner
+        let baffles: Vec<BaffleBox> = self
+            .baffles
+            .iter()
+            .map(|b| BaffleBox {
+                axis: b.axis,
+                position: b.position,
+                from: b.from.as_slice(),
+                to: b.to.as_slice(),
+            })
+            .collect();
+        self.face_grid().select(&parts, &baffles)
     }
 
     /// Faces of each part after later parts have taken theirs, in the order of `parts`.
     /// A part with none is left out of the OpenFOAM case.
     pub fn part_faces(&self) -> Vec<usize> {
-        let mut count = vec![0; self.parts.len()];
-        for side in 0..6 {
-            for q in self.side_owners(side).into_iter().flatten() {
-                count[q] += 1;
-            }
-        }
-        count
+        self.face_selection().parts.iter().map(Vec::len).collect()
     }
 
     /// Faces of each side that belong to no part (0 for a side split entirely into parts:
-    /// OpenFOAM then drops the side's patch).
+    /// OpenFOAM then drops the side's patch), in the order of [`BoxFace::ALL`].
     pub fn side_faces_left(&self) -> [usize; 6] {
-        let mut left = [0; 6];
-        for (side, n) in left.iter_mut().enumerate() {
-            *n = self
-                .side_owners(side)
-                .iter()
-                .filter(|o| o.is_none())
-                .count();
-        }
-        left
+        self.face_selection()
+            .owners
+            .map(|owners| owners.iter().filter(|o| o.is_none()).count())
     }
 
     /// Faces of each baffle, faces of earlier baffles excluded, in the order of `baffles`.
     pub fn baffle_faces(&self) -> Vec<usize> {
-        let mut taken: Vec<(usize, i64, usize, usize)> = Vec::new();
-        let mut counts = Vec::with_capacity(self.baffles.len());
-        for b in &self.baffles {
-            let mut count = 0;
-            if b.axis < 3 {
-                let plane = ((b.position - self.layout.origin[b.axis])
-                    / self.layout.spacing[b.axis])
-                    .round() as i64;
-                if let Some([(_, (a0, a1)), (_, (c0, c1))]) =
-                    self.face_block(b.axis, &b.from, &b.to)
-                {
-                    for m2 in c0..=c1 {
-                        for m1 in a0..=a1 {
-                            let key = (b.axis, plane, m1, m2);
-                            if !taken.contains(&key) {
-                                taken.push(key);
-                                count += 1;
-                            }
-                        }
-                    }
-                }
-            }
-            counts.push(count);
-        }
-        counts
+        self.face_selection().baffles.iter().map(Vec::len).collect()
     }
 
     /// Whether blockMesh's mesh must be edited (parts or baffles).
@@ -160,16 +72,18 @@ impl FoamCase {
     /// the sides (dropped when split entirely into parts), the parts with faces, and both
     /// sides of each baffle.
     pub fn expected_patches(&self) -> Vec<(String, usize)> {
-        let l = &self.layout;
+        let grid = self.face_grid();
         let mut out = Vec::new();
         let left = self.side_faces_left();
         let edited = self.needs_mesh_edit();
-        for (side, name) in SIDES.iter().enumerate() {
-            let [t1, t2] = tangential(side / 2);
-            let all = l.dims[t1] * l.dims[t2];
-            let n = if edited { left[side] } else { all };
+        for face in BoxFace::ALL {
+            let n = if edited {
+                left[face.index()]
+            } else {
+                grid.faces_per_plane(face.axis())
+            };
             if n > 0 || !edited {
-                out.push((name.to_string(), n));
+                out.push((face.to_string(), n));
             }
         }
         for (part, n) in self.parts.iter().zip(self.part_faces()) {
@@ -185,18 +99,10 @@ impl FoamCase {
     }
 }
 
+/// Patch names of the two sides of baffle `name` (0: lower-coordinate side, createBaffles'
 /// master; 1: the other).
 pub fn baffle_patch(name: &str, side: usize) -> String {
     format!("{name}_{}", if side == 0 { "master" } else { "slave" })
-}
-
-/// The two axes other than `axis`, in increasing order.
-fn tangential(axis: usize) -> [usize; 2] {
-    match axis {
-        0 => [1, 2],
-        1 => [0, 2],
-        _ => [0, 1],
-    }
 }
 
 #[cfg(test)]
@@ -262,6 +168,49 @@ mod tests {
     }
 
     #[test]
+    fn native_boundary_and_openfoam_case_hold_the_same_faces() {
+        use crate::cfd::{Boundary, StructuredMesh};
+        let (f, m, mut c) = sections(SHEET_PILE);
+        // Overlapping parts too: a third part over the middle of the surface.
+        let mut mid = c.patches.zmax.as_ref().unwrap().parts[0].clone();
+        mid.name = "mid".into();
+        mid.from[0] = 0.020;
+        mid.to[0] = 0.040;
+        c.patches.zmax.as_mut().unwrap().parts.push(mid);
+        let case = sheet_pile(&c).unwrap();
+        let mesh = StructuredMesh::from_section(&m).unwrap();
+        let native = Boundary::new(&mesh, &c, f.density).unwrap();
+        let selection = case.face_selection();
+        let faces_of = |name: &str| -> Vec<usize> {
+            let id = native.patch_id(name).unwrap();
+            let mut v: Vec<usize> = native
+                .sides()
+                .iter()
+                .filter(|s| s.patch == id)
+                .map(|s| s.face)
+                .collect();
+            v.dedup();
+            v
+        };
+        let openfoam = |faces: &[crate::cfd::faces::GridFace]| -> Vec<usize> {
+            let mut v: Vec<usize> = faces.iter().map(|g| mesh.grid_face_index(g)).collect();
+            v.sort_unstable();
+            v
+        };
+        for (q, part) in case.parts.iter().enumerate() {
+            assert_eq!(
+                faces_of(&part.name),
+                openfoam(&selection.parts[q]),
+                "{}",
+                part.name
+            );
+        }
+        assert_eq!(case.part_faces(), vec![4, 4, 4]);
+        assert_eq!(faces_of("baffles[0]"), openfoam(&selection.baffles[0]));
+        assert_eq!(selection.baffles[0].len(), 3);
+    }
+
+    #[test]
     fn later_parts_win_and_empty_parts_are_dropped() {
         let (_, _, mut c) = sections(SHEET_PILE);
         // A third part over the whole surface takes every face from kb and hl.
@@ -287,9 +236,26 @@ mod tests {
         c.patches.zmax.as_mut().unwrap().parts.push(half);
         let case = sheet_pile(&c).unwrap();
         assert_eq!(case.part_faces(), vec![3, 6, 3]);
-        // kb's set is kb's box minus kb_right's.
-        assert!(mesh_edit_dicts(&case).unwrap()[0]
-            .1
-            .contains("action  subtract;"));
+        // kb's set holds its three remaining faces (centres x = 2.5, 7.5, 12.5 mm): one box
+        // ending a quarter cell past x = 12.5 mm, before kb_right's first centre.
+        let topo = mesh_edit_dicts(&case).unwrap()[0].1.clone();
+        let kb: Vec<&str> = topo
+            .split("    {\n")
+            .filter(|a| a.contains("name    kb;"))
+            .collect();
+        assert_eq!(kb.len(), 1, "{topo}");
+        assert!(
+            kb[0].contains("action  new;") && kb[0].contains("box (1.25e-3 2.5e-4 "),
+            "{}",
+            kb[0]
+        );
+        let x_hi: f64 = kb[0]
+            .split(") (")
+            .nth(1)
+            .and_then(|r| r.split(' ').next())
+            .and_then(|x| x.parse().ok())
+            .expect("box upper corner");
+        assert!((x_hi - 0.01375).abs() < 1e-12, "{x_hi}");
+        assert!(!topo.contains("subtract"), "{topo}");
     }
 }

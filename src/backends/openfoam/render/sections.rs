@@ -8,6 +8,7 @@ use super::{
 };
 use crate::backends::CellLayout;
 use crate::case::fluid::{self, ArtificialViscosityKind, CfdSection, FluidSection, MeshSection};
+use crate::cfd::BoxFace;
 
 impl FoamCase {
     /// The OpenFOAM case of the fluid sections of a case file (`[fluid]`, `[mesh]`, `[cfd]`,
@@ -68,7 +69,7 @@ impl FoamCase {
         };
         let mut patches = [FoamPatch::WALL; 6];
         let mut parts = Vec::new();
-        for (side, patch) in patches.iter_mut().enumerate() {
+        for (side, patch) in BoxFace::ALL.into_iter().zip(patches.iter_mut()) {
             let Some(p) = cfd.patches.get(side) else {
                 continue;
             };

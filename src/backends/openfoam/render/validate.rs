@@ -3,9 +3,8 @@
 use super::parts::baffle_patch;
 use super::{
     ArtificialViscosity, CellValues, FoamCase, PressureBc, RenderError, VelocityBc, WriteControl,
-    SIDES,
 };
-use crate::case::fluid::GEOMETRY_TOLERANCE;
+use crate::cfd::BoxFace;
 
 impl FoamCase {
     /// Checks the case; every error names the offending item.
@@ -84,8 +83,8 @@ impl FoamCase {
         if self.log_interval == 0 {
             return bad("log_interval = 0, must be >= 1".into());
         }
-        for (side, patch) in SIDES.iter().zip(&self.patches) {
-            let axis = side_axis(side);
+        for (side, patch) in BoxFace::ALL.iter().zip(&self.patches) {
+            let axis = side.axis();
             let empty_u = patch.u == VelocityBc::Empty;
             let empty_p = patch.p == PressureBc::Empty;
             if empty_u != empty_p {
@@ -111,15 +110,12 @@ impl FoamCase {
                 return bad(format!("{side}: non-finite boundary value"));
             }
         }
-        for a in 0..3 {
-            let lo = self.patches[2 * a].u == VelocityBc::Empty;
-            let hi = self.patches[2 * a + 1].u == VelocityBc::Empty;
+        for side in BoxFace::ALL.into_iter().filter(|s| !s.is_high()) {
+            let other = side.opposite();
+            let lo = self.patches[side.index()].u == VelocityBc::Empty;
+            let hi = self.patches[other.index()].u == VelocityBc::Empty;
             if lo != hi {
-                return bad(format!(
-                    "{} and {} must both be empty or both not",
-                    SIDES[2 * a],
-                    SIDES[2 * a + 1]
-                ));
+                return bad(format!("{side} and {other} must both be empty or both not"));
             }
         }
         self.validate_parts_and_baffles()?;
@@ -158,7 +154,7 @@ impl FoamCase {
 
     fn validate_parts_and_baffles(&self) -> Result<(), RenderError> {
         let bad = |m: String| Err(RenderError::Invalid(m));
-        let mut names: Vec<String> = SIDES.iter().map(|s| s.to_string()).collect();
+        let mut names: Vec<String> = BoxFace::ALL.iter().map(|s| s.to_string()).collect();
         for b in &self.baffles {
             if !is_foam_name(&b.name) {
                 return bad(format!(
@@ -187,17 +183,8 @@ impl FoamCase {
                 return bad(format!("part name `{}` is used twice", part.name));
             }
             names.push(part.name.clone());
-            if part.side >= 6 {
-                return bad(format!(
-                    "part `{}`: side {} is not 0..6",
-                    part.name, part.side
-                ));
-            }
-            if self.patches[part.side].u == VelocityBc::Empty {
-                return bad(format!(
-                    "part `{}`: side {} is empty",
-                    part.name, SIDES[part.side]
-                ));
+            if self.patches[part.side.index()].u == VelocityBc::Empty {
+                return bad(format!("part `{}`: side {} is empty", part.name, part.side));
             }
             if part.bc.u == VelocityBc::Empty || part.bc.p == PressureBc::Empty {
                 return bad(format!("part `{}` cannot be empty", part.name));
@@ -212,24 +199,20 @@ impl FoamCase {
                 }
             }
         }
-        for (k, b) in self.baffles.iter().enumerate() {
+        let grid = self.face_grid();
+        for b in &self.baffles {
             if b.axis > 2 {
                 return bad(format!("baffle `{}`: axis {} is not 0..3", b.name, b.axis));
             }
-            let a = b.axis;
-            let h = self.layout.spacing[a];
-            let s = (b.position - self.layout.origin[a]) / h;
-            let m = s.round();
-            if !((s - m).abs() <= GEOMETRY_TOLERANCE
-                && m >= 1.0
-                && m <= (self.layout.dims[a] as f64) - 1.0)
-            {
+            if grid.interior_plane(b.axis, b.position).is_none() {
                 return bad(format!(
                     "baffle `{}`: position {} is not an interior cell-face plane",
                     b.name, b.position
                 ));
             }
-            if self.baffle_faces()[k] == 0 {
+        }
+        for (b, n) in self.baffles.iter().zip(self.baffle_faces()) {
+            if n == 0 {
                 return bad(format!(
                     "baffle `{}` selects no internal face (faces of earlier baffles excluded)",
                     b.name
@@ -245,14 +228,6 @@ fn is_foam_name(name: &str) -> bool {
     let mut chars = name.chars();
     chars.next().is_some_and(|c| c.is_ascii_alphabetic())
         && chars.all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
-}
-
-fn side_axis(side: &str) -> usize {
-    match side.as_bytes()[0] {
-        b'x' => 0,
-        b'y' => 1,
-        _ => 2,
-    }
 }
 
 fn values<T>(v: &CellValues<T>) -> Box<dyn Iterator<Item = &T> + '_> {

@@ -8,9 +8,10 @@ use super::fields::{foam_scalar, scalar_field, scale_values, side_entries, vecto
 use super::parts::baffle_patch;
 use super::{
     ArtificialViscosity, ArtificialViscosityScale, Convection, DragTreatment, FoamCase, FoamPatch,
-    RenderError, WriteControl, SIDES,
+    RenderError, WriteControl,
 };
 use crate::case::fluid::Preconditioner;
+use crate::cfd::BoxFace;
 
 /// Placeholder values of the `box` template for `case` (validated first).
 pub fn box_values(case: &FoamCase) -> Result<BTreeMap<String, String>, RenderError> {
@@ -101,8 +102,8 @@ pub fn box_values(case: &FoamCase) -> Result<BTreeMap<String, String>, RenderErr
     set("NOLD_INTERNAL", scalar_field(&init.porosity_old));
     set("KSL_INTERNAL", scalar_field(&init.ksl));
     set("UP_INTERNAL", vector_field(&init.particle_velocity));
-    for (side, patch) in SIDES.iter().zip(&case.patches) {
-        let s = side.to_uppercase();
+    for (side, patch) in BoxFace::ALL.iter().zip(&case.patches) {
+        let s = side.name().to_uppercase();
         let (kind, u, p, n, other) = side_entries(patch, case.density);
         set(&format!("{s}_TYPE"), kind.into());
         set(&format!("U_{s}"), u);
