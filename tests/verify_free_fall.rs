@@ -1,86 +1,89 @@
 //! SPEC §4.1: the single sphere falling onto a wall. The closed-form stage chaining and the
-//! independent piecewise ODE reference must both reproduce the SPEC reference table to the
-//! printed digits, and agree with each other along the whole trajectory.
+//! independent piecewise ODE reference must both reproduce the SPEC reference table
+//! (`reference/free_fall/reference.csv`) to the printed digits, and agree with each other
+//! along the whole trajectory.
 
 use yadefoam::verify::free_fall::{Damping, FreeFall, FreeFallEvents, FreeFallParams};
 use yadefoam::verify::ode::OdeOptions;
+use yadefoam::verify::reference_files::{Printed, ReferenceTable};
 use yadefoam::verify::report::{Check, Report};
 
-/// One row of the SPEC §4.1 table: (impact t, impact v, contact duration, lowest z, exit v,
-/// apex z, apex t) with the number of printed decimals of each entry.
+/// The SPEC §4.1 table (`reference/free_fall/reference.csv`): columns compared, with the
+/// name and unit of each check.
+const COLUMNS: [(&str, &str, &str); 7] = [
+    ("impact_time_s", "impact t", "s"),
+    ("impact_velocity_m_s", "impact v", "m/s"),
+    ("contact_duration_s", "contact duration", "s"),
+    ("lowest_z_m", "lowest z", "m"),
+    ("exit_velocity_m_s", "exit v", "m/s"),
+    ("apex_z_m", "apex z", "m"),
+    ("apex_time_s", "apex t", "s"),
+];
+
+/// One row of the table: the case and its printed values (with their digits), and which of
+/// them the reference file marks as typos of the source.
 struct Row {
-    values: [f64; 7],
-    decimals: [i32; 7],
+    damping: Damping,
+    k: f64,
+    label: String,
+    values: [Printed; 7],
+    typo: [bool; 7],
 }
 
-fn row(damping: Damping, k: f64) -> Row {
-    match (damping, k == 2.0e5) {
-        (Damping::None, true) => Row {
-            values: [
-                0.42835, -4.2021, 0.023437, 0.068452, 4.2021, 1.0000, 0.88014,
-            ],
-            decimals: [5, 4, 6, 6, 4, 4, 5],
+/// `none`, `viscous_<ratio>`, `local_<alpha>`.
+fn damping_of(name: &str) -> Damping {
+    match name.split_once('_') {
+        None if name == "none" => Damping::None,
+        Some(("viscous", r)) => Damping::Viscous {
+            ratio: r.parse().unwrap(),
         },
-        (Damping::None, false) => Row {
-            values: [
-                0.42835, -4.2021, 0.013609, 0.081729, 4.2021, 1.0000, 0.87032,
-            ],
-            decimals: [5, 4, 6, 6, 4, 4, 5],
+        Some(("local", a)) => Damping::Local {
+            alpha: a.parse().unwrap(),
         },
-        (Damping::Viscous { .. }, true) => Row {
-            values: [
-                0.42835, -4.2021, 0.02478, 0.078854, 1.5036, 0.21521, 0.60639,
-            ],
-            decimals: [5, 4, 5, 6, 4, 5, 5],
-        },
-        (Damping::Viscous { .. }, false) => Row {
-            values: [
-                0.42835, -4.2021, 0.01434, 0.087744, 1.5295, 0.21920, 0.59858,
-            ],
-            decimals: [5, 4, 5, 6, 4, 5, 5],
-        },
-        (Damping::Local { .. }, true) => Row {
-            values: [
-                0.51198, -3.5158, 0.02438, 0.076708, 2.5789, 0.36076, 0.73858,
-            ],
-            decimals: [5, 4, 5, 6, 4, 5, 5],
-        },
-        (Damping::Local { .. }, false) => Row {
-            values: [
-                0.51198, -3.5158, 0.01413, 0.086545, 2.5796, 0.36088, 0.72838,
-            ],
-            decimals: [5, 4, 5, 6, 4, 5, 5],
-        },
+        _ => panic!("unknown damping `{name}` in reference/free_fall/reference.csv"),
     }
 }
 
-/// Exit velocities of the SPEC §4.1 table that cannot be reproduced by the table's own method:
-/// a fixed-step RK4 at 1e-6 s (as stated in the SPEC) gives 1.50347, 1.52931 and 2.57955 m/s
-/// instead of the printed 1.5036, 1.5295 and 2.5796; the printed apex heights of the same rows
-/// agree with the recomputed exit velocities (the rebound is exactly ballistic), so the exit
-/// entries are typos.
-const EXIT_V_ERRATA: [&str; 3] = [
-    "viscous 0.3, k=2e5",
-    "viscous 0.3, k=5.878e5",
-    "local 0.3, k=5.878e5",
-];
+fn table() -> Vec<Row> {
+    let t = ReferenceTable::load("free_fall").unwrap();
+    let rows: Vec<Row> = t
+        .rows()
+        .map(|r| {
+            let name = r.text("damping").unwrap();
+            let k = r.number("k_N_per_m").unwrap();
+            Row {
+                damping: damping_of(name),
+                k,
+                label: format!("{}, k={k:e}", name.replace('_', " ")),
+                values: COLUMNS.map(|(c, ..)| r.printed(c).unwrap()),
+                typo: COLUMNS.map(|(c, ..)| r.is_typo(c)),
+            }
+        })
+        .collect();
+    assert_eq!(rows.len(), 6, "three dampings x two stiffnesses");
+    rows
+}
 
 /// The rebound is ballistic with deceleration a_up = (1+α)g (local) or g, so the exit velocity
-/// is fixed by the apex: v_E = √(2 a_up (z_apex − r0)). For the entries in [`EXIT_V_ERRATA`]
-/// v_E is checked against the value implied by the printed apex, with the tolerance propagated
-/// from the apex's last printed digit: δv = a_up δz / v_E.
-fn exit_velocity_from_printed_apex(label: &str, r: &Row, printed: &Check) -> Check {
-    let a_up = if label.starts_with("local") {
-        1.3 * 9.81
-    } else {
-        9.81
+/// is fixed by the apex: v_E = √(2 a_up (z_apex − r0)). For an entry the reference file marks
+/// as a typo (a fixed-step RK4 at 1e-6 s, as stated in the SPEC, gives 1.50347, 1.52931 and
+/// 2.57955 m/s instead of the printed 1.5036, 1.5295 and 2.5796; the printed apex heights of
+/// the same rows agree with the recomputed exit velocities) v_E is checked against the value
+/// implied by the printed apex, with the tolerance propagated from the apex's last printed
+/// digit: δv = a_up δz / v_E.
+fn exit_velocity_from_printed_apex(r: &Row, printed: &Check) -> Check {
+    let p = FreeFallParams::table_2_1(r.k, r.damping);
+    let a_up = match r.damping {
+        Damping::Local { alpha } => (1.0 + alpha) * p.g,
+        _ => p.g,
     };
-    let dz = 0.5 * 10f64.powi(-r.decimals[5]);
-    let v_implied = (2.0 * a_up * (r.values[5] - 0.1)).sqrt();
+    let apex = r.values[5];
+    let dz = 0.5 * 10f64.powi(-apex.decimals);
+    let v_implied = (2.0 * a_up * (apex.value - p.r0)).sqrt();
     let dv = a_up * dz / v_implied;
     eprintln!(
-        "SPEC erratum: {label}: printed exit v {} but the printed apex {} implies {v_implied:.6}",
-        r.values[4], r.values[5]
+        "SPEC erratum: {}: printed exit v {} but the printed apex {} implies {v_implied:.6}",
+        r.label, r.values[4].value, apex.value
     );
     Check::absolute(
         printed.quantity.clone(),
@@ -91,26 +94,7 @@ fn exit_velocity_from_printed_apex(label: &str, r: &Row, printed: &Check) -> Che
     )
 }
 
-fn cases() -> Vec<(Damping, f64, &'static str)> {
-    let mut v = Vec::new();
-    for k in [2.0e5, 5.878e5] {
-        v.push((Damping::None, k, "none"));
-        v.push((Damping::Viscous { ratio: 0.3 }, k, "viscous 0.3"));
-        v.push((Damping::Local { alpha: 0.3 }, k, "local 0.3"));
-    }
-    v
-}
-
-fn add_row(report: &mut Report, label: &str, e: &FreeFallEvents, r: &Row) {
-    let names = [
-        ("impact t", "s"),
-        ("impact v", "m/s"),
-        ("contact duration", "s"),
-        ("lowest z", "m"),
-        ("exit v", "m/s"),
-        ("apex z", "m"),
-        ("apex t", "s"),
-    ];
+fn add_row(report: &mut Report, e: &FreeFallEvents, r: &Row) {
     let computed = [
         e.impact_time,
         e.impact_velocity,
@@ -120,16 +104,17 @@ fn add_row(report: &mut Report, label: &str, e: &FreeFallEvents, r: &Row) {
         e.apex_z,
         e.apex_time,
     ];
-    for i in 0..7 {
+    for (i, (_, name, unit)) in COLUMNS.iter().enumerate() {
         let mut check = Check::printed(
-            format!("{label}: {}", names[i].0),
-            r.values[i],
+            format!("{}: {name}", r.label),
+            r.values[i].value,
             computed[i],
-            r.decimals[i],
-            names[i].1,
+            r.values[i].decimals,
+            *unit,
         );
-        if i == 4 && EXIT_V_ERRATA.iter().any(|e| label.starts_with(e)) {
-            check = exit_velocity_from_printed_apex(label, r, &check)
+        if r.typo[i] {
+            assert_eq!(i, 4, "only exit velocities have a rule for their typos");
+            check = exit_velocity_from_printed_apex(r, &check)
                 .with_note("printed exit v is a SPEC typo; checked against the printed apex");
         }
         report.push(check);
@@ -139,14 +124,9 @@ fn add_row(report: &mut Report, label: &str, e: &FreeFallEvents, r: &Row) {
 #[test]
 fn closed_form_reproduces_spec_table() {
     let mut report = Report::new("SPEC §4.1 closed form");
-    for (damping, k, name) in cases() {
-        let ff = FreeFall::new(FreeFallParams::table_2_1(k, damping)).unwrap();
-        add_row(
-            &mut report,
-            &format!("{name}, k={k:e}"),
-            &ff.events(),
-            &row(damping, k),
-        );
+    for row in table() {
+        let ff = FreeFall::new(FreeFallParams::table_2_1(row.k, row.damping)).unwrap();
+        add_row(&mut report, &ff.events(), &row);
     }
     println!("{report}");
     assert!(report.all_passed(), "{report}");
@@ -161,13 +141,13 @@ fn ode_reference_reproduces_spec_table_and_matches_closed_form() {
     };
     let mut report = Report::new("SPEC §4.1 piecewise ODE");
     let mut cross = Report::new("closed form vs ODE events");
-    for (damping, k, name) in cases() {
-        let ff = FreeFall::new(FreeFallParams::table_2_1(k, damping)).unwrap();
+    for row in table() {
+        let ff = FreeFall::new(FreeFallParams::table_2_1(row.k, row.damping)).unwrap();
         let e = ff
             .ode_events(&opts)
-            .unwrap_or_else(|err| panic!("{name} {k}: {err}"));
-        let label = format!("{name}, k={k:e}");
-        add_row(&mut report, &label, &e, &row(damping, k));
+            .unwrap_or_else(|err| panic!("{}: {err}", row.label));
+        let label = &row.label;
+        add_row(&mut report, &e, &row);
         let c = ff.events();
         // Two independent solutions: agreement to 1e-9 (ODE tolerance 1e-12 accumulated over
         // ~1e3 steps and five event locations).
@@ -211,19 +191,20 @@ fn trajectories_agree_over_several_bounces() {
         ..OdeOptions::default()
     };
     let times: Vec<f64> = (0..=3000).map(|i| i as f64 * 1e-3).collect();
-    for (damping, k, name) in cases() {
-        let ff = FreeFall::new(FreeFallParams::table_2_1(k, damping)).unwrap();
+    for row in table() {
+        let ff = FreeFall::new(FreeFallParams::table_2_1(row.k, row.damping)).unwrap();
+        let name = &row.label;
         let closed = ff.trajectory_with_velocity(&times);
         let ode = ff
             .ode_trajectory(&times, &opts)
-            .unwrap_or_else(|err| panic!("{name} {k}: {err}"));
+            .unwrap_or_else(|err| panic!("{name}: {err}"));
         let mut max_dz = 0.0f64;
         let mut max_dv = 0.0f64;
         for (a, b) in closed.iter().zip(&ode) {
             max_dz = max_dz.max((a.0 - b.0).abs());
             max_dv = max_dv.max((a.1 - b.1).abs());
         }
-        println!("{name} k={k:e}: max |dz| = {max_dz:.2e} m, max |dv| = {max_dv:.2e} m/s over 3 s");
+        println!("{name}: max |dz| = {max_dz:.2e} m, max |dv| = {max_dv:.2e} m/s over 3 s");
         // 3 s cover several bounces (and the capture of the damped spheres). Tolerance 1e-9 m
         // and 1e-7 m/s: the two solutions are independent (closed form vs rtol = 1e-12 ODE with
         // event location); measured differences are ≤ 3e-11 m and 4e-9 m/s, and a wrong stage

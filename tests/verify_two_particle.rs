@@ -1,63 +1,76 @@
 //! SPEC §4.2: two stacked spheres between two walls. The Dormand–Prince reference must
-//! reproduce the SPEC tables (equilibrium, modal frequencies, the time table) to the printed
-//! digits.
+//! reproduce the SPEC tables (equilibrium, modal frequencies, the time table; from
+//! `reference/two_particle/`) to the printed digits.
 
 use yadefoam::verify::ode::OdeOptions;
+use yadefoam::verify::reference_files::{Printed, ReferenceTable, ReferenceValues};
 use yadefoam::verify::report::{Check, Report};
 use yadefoam::verify::two_particle::{Damping, TwoParticle, TwoParticleParams};
 
-const TIMES: [f64; 5] = [0.01, 0.02, 0.05, 0.10, 0.20];
-
-/// SPEC §4.2 time table (primary case, lower 5200 / upper 2600): (z1, z2) per time, 6 decimals.
-fn table(damping: Damping) -> [[f64; 2]; 5] {
-    match damping {
-        Damping::None => [
-            [0.086182, 0.275725],
-            [0.083497, 0.273907],
-            [0.086506, 0.276254],
-            [0.084572, 0.274091],
-            [0.082326, 0.273872],
-        ],
-        Damping::Viscous { .. } => [
-            [0.087362, 0.273486],
-            [0.085299, 0.273317],
-            [0.085789, 0.272719],
-            [0.085683, 0.272553],
-            [0.085777, 0.272622],
-        ],
-        Damping::Local { .. } => [
-            [0.087087, 0.274555],
-            [0.084298, 0.274723],
-            [0.085363, 0.274402],
-            [0.085596, 0.272032],
-            [0.085757, 0.272702],
-        ],
+/// `none`, `viscous_<ratio>`, `local_<alpha>` (the damping variants of the table).
+fn damping_of(name: &str) -> Damping {
+    match name.split_once('_') {
+        None if name == "none" => Damping::None,
+        Some(("viscous", r)) => Damping::Viscous {
+            ratio: r.parse().unwrap(),
+        },
+        Some(("local", a)) => Damping::Local {
+            alpha: a.parse().unwrap(),
+        },
+        _ => panic!("unknown case `{name}` in reference/two_particle/reference.csv"),
     }
+}
+
+/// A row of `reference/two_particle/reference.csv`: densities (lower, upper), time (inf for
+/// the equilibrium) and the printed (z1, z2).
+struct Row {
+    case: String,
+    densities: (f64, f64),
+    t: f64,
+    z: [Printed; 2],
+}
+
+fn table() -> Vec<Row> {
+    let t = ReferenceTable::load("two_particle").unwrap();
+    t.rows()
+        .map(|r| Row {
+            case: r.text("case").unwrap().to_string(),
+            densities: (
+                r.number("lower_density").unwrap(),
+                r.number("upper_density").unwrap(),
+            ),
+            t: r.number("t_s").unwrap(),
+            z: [r.printed("z1_m").unwrap(), r.printed("z2_m").unwrap()],
+        })
+        .collect()
+}
+
+/// A printed value of `reference/two_particle/reference.toml`: (value, decimals).
+fn printed(values: &ReferenceValues, key: &str) -> (f64, i32) {
+    let v = values.value(key).unwrap();
+    (v.value, v.decimals.expect("printed decimals"))
 }
 
 #[test]
 fn equilibrium_and_modes_match_spec() {
     let mut r = Report::new("SPEC §4.2 equilibrium and modes");
-    for (lo, up, eq) in [
-        (5200.0, 2600.0, [0.085776, 0.272621]),
-        (2600.0, 5200.0, [0.085954, 0.272443]),
-    ] {
+    let values = ReferenceValues::load("two_particle").unwrap();
+    let rows = table();
+    let equilibria: Vec<&Row> = rows.iter().filter(|r| r.case == "equilibrium").collect();
+    assert_eq!(equilibria.len(), 2, "both density orders");
+    for row in equilibria {
+        let (lo, up) = row.densities;
         let tp = TwoParticle::new(TwoParticleParams::spec_4_2(lo, up, Damping::None)).unwrap();
         let e = tp.equilibrium();
-        r.push(Check::printed(
-            format!("{lo}/{up} equilibrium z1"),
-            eq[0],
-            e[0],
-            6,
-            "m",
-        ));
-        r.push(Check::printed(
-            format!("{lo}/{up} equilibrium z2"),
-            eq[1],
-            e[1],
-            6,
-            "m",
-        ));
+        for (k, zk) in row.z.iter().enumerate() {
+            r.push(Check::printed(
+                format!("{lo}/{up} equilibrium z{}", k + 1),
+                zk.value,
+                e[k],
+                zk.decimals,
+                "m",
+            ));
+        }
         // At equilibrium the unbalanced forces vanish (checks the linear solve itself).
         let f = tp.contact_forces(e);
         let p = tp.params();
@@ -65,38 +78,25 @@ fn equilibrium_and_modes_match_spec() {
         let res2 = -p.m2 * p.g + f[1] - f[2];
         assert!(res1.abs() < 1e-9 && res2.abs() < 1e-9, "{res1} {res2}");
         let w = tp.modal_frequencies();
-        r.push(Check::printed(
-            format!("{lo}/{up} ω1"),
-            107.90,
-            w[0],
-            2,
-            "rad/s",
-        ));
-        r.push(Check::printed(
-            format!("{lo}/{up} ω2"),
-            208.45,
-            w[1],
-            2,
-            "rad/s",
-        ));
         let tau = [
             2.0 * std::f64::consts::PI / w[0],
             2.0 * std::f64::consts::PI / w[1],
         ];
-        r.push(Check::printed(
-            format!("{lo}/{up} period 1"),
-            0.0582,
-            tau[0],
-            4,
-            "s",
-        ));
-        r.push(Check::printed(
-            format!("{lo}/{up} period 2"),
-            0.0301,
-            tau[1],
-            4,
-            "s",
-        ));
+        for (key, name, computed, unit) in [
+            ("omega_1", "ω1", w[0], "rad/s"),
+            ("omega_2", "ω2", w[1], "rad/s"),
+            ("period_1", "period 1", tau[0], "s"),
+            ("period_2", "period 2", tau[1], "s"),
+        ] {
+            let (value, decimals) = printed(&values, key);
+            r.push(Check::printed(
+                format!("{lo}/{up} {name}"),
+                value,
+                computed,
+                decimals,
+                unit,
+            ));
+        }
     }
     println!("{r}");
     assert!(r.all_passed(), "{r}");
@@ -104,30 +104,30 @@ fn equilibrium_and_modes_match_spec() {
 
 #[test]
 fn time_table_matches_spec() {
-    let mut r = Report::new("SPEC §4.2 time table (lower 5200, upper 2600)");
-    for (damping, name) in [
-        (Damping::None, "none"),
-        (Damping::Viscous { ratio: 0.3 }, "viscous"),
-        (Damping::Local { alpha: 0.3 }, "local"),
-    ] {
-        let tp = TwoParticle::new(TwoParticleParams::spec_4_2(5200.0, 2600.0, damping)).unwrap();
-        let z = tp.trajectory(&TIMES).unwrap();
-        for (i, t) in TIMES.iter().enumerate() {
-            let refv = table(damping)[i];
-            r.push(Check::printed(
-                format!("{name} z1({t})"),
-                refv[0],
-                z[i][0],
-                6,
-                "m",
-            ));
-            r.push(Check::printed(
-                format!("{name} z2({t})"),
-                refv[1],
-                z[i][1],
-                6,
-                "m",
-            ));
+    let rows = table();
+    let timed: Vec<&Row> = rows.iter().filter(|r| r.case != "equilibrium").collect();
+    let (lo, up) = timed[0].densities;
+    let mut r = Report::new(format!("SPEC §4.2 time table (lower {lo}, upper {up})"));
+    let mut cases: Vec<&str> = timed.iter().map(|r| r.case.as_str()).collect();
+    cases.dedup();
+    assert_eq!(cases.len(), 3, "three damping variants: {cases:?}");
+    for name in cases {
+        let damping = damping_of(name);
+        let rows: Vec<&&Row> = timed.iter().filter(|r| r.case == name).collect();
+        assert!(rows.iter().all(|r| r.densities == (lo, up)));
+        let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
+        let tp = TwoParticle::new(TwoParticleParams::spec_4_2(lo, up, damping)).unwrap();
+        let z = tp.trajectory(&times).unwrap();
+        for (i, row) in rows.iter().enumerate() {
+            for (k, zk) in row.z.iter().enumerate() {
+                r.push(Check::printed(
+                    format!("{name} z{}({})", k + 1, row.t),
+                    zk.value,
+                    z[i][k],
+                    zk.decimals,
+                    "m",
+                ));
+            }
         }
     }
     println!("{r}");

@@ -13,7 +13,8 @@ use anyhow::{bail, Context, Result};
 
 use super::column;
 use super::free_fall::{Damping, FreeFall, FreeFallParams};
-use super::report::{Check, Report};
+use super::reference_files::ReferenceValues;
+use super::report::Report;
 use super::two_particle::{TwoParticle, TwoParticleParams};
 use crate::case::dem::Derived;
 use crate::case::LoadedCase;
@@ -211,6 +212,7 @@ fn max_error(t: &[f64], z: &[f64], reference: &[f64], until: f64) -> f64 {
 /// SPEC §4.1 verification.
 fn free_fall(ctx: &Ctx) -> Result<Vec<Report>> {
     let mut report = Report::new("free_fall: native DEM vs analytical (SPEC 4.1)");
+    let acceptance = ReferenceValues::load("free_fall")?;
     let mut plot_series: Vec<PlotLine> = Vec::new();
     for (label, sets, damping) in damping_variants() {
         let mut errs = [0.0f64; 2];
@@ -232,16 +234,12 @@ fn free_fall(ctx: &Ctx) -> Result<Vec<Report>> {
                 let bounce = run.summary.results["bounce_time_s"]
                     .as_f64()
                     .unwrap_or(f64::NAN);
-                report.push(
-                    Check::relative(
-                        format!("bounce time, {label}, dt=1e-3"),
-                        ev.apex_time,
-                        bounce,
-                        0.01,
-                        "s",
-                    )
-                    .with_note("issue acceptance: within 1 % at dt = 1e-3 s"),
-                );
+                report.push(acceptance.criterion("bounce_time")?.check(
+                    format!("bounce time, {label}, dt=1e-3"),
+                    ev.apex_time,
+                    bounce,
+                    "s",
+                ));
                 plot_series.push((
                     format!("DEM dt=1e-3, {label}"),
                     t.iter().copied().zip(z.iter().copied()).collect(),
@@ -258,42 +256,30 @@ fn free_fall(ctx: &Ctx) -> Result<Vec<Report>> {
                 ));
             } else {
                 let apex = run.summary.results["apex_z_m"].as_f64().unwrap_or(f64::NAN);
-                report.push(
-                    Check::relative(
-                        format!("apex z, {label}, dt=1e-4"),
-                        ev.apex_z,
-                        apex,
-                        0.01,
-                        "m",
-                    )
-                    .with_note("SPEC 4.1: 1 % at dt = 1e-4 s"),
-                );
+                report.push(acceptance.criterion("apex_height")?.check(
+                    format!("apex z, {label}, dt=1e-4"),
+                    ev.apex_z,
+                    apex,
+                    "m",
+                ));
             }
         }
         let r0 = load_reference("free_fall", &ctx.with(sets.clone()))?
             .dem
             .particles[0]
             .radius;
-        report.push(
-            Check::absolute(
-                format!("max |z - z_exact| / r0, {label}, dt=1e-4"),
-                0.0,
-                errs[1] / r0,
-                0.01,
-                "-",
-            )
-            .with_note("acceptance: below 1 % of the radius over the first bounce"),
-        );
-        report.push(
-            Check::new(
-                format!("error ratio dt=1e-3 / dt=1e-4, {label}"),
-                5.0,
-                errs[0] / errs[1],
-                super::report::Tolerance::AtLeast,
-                "-",
-            )
-            .with_note("acceptance: at least 5x smaller at dt = 1e-4 s (2nd-order scheme: ~100x)"),
-        );
+        report.push(acceptance.criterion("trajectory_error")?.check(
+            format!("max |z - z_exact| / r0, {label}, dt=1e-4"),
+            0.0,
+            errs[1] / r0,
+            "-",
+        ));
+        report.push(acceptance.criterion("convergence_ratio")?.check(
+            format!("error ratio dt=1e-3 / dt=1e-4, {label}"),
+            f64::NAN,
+            errs[0] / errs[1],
+            "-",
+        ));
     }
     plot(
         &ctx.out.join("free_fall.png"),
@@ -336,6 +322,7 @@ pub fn two_particle_reference(case: &LoadedCase, damping: Damping) -> Result<Two
 /// SPEC §4.2 verification.
 fn two_particle(ctx: &Ctx) -> Result<Vec<Report>> {
     let mut report = Report::new("two_particle: native DEM vs RK45 reference (SPEC 4.2)");
+    let acceptance = ReferenceValues::load("two_particle")?;
     let mut plot_series: Vec<PlotLine> = Vec::new();
     for (label, sets, damping) in damping_variants() {
         let mut errs = [0.0f64; 2];
@@ -371,38 +358,33 @@ fn two_particle(ctx: &Ctx) -> Result<Vec<Report>> {
                     ));
                 }
             } else {
-                report.push(
-                    Check::absolute(
-                        format!("max |z - z_ref| / r0, {label}, dt=1e-4"),
-                        0.0,
-                        errs[1] / r0,
-                        0.01,
-                        "-",
-                    )
-                    .with_note("acceptance: below 1 % of the radius over the first 0.5 s"),
-                );
+                report.push(acceptance.criterion("trajectory_error")?.check(
+                    format!("max |z - z_ref| / r0, {label}, dt=1e-4"),
+                    0.0,
+                    errs[1] / r0,
+                    "-",
+                ));
                 if damping != Damping::None {
                     let eq = reference.equilibrium();
                     let last = run.trajectory.z.last().cloned().unwrap_or_default();
+                    let c = acceptance.criterion("equilibrium")?;
                     for p in 0..2 {
-                        report.push(
-                            Check::absolute(format!("z{} at 0.5 s vs equilibrium, {label}", p + 1), eq[p], last[p], 1e-4, "m")
-                                .with_note("damped runs settle: SPEC 4.2 table reaches equilibrium to 1e-6 m by 0.2 s"),
-                        );
+                        report.push(c.check(
+                            format!("z{} at 0.5 s vs equilibrium, {label}", p + 1),
+                            eq[p],
+                            last[p],
+                            "m",
+                        ));
                     }
                 }
             }
         }
-        report.push(
-            Check::new(
-                format!("error ratio dt=1e-3 / dt=1e-4, {label}"),
-                5.0,
-                errs[0] / errs[1],
-                super::report::Tolerance::AtLeast,
-                "-",
-            )
-            .with_note("acceptance: at least 5x smaller at dt = 1e-4 s"),
-        );
+        report.push(acceptance.criterion("convergence_ratio")?.check(
+            format!("error ratio dt=1e-3 / dt=1e-4, {label}"),
+            f64::NAN,
+            errs[0] / errs[1],
+            "-",
+        ));
     }
     plot(
         &ctx.out.join("two_particle.png"),
@@ -426,10 +408,6 @@ fn plot(path: &Path, title: &str, y: &str, series: &[PlotLine]) -> Result<()> {
         .with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// Superficial velocities of the upward-seepage verification (SPEC §4.3(a)): two steady runs
-/// (Table 6.2) and one above the critical 0.0165 m/s (quick condition).
-pub const SEEPAGE_VELOCITIES: [f64; 3] = [0.005, 0.010, 0.018];
-
 /// Loading-stage length of the CI seepage runs [s]: T_v = 3.2 at the slowest C_v (u* = 0.010,
 /// 0.216 m²/s), above the T_v = 2.81 at which the transient is below 1e-3 (checked in the run).
 /// The full version runs the case's 0.3 s (SPEC: steady by ~0.3 s).
@@ -450,16 +428,19 @@ pub fn consolidation_profile_times(duration: f64) -> String {
     format!("observe.pressure_profiles.times=[{}]", t.join(", "))
 }
 
-/// SPEC §4.3(a) verification: native coupled runs at [`SEEPAGE_VELOCITIES`].
+/// SPEC §4.3(a) verification: native coupled runs at the superficial velocities of Table 6.2
+/// (two steady runs and one above the critical 0.0165 m/s: quick condition).
 fn upward_seepage(ctx: &Ctx) -> Result<Vec<Report>> {
+    let reference = column::SeepageReference::load()?;
     let mut reports = Vec::new();
-    for u in SEEPAGE_VELOCITIES {
+    for u in reference.velocities() {
         let tag = format!("u{u}");
         let dir = ctx.out.join(&tag);
         let mut sets = vec![format!("inlet.superficial_velocity={u}")];
         if !ctx.full {
             sets.push(format!("run.duration={SEEPAGE_CI_DURATION}"));
-            let times: Vec<String> = column::SEEPAGE_TIMES
+            let times: Vec<String> = reference
+                .times()
                 .iter()
                 .filter(|t| **t <= SEEPAGE_CI_DURATION)
                 .map(|t| t.to_string())

@@ -1,8 +1,8 @@
 //! Cross-validation of backend combinations on the 1D column cases: a run folder is
-//! compared with the native/native run of the same case file (issue acceptance: surface
-//! displacement, bottom pressure and settlement within 2 %, pressure profiles within an RMS
-//! of 0.02 of the pressure scale: the final bottom pressure for seepage, P0 for
-//! consolidation).
+//! compared with the native/native run of the same case file: surface displacement, bottom
+//! pressure and settlement, and the pressure profiles as an RMS over the pressure scale (the
+//! final bottom pressure for seepage, P0 for consolidation), with the acceptance criteria
+//! `cross_combination` and `cross_profile_rms` of `reference/<case>/reference.toml`.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -10,6 +10,8 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use serde_json::Value;
 
+use super::column::{CONSOLIDATION_CASE, SEEPAGE_CASE};
+use super::reference_files::ReferenceValues;
 use super::report::{Check, Report};
 
 fn summary(dir: &Path) -> Result<Value> {
@@ -67,50 +69,39 @@ pub fn compare_column_runs(
     let sa = summary(native)?;
     let sb = summary(other)?;
     let mut r = Report::new(format!("{label} vs native/native"));
+    let acceptance = ReferenceValues::load(if p0.is_some() {
+        CONSOLIDATION_CASE
+    } else {
+        SEEPAGE_CASE
+    })?;
+    let combination = acceptance.criterion("cross_combination")?;
+    let compare = |r: &mut Report, key: &str, unit: &str| -> Result<()> {
+        r.push(combination.check(
+            key,
+            result(&sa, key, native)?,
+            result(&sb, key, other)?,
+            unit,
+        ));
+        Ok(())
+    };
     let scale = match p0 {
         None => {
-            for key in ["surface_displacement_m", "bottom_excess_pressure_pa"] {
-                r.push(
-                    Check::relative(
-                        key,
-                        result(&sa, key, native)?,
-                        result(&sb, key, other)?,
-                        0.02,
-                        "",
-                    )
-                    .with_note("issue acceptance: every combination within 2 % of native/native"),
-                );
-            }
+            compare(&mut r, "surface_displacement_m", "m")?;
+            compare(&mut r, "bottom_excess_pressure_pa", "Pa")?;
             result(&sa, "bottom_excess_pressure_pa", native)?.abs()
         }
         Some(p0) => {
-            let key = "final_settlement_m";
-            r.push(
-                Check::relative(
-                    key,
-                    result(&sa, key, native)?,
-                    result(&sb, key, other)?,
-                    0.02,
-                    "m",
-                )
-                .with_note("issue acceptance: within 2 % of native/native"),
-            );
+            compare(&mut r, "final_settlement_m", "m")?;
             p0.abs()
         }
     };
     let (rms, n) = profile_rms(&profiles(native)?, &profiles(other)?);
-    r.push(
-        Check::absolute(
-            format!("pressure profiles RMS / pressure scale ({n} points)"),
-            0.0,
-            rms / scale,
-            0.02,
-            "-",
-        )
-        .with_note(
-            "issue acceptance: RMS within 0.02 of the bottom pressure (P0 for consolidation)",
-        ),
-    );
+    r.push(acceptance.criterion("cross_profile_rms")?.check(
+        format!("pressure profiles RMS / pressure scale ({n} points)"),
+        0.0,
+        rms / scale,
+        "-",
+    ));
     let qa = sa["results"]["quick_condition"].as_bool().unwrap_or(false);
     let qb = sb["results"]["quick_condition"].as_bool().unwrap_or(true);
     r.push(Check::absolute(

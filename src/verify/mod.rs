@@ -13,6 +13,8 @@
 //! * [`column`]: the 1D column runs (upward seepage, consolidation) against [`soil`], read from
 //!   the files of a coupled run folder.
 //! * [`report`]: the verification table printed and saved by every check.
+//! * [`reference_files`]: the reference data and acceptance criteria of each case, read
+//!   from `reference/<case>/reference.csv` and `reference.toml` (never repeated in code).
 //!
 //! To add a reference: create a file with a parameter struct (validated in a `new` returning
 //! [`VerifyError`]), pure functions documented with the SPEC equation they implement, and
@@ -23,6 +25,7 @@ pub mod column;
 pub mod cross;
 pub mod free_fall;
 pub mod ode;
+pub mod reference_files;
 pub mod report;
 pub mod soil;
 pub mod two_particle;

@@ -3,21 +3,81 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use anyhow::{bail, Result};
 use serde_json::Value;
 
 use super::model::{ColumnModel, Params};
 use super::run_files::{interpolate, Profile, RunFiles, TimeSeries};
 use crate::case::LoadedCase;
+use crate::verify::reference_files::{ReferenceTable, ReferenceValues};
 use crate::verify::report::{Check, Report, Tolerance};
 use crate::verify::soil;
 
-/// Time factors of the consolidation comparison (SPEC §4.3(b)).
-pub const CONSOLIDATION_TV: [f64; 3] = [0.25, 0.5, 0.75];
+/// The reference case of this verification (`reference/consolidation/`).
+pub const CASE: &str = "consolidation";
 
-/// Build-up time of the source's run, the origin of T_v (SPEC §4.3(b): T_v = C_v (t − 0.0055 s)/H²)
-/// [s].
-pub const SOURCE_BUILDUP_TIME: f64 = 0.0055;
+/// One time of the source's consolidation table (`reference.csv`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TerzaghiEntry {
+    /// Time from the loading [s].
+    pub t: f64,
+    /// T_v = C_v (t − t0)/H² with the printed C_v and build-up time.
+    pub tv: f64,
+    /// The printed degree of consolidation U_z.
+    pub uz_printed: f64,
+}
+
+/// The reference data of consolidation: the source's table (SPEC §4.3(b)), its build-up time
+/// and the acceptance criteria of the checks, from `reference/consolidation/` (its README
+/// names the sources).
+#[derive(Debug, Clone)]
+pub struct ConsolidationReference {
+    /// The rows of the table, in file order; the first has T_v = 0.
+    pub rows: Vec<TerzaghiEntry>,
+    /// The source's build-up time, the T_v origin of its table (the time of its T_v = 0
+    /// row) [s].
+    pub buildup_time: f64,
+    /// The printed C_v [m²/s].
+    pub c_v_printed: f64,
+    /// `reference.toml`: acceptance criteria.
+    pub values: ReferenceValues,
+}
+
+impl ConsolidationReference {
+    /// Read `reference/consolidation/`.
+    pub fn load() -> Result<Self> {
+        let table = ReferenceTable::load(CASE)?;
+        let rows: Vec<TerzaghiEntry> = table
+            .rows()
+            .map(|r| {
+                Ok(TerzaghiEntry {
+                    t: r.number("t_s")?,
+                    tv: r.number("Tv")?,
+                    uz_printed: r.number("Uz_printed")?,
+                })
+            })
+            .collect::<Result<_>>()?;
+        let Some(origin) = rows.iter().find(|r| r.tv == 0.0) else {
+            bail!("{}: no row with Tv = 0", table.path().display());
+        };
+        let values = ReferenceValues::load(CASE)?;
+        Ok(ConsolidationReference {
+            buildup_time: origin.t,
+            c_v_printed: values.value("c_v")?.value,
+            rows,
+            values,
+        })
+    }
+
+    /// The compared time factors (the rows after the origin).
+    pub fn time_factors(&self) -> Vec<f64> {
+        self.rows
+            .iter()
+            .map(|r| r.tv)
+            .filter(|tv| *tv > 0.0)
+            .collect()
+    }
+}
 
 /// Largest gap in T_v between the two profiles a profile is interpolated from. The excess
 /// pressure varies on the scale ΔT_v ~ 1, so linear interpolation over ΔT_v = 0.02 errs by
@@ -32,9 +92,9 @@ pub const MAX_PROFILE_GAP_TV: f64 = 0.02;
 /// computed excess pressure takes ≈ 0.0055 s to build up"; T_v = C_v (t − t0)/H²). The same
 /// procedure is applied to this run: t0 is the run's own build-up time, the instant the bottom
 /// excess pressure peaks (Terzaghi's p at the impermeable base is largest at T_v = 0 and only
-/// decreases after). The source's number, [`SOURCE_BUILDUP_TIME`] = 0.0055 s, depends on its
-/// damping and time step; the checks with it as origin are
-/// reported for information. **Normalisation.** P0 is the applied surcharge `surcharge.pressure`
+/// decreases after). The source's number ([`ConsolidationReference::buildup_time`], 0.0055 s)
+/// depends on its damping and time step; the checks with it as origin are reported for
+/// information. **Normalisation.** P0 is the applied surcharge `surcharge.pressure`
 /// (= F/A, the classical initial excess pressure), not a value of the run; the run's peaks / P0
 /// are reported. **Final settlement.** S_c = N·F/k, the exact settlement of the discrete chain
 /// under the top load (all N contacts in series carry F); the continuum m_v·H·P0 = (N+1)·F/k is
@@ -54,7 +114,7 @@ pub struct ConsolidationAnalysis {
     pub k_p: f64,
     /// C_v [m²/s].
     pub c_v: f64,
-    /// Time origin of T_v [s] ([`SOURCE_BUILDUP_TIME`]).
+    /// Time origin of T_v: the run's build-up time (peak of the bottom excess pressure) [s].
     pub t0: f64,
     /// The run's build-up markers (information).
     pub buildup: Buildup,
@@ -224,6 +284,10 @@ impl ConsolidationAnalysis {
 pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report> {
     let run = RunFiles::read(run_dir)?;
     let a = ConsolidationAnalysis::new(case, &run)?;
+    let reference = ConsolidationReference::load()?;
+    let criterion = |key: &str| reference.values.criterion(key);
+    let t0_source = reference.buildup_time;
+    let time_factors = reference.time_factors();
     let h = a.model.height();
     let mut report = Report::new(format!(
         "consolidation P0 = {} Pa: coupled run vs Terzaghi (SPEC 4.3b)",
@@ -234,11 +298,13 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
     report.push(
         Check::info(
             "build-up time t0 (peak of the bottom excess pressure)",
-            SOURCE_BUILDUP_TIME,
+            t0_source,
             a.t0,
             "s",
         )
-        .with_note("the T_v origin of this run; reference: the source's 0.0055 s (SPEC 4.3b)"),
+        .with_note(format!(
+            "the T_v origin of this run; reference: the source's {t0_source} s (SPEC 4.3b)"
+        )),
     );
     report.push(
         Check::info(
@@ -270,11 +336,14 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
     report.push(
         Check::info(
             "C_v = k_p(Kozeny-Carman, n) / (rho_w g m_v,chain)",
-            0.25,
+            reference.c_v_printed,
             a.c_v,
             "m2/s",
         )
-        .with_note("reference: the printed 0.25 m2/s at n = 0.471; the run's own n is used"),
+        .with_note(format!(
+            "reference: the printed {} m2/s at n = 0.471; the run's own n is used",
+            reference.c_v_printed
+        )),
     );
     report.push(
         Check::info(
@@ -286,7 +355,7 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
         .with_note("S_c = N F/k is used: exact for the discrete chain (SPEC 4.3b)"),
     );
     let tv_end = a.time_factor(a.t_end);
-    let tv_max = CONSOLIDATION_TV.iter().copied().fold(0.0, f64::max);
+    let tv_max = time_factors.iter().copied().fold(0.0, f64::max);
     report.push(
         Check::new(
             "T_v at the end of the run",
@@ -314,66 +383,74 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
             "the t0 at which an instantly loaded Terzaghi column gives the run's late p_bottom",
         ),
     );
-    let (st, ss) = match &run.settlement {
-        Some((t, s)) => (t.clone(), s.clone()),
-        None => (
-            run.series.t.clone(),
-            run.series.displacement.iter().map(|d| -d).collect(),
-        ),
-    };
+    let (st, ss) = run.settlement_series();
+    let printed: Vec<String> = reference
+        .rows
+        .iter()
+        .filter(|r| r.tv > 0.0)
+        .map(|r| r.uz_printed.to_string())
+        .collect();
     let gap = MAX_PROFILE_GAP_TV * h * h / a.c_v;
-    for tv in CONSOLIDATION_TV {
+    for &tv in &time_factors {
         let t = a.time_of(tv);
         let uz = soil::terzaghi_degree(tv);
         let pr = run.profile_at(t, gap);
         let rms = pr.as_ref().map(|p| a.rms_error(p)).unwrap_or(f64::NAN);
-        report.push(
-            Check::absolute(format!("RMS (p - p_Terzaghi)/P0 at T_v = {tv} (t = {t:.5} s)"), 0.0, rms, 0.05, "-")
-                .with_note("issue acceptance 0.05 P0 over the porous cells (Eq. 6.21); NaN = no output profile within dT_v = 0.02 of t (add observe.pressure_profiles.times)"),
-        );
+        report.push(criterion("terzaghi_profile_rms")?.check(
+            format!("RMS (p - p_Terzaghi)/P0 at T_v = {tv} (t = {t:.5} s)"),
+            0.0,
+            rms,
+            "-",
+        ));
         let us = interpolate(&st, &ss, t).unwrap_or(f64::NAN) / a.s_c;
+        let c = criterion("degree_from_settlement")?;
         report.push(
-            Check::absolute(
+            c.check(
                 format!("U_z from the settlement at T_v = {tv}"),
                 uz,
                 us,
-                0.05,
                 "-",
             )
-            .with_note(
-                "issue acceptance 0.05; U_z = S(t)/(N F/k); printed U_z 0.56/0.76/0.87 (SPEC 4.3b)",
-            ),
+            .with_note(format!(
+                "{}; printed U_z {} (SPEC 4.3b)",
+                c.note,
+                printed.join("/")
+            )),
         );
         let up = pr
             .as_ref()
             .map(|p| a.degree_from_pressure(p))
             .unwrap_or(f64::NAN);
-        report.push(
-            Check::absolute(format!("U_z from the mean pressure at T_v = {tv}"), uz, up, 0.05, "-")
-                .with_note("1 - mean(p)/P0 over the porous cells; 0.05 as the profile (|mean error| <= RMS error)"),
-        );
+        report.push(criterion("degree_from_pressure")?.check(
+            format!("U_z from the mean pressure at T_v = {tv}"),
+            uz,
+            up,
+            "-",
+        ));
     }
     let s_end = run
         .result("final_settlement_m")
         .ok()
         .or_else(|| ss.last().copied())
         .unwrap_or(f64::NAN);
+    // The tolerance is a fraction of S_c.
+    let c = criterion("final_settlement")?;
     report.push(
         Check::absolute(
             format!("settlement at the end (T_v = {tv_end:.3}) vs S_c U_z"),
             a.settlement(a.t_end),
             s_end,
-            0.05 * a.s_c,
+            c.tolerance * a.s_c,
             "m",
         )
-        .with_note("0.05 S_c: the U_z tolerance at the end of the run"),
+        .with_note(c.note.clone()),
     );
     // The source's build-up time as origin, for comparison.
     let own = ConsolidationAnalysis {
-        t0: SOURCE_BUILDUP_TIME,
+        t0: t0_source,
         ..a.clone()
     };
-    for tv in CONSOLIDATION_TV {
+    for &tv in &time_factors {
         let t = own.time_of(tv);
         let us = interpolate(&st, &ss, t).unwrap_or(f64::NAN) / a.s_c;
         let up = run
@@ -382,7 +459,7 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
             .unwrap_or(f64::NAN);
         report.push(
             Check::info(
-                format!("U_z from the settlement at T_v = {tv}, t0 = 0.0055 s"),
+                format!("U_z from the settlement at T_v = {tv}, t0 = {t0_source} s"),
                 soil::terzaghi_degree(tv),
                 us,
                 "-",
@@ -391,7 +468,7 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
         );
         report.push(
             Check::info(
-                format!("U_z from the mean pressure at T_v = {tv}, t0 = 0.0055 s"),
+                format!("U_z from the mean pressure at T_v = {tv}, t0 = {t0_source} s"),
                 soil::terzaghi_degree(tv),
                 up,
                 "-",
@@ -406,26 +483,27 @@ pub fn verify_consolidation(run_dir: &Path, case: &LoadedCase) -> Result<Report>
 mod tests {
     use super::*;
     use crate::verify::column::plots::plot_consolidation;
-    use crate::verify::column::synthetic::{case, consolidation_run, failed, T0};
+    use crate::verify::column::synthetic::{buildup_time, case, consolidation_run, failed};
 
     #[test]
     fn consolidation_from_terzaghi_passes() {
         let dir = consolidation_run(1.0, 1.0, 0.05);
+        let t_b = buildup_time();
         let r = verify_consolidation(dir.path(), &case()).unwrap();
         println!("{r}");
         assert!(r.all_passed(), "{r}");
         let a = ConsolidationAnalysis::new(&case(), &RunFiles::read(dir.path()).unwrap()).unwrap();
         assert_eq!(a.t0, a.buildup.bottom_peak.0);
-        // The synthetic build-up ends at T0 with a uniform P0: both markers find it (p(ζ = H)
-        // stays at P0, to rounding, on the plateau T_v < ~0.02 after T0).
+        // The synthetic build-up ends at t_b with a uniform P0: both markers find it (p(ζ = H)
+        // stays at P0, to rounding, on the plateau T_v < ~0.02 after t_b).
         let (tm, pm) = a.buildup.mean_peak;
         assert!(
-            (tm - T0).abs() < 1e-12 && (pm - 200.0).abs() < 1e-9,
+            (tm - t_b).abs() < 1e-12 && (pm - 200.0).abs() < 1e-9,
             "{tm} {pm}"
         );
         let (tb, pb) = a.buildup.bottom_peak;
         assert!(
-            (pb - 200.0).abs() < 1e-6 && tb >= T0 - 1e-12 && tb <= a.time_of(0.02),
+            (pb - 200.0).abs() < 1e-6 && tb >= t_b - 1e-12 && tb <= a.time_of(0.02),
             "{tb} {pb}"
         );
         for c in r.checks.iter().filter(|c| c.quantity.starts_with("RMS")) {
@@ -441,10 +519,10 @@ mod tests {
             200.0,
         )
         .unwrap();
-        // The synthetic run is Terzaghi from T0: the fit recovers C_v and T0 (the second mode,
+        // The synthetic run is Terzaghi from t_b: the fit recovers C_v and t_b (the second mode,
         // e^{-2π²T_v}/3 < 1e-3 of the first at T_v = 0.3, is the only error).
         assert!((cv / a.c_v - 1.0).abs() < 2e-3, "{cv} vs {}", a.c_v);
-        assert!((t0 - T0).abs() < 1e-4, "{t0}");
+        assert!((t0 - t_b).abs() < 1e-4, "{t0}");
         let files = plot_consolidation(dir.path(), &case(), dir.path(), "c_").unwrap();
         assert_eq!(files.len(), 4);
         for f in files {

@@ -38,12 +38,12 @@ mod synthetic;
 
 pub use consolidation::{
     bottom_decay_fit, buildup, verify_consolidation, Buildup, ConsolidationAnalysis,
-    CONSOLIDATION_TV, MAX_PROFILE_GAP_TV, SOURCE_BUILDUP_TIME,
+    ConsolidationReference, TerzaghiEntry, CASE as CONSOLIDATION_CASE, MAX_PROFILE_GAP_TV,
 };
 pub use model::ColumnModel;
 pub use plots::{plot_consolidation, plot_seepage};
 pub use run_files::{interpolate, Profile, RunFiles, TimeSeries};
 pub use seepage::{
-    steady_time_factor, verify_seepage, SeepageAnalysis, SEEPAGE_FRACTIONS_SPEC, SEEPAGE_TIMES,
-    STEADY_RESIDUAL, TABLE_6_2,
+    steady_time_factor, verify_seepage, SeepageAnalysis, SeepageReference, TableEntry,
+    TransientEntry, CASE as SEEPAGE_CASE,
 };

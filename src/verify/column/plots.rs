@@ -5,15 +5,15 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
-use super::consolidation::{ConsolidationAnalysis, CONSOLIDATION_TV, MAX_PROFILE_GAP_TV};
+use super::consolidation::{ConsolidationAnalysis, ConsolidationReference, MAX_PROFILE_GAP_TV};
 use super::run_files::RunFiles;
-use super::seepage::{SeepageAnalysis, SEEPAGE_TIMES};
+use super::seepage::{SeepageAnalysis, SeepageReference};
 use crate::case::LoadedCase;
 use crate::output::plot::{line_plot, Series, SeriesStyle};
 use crate::verify::soil;
 
 /// Write the seepage plots of `run_dir` into `out` with file-name prefix `prefix`: pressure
-/// profiles at [`SEEPAGE_TIMES`] vs the transient, uplift vs time and p_bottom vs time. Returns
+/// profiles at the times of [`SeepageReference::times`] vs the transient, uplift vs time and p_bottom vs time. Returns
 /// the written files.
 pub fn plot_seepage(
     run_dir: &Path,
@@ -23,16 +23,14 @@ pub fn plot_seepage(
 ) -> Result<Vec<PathBuf>> {
     let run = RunFiles::read(run_dir)?;
     let a = SeepageAnalysis::new(case, &run)?;
+    let times = SeepageReference::load()?.times();
     let h = a.model.height();
     let mut files = Vec::new();
     let u = a.u_star;
     // Profiles: x = p, y = z.
     let mut lines: Vec<PlotLine> = Vec::new();
     for pr in &run.profiles {
-        if !SEEPAGE_TIMES
-            .iter()
-            .any(|t| (t - pr.t).abs() <= 1e-9 * t.max(1e-3))
-        {
+        if !times.iter().any(|t| (t - pr.t).abs() <= 1e-9 * t.max(1e-3)) {
             continue;
         }
         lines.push((
@@ -119,7 +117,7 @@ pub fn plot_seepage(
 }
 
 /// Write the consolidation plots of `run_dir` into `out` with prefix `prefix`: p/P0 profiles
-/// at T_v = 0.25, 0.5, 0.75 vs Terzaghi, the build-up profiles up to t0, settlement vs time
+/// at the time factors of [`ConsolidationReference::time_factors`] vs Terzaghi, the build-up profiles up to t0, settlement vs time
 /// with S_c·U_z and p_bottom vs time with Terzaghi. Returns the written files.
 pub fn plot_consolidation(
     run_dir: &Path,
@@ -129,11 +127,17 @@ pub fn plot_consolidation(
 ) -> Result<Vec<PathBuf>> {
     let run = RunFiles::read(run_dir)?;
     let a = ConsolidationAnalysis::new(case, &run)?;
+    let time_factors = ConsolidationReference::load()?.time_factors();
+    let listed = time_factors
+        .iter()
+        .map(f64::to_string)
+        .collect::<Vec<_>>()
+        .join(", ");
     let h = a.model.height();
     let gap = MAX_PROFILE_GAP_TV * h * h / a.c_v;
     let mut files = Vec::new();
     let mut lines: Vec<PlotLine> = Vec::new();
-    for tv in CONSOLIDATION_TV {
+    for &tv in &time_factors {
         let t = a.time_of(tv);
         if let Some(pr) = run.profile_at(t, gap) {
             lines.push((
@@ -159,10 +163,7 @@ pub fn plot_consolidation(
     let f = out.join(format!("{prefix}profiles.png"));
     plot_lines(
         &f,
-        &format!(
-            "consolidation: p/P0 at T_v = 0.25, 0.5, 0.75 (t0 = {:.4} s)",
-            a.t0
-        ),
+        &format!("consolidation: p/P0 at T_v = {listed} (t0 = {:.4} s)", a.t0),
         "p / P0",
         "z [m]",
         &lines,
@@ -195,13 +196,7 @@ pub fn plot_consolidation(
         )?;
         files.push(f);
     }
-    let (st, ss) = match &run.settlement {
-        Some((t, s)) => (t.clone(), s.clone()),
-        None => (
-            run.series.t.clone(),
-            run.series.displacement.iter().map(|d| -d).collect(),
-        ),
-    };
+    let (st, ss) = run.settlement_series();
     let after = |ts: &[f64], f: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
         decimate(ts)
             .filter(|&i| ts[i] >= a.t0)
@@ -220,8 +215,8 @@ pub fn plot_consolidation(
             SeriesStyle::Line,
         ),
         (
-            "U_z at T_v = 0.25, 0.5, 0.75".into(),
-            CONSOLIDATION_TV
+            format!("U_z at T_v = {listed}"),
+            time_factors
                 .iter()
                 .map(|&tv| (a.time_of(tv), a.s_c * soil::terzaghi_degree(tv)))
                 .collect(),

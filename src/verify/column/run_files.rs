@@ -134,6 +134,18 @@ impl RunFiles {
             .with_context(|| format!("summary.json: results.{key} missing or not a number"))
     }
 
+    /// Settlement of the top (positive downward) against time: `settlement.csv`, else the
+    /// negated displacement of `series.csv`.
+    pub fn settlement_series(&self) -> (Vec<f64>, Vec<f64>) {
+        match &self.settlement {
+            Some((t, s)) => (t.clone(), s.clone()),
+            None => (
+                self.series.t.clone(),
+                self.series.displacement.iter().map(|d| -d).collect(),
+            ),
+        }
+    }
+
     /// Time of the last series row [s] (the end of the loading stage).
     pub fn end_time(&self) -> f64 {
         self.series.t.last().copied().unwrap_or(0.0)

@@ -3,34 +3,129 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 
 use super::model::{ColumnModel, Params};
 use super::run_files::{interpolate, RunFiles};
 use crate::case::LoadedCase;
+use crate::verify::reference_files::{ReferenceTable, ReferenceValues};
 use crate::verify::report::{Check, Report, Tolerance};
 use crate::verify::soil;
 
-/// Table 6.2, analytical columns (SPEC §4.3(a)): (u* [m/s], uplift [m], p_bottom [Pa]).
-pub const TABLE_6_2: [(f64, f64, f64); 2] = [(0.005, 0.1087e-3, 217.0), (0.010, 0.2381e-3, 476.1)];
+/// The reference case of this verification (`reference/upward_seepage/`).
+pub const CASE: &str = "upward_seepage";
 
-/// Output times of the seepage profiles and transient fractions (SPEC §4.3(a), §5) [s].
-pub const SEEPAGE_TIMES: [f64; 6] = [0.01, 0.02, 0.03, 0.06, 0.1, 0.3];
+/// One steady-state entry of Table 6.2 (`reference.csv`): a quantity at one u*.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableEntry {
+    /// Superficial velocity u* [m/s].
+    pub u_star: f64,
+    /// The analytical column [SI: m or Pa].
+    pub analytical: f64,
+    /// The YADE–OpenFOAM column [SI].
+    pub yade_openfoam: f64,
+    /// Relative acceptance tolerance against `analytical`, if the entry is a check.
+    pub tolerance: Option<f64>,
+    /// Why (or why not).
+    pub note: String,
+}
 
-/// SPEC §4.3(a) reference fractions at [`SEEPAGE_TIMES`] for C_v = 0.224 m²/s:
-/// (s/s_∞, p_bottom/Δp).
-pub const SEEPAGE_FRACTIONS_SPEC: [(f64, f64); 6] = [
-    (0.406, 0.533),
-    (0.658, 0.732),
-    (0.803, 0.846),
-    (0.963, 0.971),
-    (0.996, 0.997),
-    (1.000, 1.000),
-];
+/// One time of the SPEC §4.3(a) transient table (at the printed C_v).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransientEntry {
+    /// Time from the inlet opening [s].
+    pub t: f64,
+    /// s/s_∞.
+    pub uplift_fraction: f64,
+    /// p_bottom/Δp.
+    pub bottom_fraction: f64,
+}
 
-/// Steady-state requirement of the seepage checks: the remaining transient (1 − s/s_∞ and
-/// 1 − p_bottom/Δp) must be below a tenth of the 1 % tolerance at the end of the run.
-pub const STEADY_RESIDUAL: f64 = 1.0e-3;
+/// The reference data of upward seepage: Table 6.2, the transient table and the acceptance
+/// criteria of the checks, from `reference/upward_seepage/` (its README names the sources).
+#[derive(Debug, Clone)]
+pub struct SeepageReference {
+    /// Table 6.2 uplift of the top sphere [m].
+    pub uplift: Vec<TableEntry>,
+    /// Table 6.2 bottom excess pressure [Pa].
+    pub p_bottom: Vec<TableEntry>,
+    /// The transient fractions at the output times, in time order.
+    pub transient: Vec<TransientEntry>,
+    /// The C_v the transient table is computed with [m²/s].
+    pub c_v_table: f64,
+    /// `reference.toml`: acceptance criteria.
+    pub values: ReferenceValues,
+}
+
+impl SeepageReference {
+    /// Read `reference/upward_seepage/`.
+    pub fn load() -> Result<Self> {
+        let table = ReferenceTable::load(CASE)?;
+        let entries = |quantity: &str, scale: f64| -> Result<Vec<TableEntry>> {
+            table
+                .rows_where("quantity", quantity)
+                .map(|r| {
+                    Ok(TableEntry {
+                        u_star: r.number("u_star_m_s")?,
+                        analytical: r.number("analytical")? * scale,
+                        yade_openfoam: r.number("yade_openfoam")? * scale,
+                        tolerance: r.optional("tolerance")?,
+                        note: r.text("note")?.to_string(),
+                    })
+                })
+                .collect()
+        };
+        let fraction = |quantity: &str| -> Result<Vec<(f64, f64)>> {
+            table
+                .rows_where("quantity", quantity)
+                .map(|r| Ok((r.number("t_s")?, r.number("analytical")?)))
+                .collect()
+        };
+        let (s, p) = (fraction("s_over_s_inf")?, fraction("p_bottom_over_dp")?);
+        let mut transient = Vec::with_capacity(s.len());
+        for &(t, uplift_fraction) in &s {
+            let Some(&(_, bottom_fraction)) = p.iter().find(|(tp, _)| *tp == t) else {
+                bail!(
+                    "{}: s_over_s_inf at t = {t} s has no p_bottom_over_dp",
+                    table.path().display()
+                );
+            };
+            transient.push(TransientEntry {
+                t,
+                uplift_fraction,
+                bottom_fraction,
+            });
+        }
+        transient.sort_by(|a, b| a.t.total_cmp(&b.t));
+        let values = ReferenceValues::load(CASE)?;
+        Ok(SeepageReference {
+            uplift: entries("uplift_mm", 1e-3)?,
+            p_bottom: entries("p_bottom_pa", 1.0)?,
+            transient,
+            c_v_table: values.value("c_v")?.value,
+            values,
+        })
+    }
+
+    /// The output times of the transient table [s] (also the profile times of the runs).
+    pub fn times(&self) -> Vec<f64> {
+        self.transient.iter().map(|e| e.t).collect()
+    }
+
+    /// The superficial velocities of Table 6.2 [m/s], in file order.
+    pub fn velocities(&self) -> Vec<f64> {
+        self.p_bottom.iter().map(|e| e.u_star).collect()
+    }
+
+    /// The entries of `u_star` in (uplift, p_bottom), if Table 6.2 has it.
+    pub fn at(&self, u_star: f64) -> Option<(&TableEntry, &TableEntry)> {
+        let same = |e: &&TableEntry| (e.u_star - u_star).abs() <= 1e-9 * u_star.abs();
+        Some((
+            self.uplift.iter().find(same)?,
+            self.p_bottom.iter().find(same)?,
+        ))
+    }
+}
 
 /// Smallest T_v with max(1 − s/s_∞, 1 − p_bottom/Δp) ≤ `residual` (bisection; both fractions
 /// increase monotonically to 1).
@@ -141,6 +236,8 @@ impl SeepageAnalysis {
 pub fn verify_seepage(run_dir: &Path, case: &LoadedCase) -> Result<Report> {
     let run = RunFiles::read(run_dir)?;
     let a = SeepageAnalysis::new(case, &run)?;
+    let reference = SeepageReference::load()?;
+    let criterion = |key: &str| reference.values.criterion(key);
     let mut report = Report::new(format!(
         "upward_seepage u* = {} m/s: coupled run vs Ergun / chain / seepage transient (SPEC 4.3a)",
         a.u_star
@@ -180,9 +277,21 @@ pub fn verify_seepage(run_dir: &Path, case: &LoadedCase) -> Result<Report> {
                 .with_note("time from the inlet opening to the quick flag"),
         );
         let pb = run.result("bottom_excess_pressure_pa").unwrap_or(f64::NAN);
+        let table = match reference.at(a.u_star) {
+            Some((_, p)) => format!(
+                "; Table 6.2 YADE-OpenFOAM: {} Pa (analytical {})",
+                p.yade_openfoam, p.analytical
+            ),
+            None => String::new(),
+        };
         report.push(
-            Check::info("bottom excess pressure at the end vs buoyant weight per area", a.dp_quick, pb, "Pa")
-                .with_note("no steady state above critical; Table 6.2 YADE-OpenFOAM: 841.6 Pa (analytical 847.6)"),
+            Check::info(
+                "bottom excess pressure at the end vs buoyant weight per area",
+                a.dp_quick,
+                pb,
+                "Pa",
+            )
+            .with_note(format!("no steady state above critical{table}")),
         );
         return Ok(report);
     }
@@ -198,55 +307,84 @@ pub fn verify_seepage(run_dir: &Path, case: &LoadedCase) -> Result<Report> {
     );
     let h = a.model.height();
     let tv_end = a.time_factor(a.t_end);
+    let steady = criterion("steady_state")?;
     report.push(
-        Check::new("T_v at the end of the run", steady_time_factor(STEADY_RESIDUAL), tv_end, Tolerance::AtLeast, "-")
-            .with_note("steady state: remaining transient below 1e-3, a tenth of the 1 % tolerance (C_v from Ergun k_p at the run's n)"),
+        Check::new(
+            "T_v at the end of the run",
+            steady_time_factor(steady.tolerance),
+            tv_end,
+            Tolerance::AtLeast,
+            "-",
+        )
+        .with_note(steady.note.clone()),
     );
     let pb = run.result("bottom_excess_pressure_pa")?;
     let s = run.result("surface_displacement_m")?;
-    if let Some((_, s_tab, p_tab)) = TABLE_6_2
-        .iter()
-        .find(|(u, _, _)| (u - a.u_star).abs() <= 1e-9 * u)
-    {
-        report.push(
-            Check::relative("bottom excess pressure vs Table 6.2 analytical", *p_tab, pb, 0.05, "Pa")
-                .with_note("issue acceptance 5 %: Table 6.2 assumes n = 0.4713 and H = 0.099 m; at the cell porosity 0.4764 Ergun is 4 % lower (SPEC 4.3, errata 17)"),
-        );
-        report.push(
-            Check::relative("surface displacement vs Table 6.2 analytical", *s_tab, s, 0.05, "m")
-                .with_note("issue acceptance 5 %: same porosity offset as the pressure (chain uplift is proportional to dp)"),
-        );
+    if let Some((uplift, p_bottom)) = reference.at(a.u_star) {
+        for (entry, what, computed, unit) in [
+            (p_bottom, "bottom excess pressure", pb, "Pa"),
+            (uplift, "surface displacement", s, "m"),
+        ] {
+            let quantity = format!("{what} vs Table 6.2 analytical");
+            report.push(
+                match entry.tolerance {
+                    Some(tol) => Check::relative(quantity, entry.analytical, computed, tol, unit),
+                    None => Check::info(quantity, entry.analytical, computed, unit),
+                }
+                .with_note(entry.note.clone()),
+            );
+        }
     }
-    report.push(
-        Check::relative(format!("bottom excess pressure vs Ergun dp (n = {:.4}, H = {:.5} m)", a.model.soil.porosity, h), a.dp_ergun, pb, 0.01, "Pa")
-            .with_note("issue acceptance 1 %: Eq. 6.11 at the run's own n and porous height; the discrete drop differs by the half-cell interpolation to the wall"),
-    );
-    report.push(
-        Check::relative("surface displacement vs chain uplift (N+1) A dp_Ergun / (2 k)", a.uplift_chain, s, 0.01, "m")
-            .with_note("issue acceptance 1 %: SPEC 3.2(c)/4.3(a) chain under a uniform seepage force, dp from Ergun at the run's n and H"),
-    );
+    report.push(criterion("ergun_bottom_pressure")?.check(
+        format!(
+            "bottom excess pressure vs Ergun dp (n = {:.4}, H = {:.5} m)",
+            a.model.soil.porosity, h
+        ),
+        a.dp_ergun,
+        pb,
+        "Pa",
+    ));
+    report.push(criterion("chain_uplift")?.check(
+        "surface displacement vs chain uplift (N+1) A dp_Ergun / (2 k)",
+        a.uplift_chain,
+        s,
+        "m",
+    ));
     let s_self = soil::chain_uplift(
         a.model.soil.n_particles,
         a.model.soil.area,
         pb,
         a.model.soil.k_n,
     );
-    report.push(
-        Check::relative("surface displacement vs (N+1) A p_bottom(run) / (2 k)", s_self, s, 0.01, "m")
-            .with_note("SPEC 4.3(a) self-consistency (5.05e-7 m/Pa x p_bottom), 1 % as above: the particles carry A p_bottom"),
-    );
+    report.push(criterion("chain_uplift_self_consistency")?.check(
+        "surface displacement vs (N+1) A p_bottom(run) / (2 k)",
+        s_self,
+        s,
+        "m",
+    ));
     // Transient, normalised by the run's own final values so that only the shape is compared.
-    for (k, &t) in SEEPAGE_TIMES.iter().enumerate() {
+    let c_v_table = reference.c_v_table;
+    for e in &reference.transient {
+        let t = e.t;
         if t > a.t_end * (1.0 + 1e-6) {
             continue;
         }
         let tv = a.time_factor(t);
         let sr = interpolate(&run.series.t, &run.series.displacement, t).unwrap_or(f64::NAN) / s;
         let pr = interpolate(&run.series.t, &run.series.p_bottom, t).unwrap_or(f64::NAN) / pb;
-        let (s_spec, p_spec) = SEEPAGE_FRACTIONS_SPEC[k];
         report.push(
-            Check::info(format!("s/s_inf at t = {t} s (T_v = {tv:.3})"), soil::seepage_uplift_fraction(tv), sr, "-")
-                .with_note(format!("SPEC 4.3(a) transient at the run's C_v = {:.4} m2/s; SPEC table (C_v = 0.224): {s_spec}. Informational: the DEM chain has inertia and dashpots the continuum theory lacks (SPEC 4.3c)", a.c_v)),
+            Check::info(
+                format!("s/s_inf at t = {t} s (T_v = {tv:.3})"),
+                soil::seepage_uplift_fraction(tv),
+                sr,
+                "-",
+            )
+            .with_note(format!(
+                "SPEC 4.3(a) transient at the run's C_v = {:.4} m2/s; SPEC table (C_v = \
+                 {c_v_table}): {}. Informational: the DEM chain has inertia and dashpots the \
+                 continuum theory lacks (SPEC 4.3c)",
+                a.c_v, e.uplift_fraction
+            )),
         );
         report.push(
             Check::info(
@@ -255,7 +393,10 @@ pub fn verify_seepage(run_dir: &Path, case: &LoadedCase) -> Result<Report> {
                 pr,
                 "-",
             )
-            .with_note(format!("as above; SPEC table (C_v = 0.224): {p_spec}")),
+            .with_note(format!(
+                "as above; SPEC table (C_v = {c_v_table}): {}",
+                e.bottom_fraction
+            )),
         );
     }
     Ok(report)

@@ -7,8 +7,8 @@ use std::path::Path;
 
 use serde_json::{json, Value};
 
-use super::consolidation::SOURCE_BUILDUP_TIME;
-use super::seepage::SEEPAGE_TIMES;
+use super::consolidation::ConsolidationReference;
+use super::seepage::SeepageReference;
 use crate::case::{Case, LoadedCase};
 use crate::output::SeriesWriter;
 use crate::verify::report::Report;
@@ -66,7 +66,11 @@ fn write_summary(dir: &Path, results: Value, extra: Value) {
     // bottom sphere and biases the summary's mean; the checks must use the column cells.
     let n = 1.0 - PI / 6.0;
     results["mean_porosity"] = json!((50.0 * n + 0.9999) / 51.0);
-    results["settling"] = json!({ "time_s": 0.2, "ratio": 1e-8, "top_z_m": 0.1 - 0.428e-3 - 5e-4 });
+    // The settled chain: its self-weight settlement below the stacked height of 0.1 m.
+    let c = col();
+    let settled =
+        0.1 - soil::chain_self_weight_settlement(c.n_particles, c.buoyant_weight(), c.k_n);
+    results["settling"] = json!({ "time_s": 0.2, "ratio": 1e-8, "top_z_m": settled - 5e-4 });
     let mut w = SeriesWriter::create(&dir.join("porosity_profile.csv"), &["z", "n"]).unwrap();
     for z in centres() {
         let nz = if z < 0.0 {
@@ -79,7 +83,7 @@ fn write_summary(dir: &Path, results: Value, extra: Value) {
         w.row(&[z, nz]).unwrap();
     }
     w.finish().unwrap();
-    results["column_height_m"] = json!(0.1 - 0.428e-3);
+    results["column_height_m"] = json!(settled);
     results["ndf"] = json!(1);
     results["dt_fluid_s"] = json!(1e-5);
     let s = json!({ "case": "synthetic", "status": "completed", "parameters": parameters, "results": results });
@@ -145,9 +149,10 @@ pub(super) fn seepage_run(u: f64, scale: f64, t_end: f64, quick: bool) -> tempfi
     let pb = |t: f64| dp * soil::seepage_bottom_fraction(tv(t));
     let disp = |t: f64| s_inf * soil::seepage_uplift_fraction(tv(t));
     write_series(dir.path(), &ts, &pb, &disp);
-    let times: Vec<f64> = SEEPAGE_TIMES
-        .iter()
-        .copied()
+    let times: Vec<f64> = SeepageReference::load()
+        .unwrap()
+        .times()
+        .into_iter()
         .filter(|t| *t <= t_end)
         .collect();
     write_profiles(dir.path(), &times, |z, t| {
@@ -176,13 +181,16 @@ pub(super) fn failed(r: &Report) -> Vec<String> {
     r.failures().iter().map(|c| c.quantity.clone()).collect()
 }
 
-/// The synthetic build-up ends at the T_v origin the checks use.
-pub(super) const T0: f64 = SOURCE_BUILDUP_TIME;
+/// End of the synthetic build-up: the source's build-up time.
+pub(super) fn buildup_time() -> f64 {
+    ConsolidationReference::load().unwrap().buildup_time
+}
 
-/// A consolidation run folder: linear build-up of a uniform P0 until T0, then Terzaghi from
-/// T_v = 0 at T0; pressure after T0 scaled by `p_scale`, settlement by `s_scale`.
+/// A consolidation run folder: linear build-up of a uniform P0 until [`buildup_time`], then
+/// Terzaghi from T_v = 0 there; pressure after T0 scaled by `p_scale`, settlement by `s_scale`.
 pub(super) fn consolidation_run(p_scale: f64, s_scale: f64, t_end: f64) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
+    let t0 = buildup_time();
     let c = col();
     let (n, h, p0) = (c.porosity, c.height, 200.0);
     let mv = soil::mv_chain(c.n_particles, c.k_n, c.area, h);
@@ -193,19 +201,19 @@ pub(super) fn consolidation_run(p_scale: f64, s_scale: f64, t_end: f64) -> tempf
         mv,
     );
     let s_c = c.n_particles as f64 * p0 * c.area / c.k_n;
-    let tv = |t: f64| cv * (t - T0) / (h * h);
+    let tv = |t: f64| cv * (t - t0) / (h * h);
     let p = |z: f64, t: f64| {
         let zeta = ((h - z) / h).clamp(0.0, 1.0);
         if z > h {
             0.0
-        } else if t <= T0 * (1.0 + 1e-9) {
-            p0 * (t / T0) * if zeta > 0.0 { 1.0 } else { 0.0 }
+        } else if t <= t0 * (1.0 + 1e-9) {
+            p0 * (t / t0) * if zeta > 0.0 { 1.0 } else { 0.0 }
         } else {
             p_scale * p0 * soil::terzaghi_pressure(zeta, tv(t))
         }
     };
     let settle = |t: f64| {
-        if t <= T0 * (1.0 + 1e-9) {
+        if t <= t0 * (1.0 + 1e-9) {
             0.0
         } else {
             s_scale * s_c * soil::terzaghi_degree(tv(t))
