@@ -30,20 +30,6 @@ struct Row {
     typo: [bool; 7],
 }
 
-/// `none`, `viscous_<ratio>`, `local_<alpha>`.
-fn damping_of(name: &str) -> Damping {
-    match name.split_once('_') {
-        None if name == "none" => Damping::None,
-        Some(("viscous", r)) => Damping::Viscous {
-            ratio: r.parse().unwrap(),
-        },
-        Some(("local", a)) => Damping::Local {
-            alpha: a.parse().unwrap(),
-        },
-        _ => panic!("unknown damping `{name}` in reference/free_fall/reference.csv"),
-    }
-}
-
 fn table() -> Vec<Row> {
     let t = ReferenceTable::load("free_fall").unwrap();
     let rows: Vec<Row> = t
@@ -52,7 +38,8 @@ fn table() -> Vec<Row> {
             let name = r.text("damping").unwrap();
             let k = r.number("k_N_per_m").unwrap();
             Row {
-                damping: damping_of(name),
+                damping: Damping::from_name(name)
+                    .expect("a damping of reference/free_fall/reference.csv"),
                 k,
                 label: format!("{}, k={k:e}", name.replace('_', " ")),
                 values: COLUMNS.map(|(c, ..)| r.printed(c).unwrap()),
@@ -121,6 +108,15 @@ fn add_row(report: &mut Report, e: &FreeFallEvents, r: &Row) {
     }
 }
 
+/// ODE tolerances of the independent reference, far below the printed digits.
+fn tight() -> OdeOptions {
+    OdeOptions {
+        rtol: 1e-12,
+        atol: 1e-14,
+        ..OdeOptions::default()
+    }
+}
+
 #[test]
 fn closed_form_reproduces_spec_table() {
     let mut report = Report::new("SPEC §4.1 closed form");
@@ -134,11 +130,7 @@ fn closed_form_reproduces_spec_table() {
 
 #[test]
 fn ode_reference_reproduces_spec_table_and_matches_closed_form() {
-    let opts = OdeOptions {
-        rtol: 1e-12,
-        atol: 1e-14,
-        ..OdeOptions::default()
-    };
+    let opts = tight();
     let mut report = Report::new("SPEC §4.1 piecewise ODE");
     let mut cross = Report::new("closed form vs ODE events");
     for row in table() {
@@ -185,11 +177,7 @@ fn ode_reference_reproduces_spec_table_and_matches_closed_form() {
 
 #[test]
 fn trajectories_agree_over_several_bounces() {
-    let opts = OdeOptions {
-        rtol: 1e-12,
-        atol: 1e-14,
-        ..OdeOptions::default()
-    };
+    let opts = tight();
     let times: Vec<f64> = (0..=3000).map(|i| i as f64 * 1e-3).collect();
     for row in table() {
         let ff = FreeFall::new(FreeFallParams::table_2_1(row.k, row.damping)).unwrap();

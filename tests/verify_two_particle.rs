@@ -7,20 +7,6 @@ use yadefoam::verify::reference_files::{Printed, ReferenceTable, ReferenceValues
 use yadefoam::verify::report::{Check, Report};
 use yadefoam::verify::two_particle::{Damping, TwoParticle, TwoParticleParams};
 
-/// `none`, `viscous_<ratio>`, `local_<alpha>` (the damping variants of the table).
-fn damping_of(name: &str) -> Damping {
-    match name.split_once('_') {
-        None if name == "none" => Damping::None,
-        Some(("viscous", r)) => Damping::Viscous {
-            ratio: r.parse().unwrap(),
-        },
-        Some(("local", a)) => Damping::Local {
-            alpha: a.parse().unwrap(),
-        },
-        _ => panic!("unknown case `{name}` in reference/two_particle/reference.csv"),
-    }
-}
-
 /// A row of `reference/two_particle/reference.csv`: densities (lower, upper), time (inf for
 /// the equilibrium) and the printed (z1, z2).
 struct Row {
@@ -112,7 +98,8 @@ fn time_table_matches_spec() {
     cases.dedup();
     assert_eq!(cases.len(), 3, "three damping variants: {cases:?}");
     for name in cases {
-        let damping = damping_of(name);
+        let damping =
+            Damping::from_name(name).expect("a damping of reference/two_particle/reference.csv");
         let rows: Vec<&&Row> = timed.iter().filter(|r| r.case == name).collect();
         assert!(rows.iter().all(|r| r.densities == (lo, up)));
         let times: Vec<f64> = rows.iter().map(|r| r.t).collect();

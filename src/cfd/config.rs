@@ -857,42 +857,7 @@ mod tests {
     use super::*;
 
     fn column() -> (FluidSection, MeshSection, CfdSection) {
-        let text = r#"
-            [fluid]
-            density = 1000.0
-            viscosity = 0.984e-3
-            [mesh]
-            origin = [0.0, 0.0, -0.002]
-            cells = [1, 1, 52]
-            lengths = [0.001, 0.001, 0.104]
-            [cfd]
-            n_correctors = 2
-            [cfd.patches.xmin]
-            u = { type = "empty" }
-            p = { type = "empty" }
-            [cfd.patches.xmax]
-            u = { type = "empty" }
-            p = { type = "empty" }
-            [cfd.patches.ymin]
-            u = { type = "empty" }
-            p = { type = "empty" }
-            [cfd.patches.ymax]
-            u = { type = "empty" }
-            p = { type = "empty" }
-            [cfd.patches.zmin]
-            u = { type = "superficial_inlet", value = [0.0, 0.0, 0.005] }
-            [cfd.patches.zmax]
-            u = { type = "zero_gradient" }
-            p = { type = "fixed_value", value = 0.0 }
-        "#;
-        #[derive(Deserialize)]
-        struct C {
-            fluid: FluidSection,
-            mesh: MeshSection,
-            cfd: CfdSection,
-        }
-        let c: C = toml::from_str(text).unwrap();
-        (c.fluid, c.mesh, c.cfd)
+        crate::cfd::fixtures::sections(crate::cfd::fixtures::COLUMN)
     }
 
     #[test]

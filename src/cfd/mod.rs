@@ -22,6 +22,8 @@ pub mod box_face;
 pub mod config;
 pub mod faces;
 pub mod fields;
+#[cfg(test)]
+pub(crate) mod fixtures;
 pub mod linear_solver;
 pub mod mesh;
 pub mod piso;

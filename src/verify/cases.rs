@@ -13,13 +13,14 @@ use anyhow::{bail, Context, Result};
 
 use super::column;
 use super::free_fall::{Damping, FreeFall, FreeFallParams};
+use super::plot_lines::{plot_lines, PlotLine};
 use super::reference_files::ReferenceValues;
-use super::report::Report;
+use super::report::{Check, Report};
 use super::two_particle::{TwoParticle, TwoParticleParams};
 use crate::case::dem::Derived;
 use crate::case::LoadedCase;
 use crate::observe::trajectory::Trajectory;
-use crate::output::plot::{line_plot, Series, SeriesStyle as Style};
+use crate::output::plot::SeriesStyle as Style;
 use crate::output::Summary;
 
 /// Verification context: where to write, whether to run the full-length versions.
@@ -40,9 +41,6 @@ impl Ctx {
 }
 
 type CaseFn = fn(&Ctx) -> Result<Vec<Report>>;
-
-/// A series to plot: label, points, style.
-type PlotLine = (String, Vec<(f64, f64)>, Style);
 
 /// The verifiable reference cases.
 pub const CASES: &[(&str, CaseFn)] = &[
@@ -274,20 +272,26 @@ fn free_fall(ctx: &Ctx) -> Result<Vec<Report>> {
             errs[1] / r0,
             "-",
         ));
-        report.push(acceptance.criterion("convergence_ratio")?.check(
-            format!("error ratio dt=1e-3 / dt=1e-4, {label}"),
-            f64::NAN,
-            errs[0] / errs[1],
-            "-",
-        ));
+        report.push(convergence_check(&acceptance, label, errs)?);
     }
-    plot(
+    plot_lines(
         &ctx.out.join("free_fall.png"),
         "free fall: DEM (dt = 1e-3 s) vs analytical",
+        "t [s]",
         "z [m]",
         &plot_series,
     )?;
     Ok(vec![report])
+}
+
+/// The acceptance check of the error ratio between dt = 1e-3 and 1e-4 s.
+fn convergence_check(acceptance: &ReferenceValues, label: &str, errs: [f64; 2]) -> Result<Check> {
+    Ok(acceptance.criterion("convergence_ratio")?.check(
+        format!("error ratio dt=1e-3 / dt=1e-4, {label}"),
+        f64::NAN,
+        errs[0] / errs[1],
+        "-",
+    ))
 }
 
 fn case_sets(sets: &[String], dt: f64) -> Vec<String> {
@@ -379,33 +383,16 @@ fn two_particle(ctx: &Ctx) -> Result<Vec<Report>> {
                 }
             }
         }
-        report.push(acceptance.criterion("convergence_ratio")?.check(
-            format!("error ratio dt=1e-3 / dt=1e-4, {label}"),
-            f64::NAN,
-            errs[0] / errs[1],
-            "-",
-        ));
+        report.push(convergence_check(&acceptance, label, errs)?);
     }
-    plot(
+    plot_lines(
         &ctx.out.join("two_particle.png"),
         "two particles: DEM (dt = 1e-3 s) vs RK45",
+        "t [s]",
         "z [m]",
         &plot_series,
     )?;
     Ok(vec![report])
-}
-
-fn plot(path: &Path, title: &str, y: &str, series: &[PlotLine]) -> Result<()> {
-    let s: Vec<Series> = series
-        .iter()
-        .map(|(name, pts, style)| Series {
-            name,
-            points: pts,
-            style: *style,
-        })
-        .collect();
-    line_plot(path, title, "t [s]", y, &s)
-        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// Loading-stage length of the CI seepage runs [s]: T_v = 3.2 at the slowest C_v (u* = 0.010,

@@ -42,6 +42,19 @@ pub enum Damping {
     Local { alpha: f64 },
 }
 
+impl Damping {
+    /// The damping called `name` in the reference tables (`reference/<case>/reference.csv`):
+    /// `none`, `viscous_<β_v>` or `local_<α>`.
+    pub fn from_name(name: &str) -> Option<Damping> {
+        match name.split_once('_') {
+            None if name == "none" => Some(Damping::None),
+            Some(("viscous", r)) => r.parse().ok().map(|ratio| Damping::Viscous { ratio }),
+            Some(("local", a)) => a.parse().ok().map(|alpha| Damping::Local { alpha }),
+            _ => None,
+        }
+    }
+}
+
 /// Parameters of SPEC §4.1.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FreeFallParams {

@@ -13,6 +13,7 @@
 //! * [`column`]: the 1D column runs (upward seepage, consolidation) against [`soil`], read from
 //!   the files of a coupled run folder.
 //! * [`report`]: the verification table printed and saved by every check.
+//! * [`plot_lines`]: the PNG plots of computed against reference curves.
 //! * [`reference_files`]: the reference data and acceptance criteria of each case, read
 //!   from `reference/<case>/reference.csv` and `reference.toml` (never repeated in code).
 //!
@@ -25,6 +26,7 @@ pub mod column;
 pub mod cross;
 pub mod free_fall;
 pub mod ode;
+pub mod plot_lines;
 pub mod reference_files;
 pub mod report;
 pub mod soil;

@@ -3,13 +3,14 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 use super::consolidation::{ConsolidationAnalysis, ConsolidationReference, MAX_PROFILE_GAP_TV};
 use super::run_files::RunFiles;
 use super::seepage::{SeepageAnalysis, SeepageReference};
 use crate::case::LoadedCase;
-use crate::output::plot::{line_plot, Series, SeriesStyle};
+use crate::output::plot::SeriesStyle;
+use crate::verify::plot_lines::{plot_lines, PlotLine};
 use crate::verify::soil;
 
 /// Write the seepage plots of `run_dir` into `out` with file-name prefix `prefix`: pressure
@@ -259,9 +260,6 @@ pub fn plot_consolidation(
     Ok(files)
 }
 
-/// A series to plot: label, points, style.
-type PlotLine = (String, Vec<(f64, f64)>, SeriesStyle);
-
 /// Indices of at most ~2000 evenly spaced samples of `t` (always including the last).
 fn decimate(t: &[f64]) -> impl Iterator<Item = usize> {
     let n = t.len();
@@ -282,16 +280,4 @@ fn thin(lines: Vec<PlotLine>, max: usize) -> Vec<PlotLine> {
         .filter(|(i, _)| (n - 1 - i) % step == 0)
         .map(|(_, l)| l)
         .collect()
-}
-
-fn plot_lines(path: &Path, title: &str, x: &str, y: &str, lines: &[PlotLine]) -> Result<()> {
-    let s: Vec<Series> = lines
-        .iter()
-        .map(|(name, pts, style)| Series {
-            name,
-            points: pts,
-            style: *style,
-        })
-        .collect();
-    line_plot(path, title, x, y, &s).with_context(|| format!("cannot write {}", path.display()))
 }

@@ -73,6 +73,18 @@ fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
     Ok(out)
 }
 
+/// Two named columns of the CSV file at `path`, if the file exists.
+fn read_optional_pair(path: &Path, names: [&str; 2]) -> Result<Option<(Vec<f64>, Vec<f64>)>> {
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let mut c = read_columns(path, &names)?.into_iter();
+    Ok(Some((
+        c.next().unwrap_or_default(),
+        c.next().unwrap_or_default(),
+    )))
+}
+
 impl RunFiles {
     /// Read the run folder `dir`.
     pub fn read(dir: &Path) -> Result<Self> {
@@ -104,20 +116,8 @@ impl RunFiles {
             p_bottom: s.next().unwrap_or_default(),
             displacement: s.next().unwrap_or_default(),
         };
-        let sf = dir.join("settlement.csv");
-        let settlement = if sf.is_file() {
-            let mut c = read_columns(&sf, &["t", "settlement"])?.into_iter();
-            Some((c.next().unwrap_or_default(), c.next().unwrap_or_default()))
-        } else {
-            None
-        };
-        let pf = dir.join("porosity_profile.csv");
-        let porosity = if pf.is_file() {
-            let mut c = read_columns(&pf, &["z", "n"])?.into_iter();
-            Some((c.next().unwrap_or_default(), c.next().unwrap_or_default()))
-        } else {
-            None
-        };
+        let settlement = read_optional_pair(&dir.join("settlement.csv"), ["t", "settlement"])?;
+        let porosity = read_optional_pair(&dir.join("porosity_profile.csv"), ["z", "n"])?;
         Ok(RunFiles {
             summary,
             profiles,

@@ -8,7 +8,7 @@ use super::{
     WriteControl,
 };
 use crate::backends::CellLayout;
-use crate::case::fluid::{CfdSection, FluidSection, MeshSection};
+use crate::case::fluid::CfdSection;
 
 /// The 1D column of SPEC §4.3 as a box case.
 pub(super) fn column() -> FoamCase {
@@ -43,49 +43,7 @@ pub(super) fn column() -> FoamCase {
     }
 }
 
-pub(super) fn sections(toml_text: &str) -> (FluidSection, MeshSection, CfdSection) {
-    #[derive(serde::Deserialize)]
-    struct Doc {
-        fluid: FluidSection,
-        mesh: MeshSection,
-        cfd: CfdSection,
-    }
-    let d: Doc = toml::from_str(toml_text).unwrap();
-    (d.fluid, d.mesh, d.cfd)
-}
-
-pub(super) const COLUMN: &str = r#"
-    [fluid]
-    density = 1000.0
-    viscosity = 0.984e-3
-    [mesh]
-    origin = [0.0, 0.0, -0.002]
-    cells = [1, 1, 52]
-    lengths = [0.001, 0.001, 0.104]
-    [cfd]
-    rhie_chow = true
-    convection = "linear"
-    [cfd.solvers.p]
-    tolerance = 1e-9
-    preconditioner = "jacobi"
-    [cfd.patches.xmin]
-    u = { type = "empty" }
-    p = { type = "empty" }
-    [cfd.patches.xmax]
-    u = { type = "empty" }
-    p = { type = "empty" }
-    [cfd.patches.ymin]
-    u = { type = "empty" }
-    p = { type = "empty" }
-    [cfd.patches.ymax]
-    u = { type = "empty" }
-    p = { type = "empty" }
-    [cfd.patches.zmin]
-    u = { type = "superficial_inlet", value = [0.0, 0.0, 0.005] }
-    [cfd.patches.zmax]
-    u = { type = "zero_gradient" }
-    p = { type = "fixed_value", value = 0.0 }
-"#;
+pub(super) use crate::cfd::fixtures::{sections, COLUMN};
 
 /// The sheet pile of SPEC §4.4 (tests/cfd_sheet_pile.rs): zmax split into kb and hl,
 /// the pile on the x = 30 mm faces of the top three rows.

@@ -146,11 +146,16 @@ impl FoamCase {
 mod tests {
     use super::*;
     use crate::backends::openfoam::render::fixtures::{sections, COLUMN};
-    use crate::backends::openfoam::render::{box_values, foam_scalar};
+    use crate::backends::openfoam::render::{box_values, foam_scalar, Convection};
+    use crate::case::fluid::Preconditioner;
 
     #[test]
     fn column_sections_map_to_a_foam_case() {
-        let (f, m, c) = sections(COLUMN);
+        let (f, m, mut c) = sections(COLUMN);
+        c.rhie_chow = true;
+        c.convection = Convection::Linear;
+        c.solvers.p.tolerance = 1e-9;
+        c.solvers.p.preconditioner = Preconditioner::Jacobi;
         let case = FoamCase::from_sections(
             &f,
             &m,
