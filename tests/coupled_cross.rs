@@ -1,8 +1,8 @@
 //! Cross-validation of the backend combinations on the 1D column cases (upward seepage at
 //! u* = 0.005 and 0.010 m/s, consolidation): each combination against native/native,
-//! with the tolerances (2 % on displacement, bottom pressure, settlement; profile
-//! RMS within 0.02 of the pressure scale), see `yadefoam::verify::cross`; and each
-//! combination against the analytical references (`yadefoam::verify::column`).
+//! on displacement, bottom pressure, settlement and the profile RMS over the pressure scale,
+//! with the tolerances of `reference/<case>/reference.toml` (`yadefoam::verify::cross`); and
+//! each combination against the analytical references (`yadefoam::verify::column`).
 
 mod common;
 

@@ -1,8 +1,8 @@
 //! Acceptance of the 1D column (SPEC §4.3): native DEM + native CFD coupled runs of
-//! `reference/upward_seepage` (u* = 0.005, 0.010, 0.018 m/s) and `reference/consolidation`,
+//! `reference/upward_seepage` (the velocities of Table 6.2) and `reference/consolidation`,
 //! checked by `verify::column` against Table 6.2, Ergun and the chain uplift at the run's own
-//! porosity (1 %), the quick condition, and Terzaghi (RMS < 0.05·P0, U_z within 0.05). The
-//! tolerances and their reasons are stated next to each check in `src/verify/column.rs`.
+//! porosity, the quick condition, and Terzaghi. The tolerances and their reasons are in
+//! `reference/<case>/reference.csv` and `reference.toml`, next to the references.
 
 use yadefoam::verify::cases::{run_case, Ctx};
 

@@ -1,8 +1,8 @@
 //! Acceptance of the contact-mechanics cases (SPEC §4.1–§4.2): the native DEM against the
 //! analytical / RK45 references for the three damping kinds, at dt = 1e-3 and 1e-4 s.
-//! The tolerances are stated in `src/verify/cases.rs` next to each check: max error over
-//! the first bounce (two particles: first 0.5 s) below 1 % of the radius at dt = 1e-4 s,
-//! at least 5x smaller than at dt = 1e-3 s, bounce time within 1 % at dt = 1e-3 s.
+//! The tolerances and their reasons are in `reference/<case>/reference.toml`: max error over
+//! the first bounce (two particles: first 0.5 s) as a fraction of the radius at dt = 1e-4 s,
+//! the error ratio between dt = 1e-3 and 1e-4 s, the bounce time at dt = 1e-3 s.
 
 use yadefoam::verify::cases::{run_case, Ctx};
 
