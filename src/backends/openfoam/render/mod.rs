@@ -10,9 +10,10 @@
 //!
 //! Parts and baffles are made after `blockMesh` by OpenFOAM's own mesh utilities, from the
 //! dictionaries of [`mesh_edit_dicts`] (`system/topoSetDict`, `system/createPatchDict`,
-//! `system/createBafflesDict`; run by `super::mesh_edit`): `topoSet` selects the faces by
-//! boxes around the face centres that [`FoamCase::part_faces`] / [`FoamCase::baffle_faces`]
-//! compute here, `createPatch` moves the faces of each part into a patch of its own, and
+//! `system/createBafflesDict`; run by `super::mesh_edit`): `topoSet` selects exactly the
+//! faces that `cfd::faces` gives each part and baffle ([`FoamCase::face_selection`], the rule
+//! of the native solver's boundary too), by boxes around rectangles of their centres,
+//! `createPatch` moves the faces of each part into a patch of its own, and
 //! `createBaffles` turns the faces of each baffle into two wall patches
 //! `<name>_master` / `<name>_slave` (U = 0, ∂p/∂n = 0: no flow, SPEC §2.6). Neither changes
 //! the cell order. The boundary entries of those patches are in the `@@<F>_EXTRA_PATCHES@@`
