@@ -92,12 +92,14 @@ pub fn packing_setup(n: usize) -> DemSetup {
     }
     let l = side as f64 * spacing;
     let h = layers as f64 * spacing;
-    let plane = |p: [f64; 3], n: [f64; 3]| Wall {
-        shape: WallShape::Plane {
-            point: Vector3::new(p[0], p[1], p[2]),
-            normal: Vector3::new(n[0], n[1], n[2]),
-        },
-        material: 0,
+    let plane = |p: [f64; 3], n: [f64; 3]| {
+        Wall::new(
+            WallShape::Plane {
+                point: Vector3::new(p[0], p[1], p[2]),
+                normal: Vector3::new(n[0], n[1], n[2]),
+            },
+            0,
+        )
     };
     let walls = vec![
         plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),

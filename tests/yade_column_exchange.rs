@@ -55,13 +55,13 @@ fn column(viscous: f64, local: f64, lift: &[f64]) -> DemSetup {
                 fixed: false,
             })
             .collect(),
-        walls: vec![Wall {
-            shape: WallShape::Plane {
+        walls: vec![Wall::new(
+            WallShape::Plane {
                 point: Vector3::zeros(),
                 normal: Vector3::new(0.0, 0.0, 1.0),
             },
-            material: 0,
-        }],
+            0,
+        )],
         stiffness: StiffnessRule::Direct {
             kn_pp: KN,
             ks_pp: KN,

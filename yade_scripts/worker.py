@@ -49,8 +49,17 @@ MAGIC_READY = b"YRDY"
 MAGIC_STEP = b"STEP"
 MAGIC_STATE = b"STAT"
 MAGIC_QUIT = b"QUIT"
+MAGIC_WALL = b"WALL"
+MAGIC_WALL_DONE = b"WACK"
 FLAG_FORCES = 1
 FLAG_CONTACTS = 2
+FLAG_ANGULAR = 4
+# Collision masks: free particles FREE_MASK, fixed particles and wall bodies FIXED_MASK;
+# the collider's avoidSelfInteractionMask = SELF_MASK keeps bodies that never move from
+# pairing with one another (same mask, sharing SELF_MASK), as the native engine does.
+FREE_MASK = 1
+FIXED_MASK = 3
+SELF_MASK = 2
 
 LITTLE = sys.byteorder == "little"
 
@@ -58,6 +67,7 @@ LITTLE = sys.byteorder == "little"
 # Runs an iterator for its side effects at C speed (the bulk loops of the exchange).
 _consume = deque(maxlen=0).extend
 _get_vel = attrgetter("vel")
+_get_angvel = attrgetter("angVel")
 _get_phys = attrgetter("phys")
 _get_normal_force = attrgetter("normalForce")
 _get_shear_force = attrgetter("shearForce")
@@ -215,6 +225,165 @@ def exact_friction_angle(mu):
     return best[1], False
 
 
+class DynamicPairs:
+    """Particle-particle contact parameters of a radius-dependent stiffness rule with too
+    many classes for a full pair table (Rust: `backends::yade::DynamicPairs`).
+
+    After each run of YADE's collider, and before the interaction loop gives new contacts
+    their physics, every pair of particles whose bounds (grown by the collider's Verlet
+    distance) may overlap is found with a k-d tree in the max norm, and the class pairs
+    not yet known are added to the kn/ks (or kn/kRatio) MatchMakers with the macro-micro
+    stiffness computed exactly as `StiffnessRule::pair` does (same operations in the same
+    order; checked at start against pairs computed by the Rust function). Between
+    collider runs no body leaves its grown bounds, so every pair that touches before the
+    next run is a pair of this one."""
+
+    def __init__(self, driver, dyn, setup, res, phi):
+        import numpy as np
+        from scipy.spatial import cKDTree
+
+        self.np = np
+        self.KDTree = cKDTree
+        self.driver = driver
+        self.phi = phi
+        self.alpha = float(dyn["alpha"])
+        self.beta = float(dyn["beta"])
+        self.gamma = float(dyn["gamma"])
+        pcls = [c for c in res["classes"] if not c["wall"]]
+        self.C = len(pcls)
+        mats = setup["materials"]
+        self.cr = np.array([float(c["radius"]) for c in pcls])
+        self.ce = np.array([float(mats[int(c["material"])]["young"]) for c in pcls])
+        self.cnu = np.array([float(mats[int(c["material"])]["poisson"]) for c in pcls])
+        particles = setup["particles"]
+        self.pcls = np.array([int(c) for c in res["particle_class"]], dtype=np.int64)
+        self.rad = np.array([float(p["radius"]) for p in particles])
+        self.fixed = np.array([bool(p["fixed"]) for p in particles], dtype=bool)
+        self.rmax = float(self.rad.max())
+        self.known = np.zeros(0, dtype=np.int64)
+        self.last_run = -1
+        self.runs = 0
+        self.seconds = 0.0
+        chk = dyn["check"]
+        a = np.array([int(p["a"]) for p in chk], dtype=np.int64)
+        b = np.array([int(p["b"]) for p in chk], dtype=np.int64)
+        kn, ks = self.params(a, b)
+        want_kn = np.array([float(p["kn"]) for p in chk])
+        want_ks = np.array([float(p["ks"]) for p in chk])
+        bad = np.nonzero((kn != want_kn) | (ks != want_ks))[0]
+        if bad.size:
+            k = int(bad[0])
+            raise RuntimeError(
+                "the worker's macro-micro stiffness differs from the native one for %d of %d "
+                "class pairs (classes %d, %d: kn %r against %r)"
+                % (bad.size, len(chk), a[k], b[k], kn[k], want_kn[k]))
+        # YADE 2023's MatchMaker keeps earlier entries when `matches` is updated; if a
+        # build does not, every update passes all entries.
+        import yade
+        probe = yade.MatchMaker(matches=[(0, 1, 1.0)], algo="val", val=0.0)
+        probe.updateAttrs({"matches": [(2, 3, 2.0)]})
+        self.cumulative = not (probe(0, 1) == 1.0 and probe(2, 3) == 2.0)
+        self.all = ([], [])
+
+    def attach(self, ip2):
+        """The MatchMakers of the interaction-physics functor to extend."""
+        d = self.driver
+        self.frict_visco = d.frict_visco
+        self.mm_kn = ip2.kn
+        self.mm_second = ip2.kRatio if d.frict_visco else ip2.ks
+        self.base = (list(map(tuple, self.mm_kn.matches)),
+                     list(map(tuple, self.mm_second.matches)))
+
+    def params(self, a, b):
+        """kn, ks of class pairs (a, b): SPEC Eq. 2.1-2.2 in the operation order of
+        `StiffnessRule::pair` (src/dem/setup.rs)."""
+        np = self.np
+        ra, rb = self.cr[a], self.cr[b]
+
+        def harmonic(x, y):
+            s = x + y
+            with np.errstate(divide="ignore", invalid="ignore"):
+                return np.where(s == 0.0, 0.0, 2.0 * x * y / s)
+
+        e_ab = harmonic(self.ce[a], self.ce[b])
+        nu = harmonic(self.cnu[a], self.cnu[b])
+        rmin = np.minimum(ra, rb)
+        a_int = math.pi * (rmin * rmin)
+        d_eq = ra + rb
+        al, be, ga = self.alpha, self.beta, self.gamma
+        kn = e_ab * a_int / d_eq * (1.0 + al) / (be * (1.0 + nu) + ga * (1.0 - al * nu))
+        ks = kn * (1.0 - al * nu) / (1.0 + nu)
+        return kn, ks
+
+    def after_collider(self):
+        """PyRunner between the collider and the interaction loop (every step); errors
+        are raised after the step."""
+        try:
+            run = self.driver.collider.numAction
+            if run != self.last_run:
+                self.last_run = run
+                self.register()
+        except Exception:
+            self.driver.step_error = traceback.format_exc()
+
+    def register(self):
+        import time
+
+        t0 = time.perf_counter()
+        np = self.np
+        d = self.driver
+        n = d.n
+        pts = np.empty((n, 3))
+        for ax in range(3):
+            pts[:, ax] = d.coords(ax)[0][:n]
+        vd = max(float(d.collider.verletDist), 0.0)
+        slack = 1.0 + 1e-9
+        tree = self.KDTree(pts)
+        pairs = tree.query_pairs(r=(2.0 * self.rmax + 2.0 * vd) * slack, p=np.inf,
+                                 output_type="ndarray")
+        self.runs += 1
+        if len(pairs):
+            i, j = pairs[:, 0], pairs[:, 1]
+            gap = np.abs(pts[i] - pts[j]).max(axis=1)
+            keep = (gap <= (self.rad[i] + self.rad[j] + 2.0 * vd) * slack) & ~(
+                self.fixed[i] & self.fixed[j])
+            a, b = self.pcls[i[keep]], self.pcls[j[keep]]
+            codes = np.unique(np.minimum(a, b) * self.C + np.maximum(a, b))
+            if self.known.size and codes.size:
+                at = np.minimum(np.searchsorted(self.known, codes), self.known.size - 1)
+                codes = codes[self.known[at] != codes]
+            if codes.size:
+                self.add(codes)
+        self.seconds += time.perf_counter() - t0
+
+    def add(self, codes):
+        np = self.np
+        lo, hi = codes // self.C, codes % self.C
+        kn, ks = self.params(lo, hi)
+        lo_l, hi_l = lo.tolist(), hi.tolist()
+        first = list(zip(lo_l, hi_l, kn.tolist()))
+        if self.frict_visco:
+            ratio = ks / kn
+            second_v = ratio.tolist()
+            for k in np.nonzero(ratio * kn != ks)[0].tolist():
+                second_v[k] = exact_ratio(float(ks[k]), float(kn[k]))
+        else:
+            second_v = ks.tolist()
+        second = list(zip(lo_l, hi_l, second_v))
+        if self.cumulative:
+            self.all[0].extend(first)
+            self.all[1].extend(second)
+            first = self.base[0] + self.all[0]
+            second = self.base[1] + self.all[1]
+        self.mm_kn.updateAttrs({"matches": first})
+        self.mm_second.updateAttrs({"matches": second})
+        self.known = np.union1d(self.known, codes)
+
+    def summary(self):
+        return ("particle pairs registered: %d class pairs in %d collider runs, %.3f s"
+                % (self.known.size, self.runs, self.seconds))
+
+
 class Driver:
     def __init__(self, scene):
         import yade
@@ -269,7 +438,7 @@ class Driver:
         inertia = res["inertia"]
         if len(masses) != n or len(inertia) != n or len(res["particle_class"]) != n:
             raise ValueError("resolved table does not match the particle count")
-        if len(res["wall_class"]) != len(walls):
+        if len(res["wall_class"]) != len(walls) or len(res["wall_bodies"]) != len(walls):
             raise ValueError("resolved table does not match the wall count")
 
         # One YADE material per contact class (particle classes first, then wall
@@ -287,7 +456,6 @@ class Driver:
             if mid != k:
                 raise RuntimeError("material id %d for class %d" % (mid, k))
         kn_matches, ks_matches, kr_matches, fa_matches = [], [], [], []
-        self.pair_k = {}
         inexact = []
         self.any_friction = False
         for p in res["pairs"]:
@@ -302,8 +470,16 @@ class Driver:
             if not exact:
                 inexact.append(mu)
             fa_matches.append((a, b, phi))
-            self.pair_k[(a, b)] = self.pair_k[(b, a)] = (kn, ks)
             self.any_friction = self.any_friction or mu != 0.0
+        # Particle-particle pairs registered while running (many radius classes).
+        dyn = res.get("dynamic_pairs")
+        self.dyn = None
+        if dyn is not None:
+            phi_pp, exact = exact_friction_angle(float(dyn["friction"]))
+            if not exact:
+                inexact.append(float(dyn["friction"]))
+            self.any_friction = self.any_friction or float(dyn["friction"]) != 0.0
+            self.dyn = DynamicPairs(self, dyn, setup, res, phi_pp)
         if inexact:
             log("friction coefficients without an exact tan(angle): %s (one ulp off)"
                 % sorted(set(inexact)))
@@ -325,46 +501,74 @@ class Driver:
                 b.state.vel = Vector3(*[float(c) for c in p["velocity"]])
                 b.state.blockedDOFs = blocked
             bodies.append(b)
+            if p["fixed"]:
+                b.groupMask = FIXED_MASK
+        # Walls: one or more bodies each (the faces of a container), ids from N on.
         self.planes = {}
-        for k, w in enumerate(walls):
-            bodies.append(self.make_wall(utils, w, int(res["wall_class"][k]), n + k))
+        self.body_wall = []
+        self.wall_body_ids = [[] for _ in walls]
+        for entry in res["wall_bodies"]:
+            k = int(entry["wall"])
+            cls = int(res["wall_class"][k])
+            for spec in entry["bodies"]:
+                body_id = n + len(self.body_wall)
+                bodies.append(self.make_wall_body(utils, spec, cls, body_id))
+                self.body_wall.append(k)
+                self.wall_body_ids[k].append(body_id)
+        nw = len(self.body_wall)
+        self.removed = {}
         ids = O.bodies.append(bodies)
         if list(ids) != list(range(len(bodies))):
             raise RuntimeError("unexpected body ids")
 
+        if self.dyn is not None:
+            # particle-particle pairs come later (DynamicPairs); unregistered ones get a
+            # NaN stiffness, loudly
+            nan = float("nan")
+            kn_mm = yade.MatchMaker(matches=kn_matches, algo="val", val=nan)
+            ks_mm = yade.MatchMaker(matches=ks_matches, algo="val", val=nan)
+            kr_mm = yade.MatchMaker(matches=kr_matches, algo="val", val=nan)
+            fa_mm = yade.MatchMaker(matches=fa_matches, algo="val", val=self.dyn.phi)
+        else:
+            kn_mm = yade.MatchMaker(matches=kn_matches)
+            ks_mm = yade.MatchMaker(matches=ks_matches)
+            kr_mm = yade.MatchMaker(matches=kr_matches)
+            fa_mm = yade.MatchMaker(matches=fa_matches)
         if self.frict_visco:
             ip2 = yade.Ip2_FrictViscoMat_FrictViscoMat_FrictViscoPhys(
-                kn=yade.MatchMaker(matches=kn_matches),
-                kRatio=yade.MatchMaker(matches=kr_matches),
-                frictAngle=yade.MatchMaker(matches=fa_matches))
+                kn=kn_mm, kRatio=kr_mm, frictAngle=fa_mm)
             law = yade.Law2_ScGeom_FrictViscoPhys_CundallStrackVisco(sphericalBodies=False)
             # The wall's "radius" only enters the normal-velocity rescaling
             # (r1 + r2)/(r1 + r2 - delta) here; `hertzian` makes it 1e8 r, so the
             # rescaling is 1 + delta/(1e8 r) for walls.
             ig2_wall = yade.Ig2_Wall_Sphere_ScGeom(noRatch=False, hertzian=True)
         else:
-            ip2 = yade.Ip2_FrictMat_FrictMat_FrictPhys(
-                kn=yade.MatchMaker(matches=kn_matches),
-                ks=yade.MatchMaker(matches=ks_matches),
-                frictAngle=yade.MatchMaker(matches=fa_matches))
+            ip2 = yade.Ip2_FrictMat_FrictMat_FrictPhys(kn=kn_mm, ks=ks_mm, frictAngle=fa_mm)
             # forces act at the contact point (torque arms as in the native engine)
             law = yade.Law2_ScGeom_FrictPhys_CundallStrack(sphericalBodies=False)
             ig2_wall = yade.Ig2_Wall_Sphere_ScGeom(noRatch=False)
         self.newton = yade.NewtonIntegrator(
             damping=self.local_alpha if self.local_velocity == "predicted" else 0.0,
             gravity=Vector3(*self.gravity), label="newton")
-        engines = [
-            yade.ForceResetter(),
-            yade.InsertionSortCollider(
-                [yade.Bo1_Sphere_Aabb(), yade.Bo1_Wall_Aabb(), yade.Bo1_Box_Aabb()],
-                label="collider"),
+        self.collider = yade.InsertionSortCollider(
+            [yade.Bo1_Sphere_Aabb(), yade.Bo1_Wall_Aabb(), yade.Bo1_Box_Aabb(),
+             yade.Bo1_Facet_Aabb()],
+            avoidSelfInteractionMask=SELF_MASK, label="collider")
+        engines = [yade.ForceResetter(), self.collider]
+        if self.dyn is not None:
+            # after the collider, before the interaction loop creates the physics
+            self.dyn.attach(ip2)
+            import __main__
+            __main__._yadefoam_register = self.dyn.after_collider
+            engines.append(yade.PyRunner(command="_yadefoam_register()", iterPeriod=1,
+                                         updateGlobals=False, label="yadefoam_pairs"))
+        engines.append(
             yade.InteractionLoop(
                 # shear increments from the relative velocity at the contact point
                 # (no "ratcheting" rescaling of the translational part)
                 [yade.Ig2_Sphere_Sphere_ScGeom(avoidGranularRatcheting=False), ig2_wall,
-                 yade.Ig2_Box_Sphere_ScGeom()],
-                [ip2], [law]),
-        ]
+                 yade.Ig2_Box_Sphere_ScGeom(), yade.Ig2_Facet_Sphere_ScGeom()],
+                [ip2], [law]))
         # Driver-side forces inside the step (after the contact law, before the
         # integrator): the unclamped dashpot and Cundall damping on the lagged velocity.
         self.driver_dashpot = self.viscous_ratio != 0.0 and not self.frict_visco
@@ -382,10 +586,13 @@ class Driver:
 
         self.forces = O.forces
         self.states = [b.state for b in O.bodies]
-        self.radius = [float(p["radius"]) for p in particles] + [0.0] * len(walls)
-        self.mass = [float(m) for m in masses] + [0.0] * len(walls)
-        self.cls = [int(c) for c in res["particle_class"]] + [int(c) for c in res["wall_class"]]
-        self.dynamic = [not p["fixed"] for p in particles] + [False] * len(walls)
+        self.radius = [float(p["radius"]) for p in particles] + [0.0] * nw
+        self.mass = [float(m) for m in masses] + [0.0] * nw
+        self.cls = ([int(c) for c in res["particle_class"]]
+                    + [int(res["wall_class"][k]) for k in self.body_wall])
+        self.dynamic = [not p["fixed"] for p in particles] + [False] * nw
+        # contact records name a wall by N + wall index
+        self.record_id = list(range(n)) + [n + k for k in self.body_wall]
         self.free = [i for i in range(n) if self.dynamic[i]]
         mask = [0.0 if ax in blocked else 1.0 for ax in "xyz"]
         self.free_mask = mask
@@ -428,34 +635,52 @@ class Driver:
         # (only for the last step of an exchange: `collect`), else None.
         self.collect = True
         self.contact_stats = None
-        log("scene: %d particles, %d walls, %d contact classes, dt=%g, threads=%d, dashpot=%s"
-            % (n, len(walls), nclass, self.dt, O.numThreads,
+        log("scene: %d particles, %d walls (%d bodies), %d contact classes%s, dt=%g, "
+            "threads=%d, dashpot=%s"
+            % (n, len(walls), nw, nclass,
+               " (particle pairs registered while running)" if self.dyn else "",
+               self.dt, O.numThreads,
                "none" if self.viscous_ratio == 0.0 else self.dashpot_mode))
 
-    def make_wall(self, utils, w, cls, body_id):
-        shape = w["shape"]
-        kind = shape["kind"]
-        k = body_id - self.n
-        if kind == "plane":
-            normal = [float(c) for c in shape["normal"]]
-            axes = [a for a in range(3) if normal[a] != 0.0]
-            if len(axes) != 1:
-                raise Unsupported("wall %d: plane with normal %s is not axis-aligned; the YADE "
-                                  "backend supports axis-aligned planes only" % (k, normal))
-            ax = axes[0]
-            sense = 1.0 if normal[ax] > 0 else -1.0
-            pos = float(shape["point"][ax])
-            self.planes[body_id] = (ax, sense, pos)
-            return utils.wall(pos, axis=ax, sense=int(sense), material=cls)
+    def make_wall_body(self, utils, spec, cls, body_id):
+        """One YADE body of a wall, as resolved on the Rust side (`WallBody`)."""
+        kind = spec["body"]
+        if kind == "wall":
+            ax = int(spec["axis"])
+            sense = int(spec["sense"])
+            pos = float(spec["position"])
+            self.planes[body_id] = (ax, float(sense), pos)
+            b = utils.wall(pos, axis=ax, sense=sense, material=cls)
+            b.groupMask = FIXED_MASK
+            return b
+        if kind == "facet":
+            verts = [tuple(float(c) for c in v) for v in spec["vertices"]]
+            return utils.facet(verts, material=cls, mask=FIXED_MASK)
         if kind == "box":
-            lo = [float(c) for c in shape["min"]]
-            hi = [float(c) for c in shape["max"]]
-            if any(h <= l for l, h in zip(lo, hi)):
-                raise Unsupported("wall %d: box with min %s, max %s is empty" % (k, lo, hi))
-            center = tuple(0.5 * (l + h) for l, h in zip(lo, hi))
-            extents = tuple(0.5 * (h - l) for l, h in zip(lo, hi))
-            return utils.box(center, extents, fixed=True, material=cls)
-        raise Unsupported("wall %d: shape %r" % (k, kind))
+            center = tuple(float(c) for c in spec["center"])
+            extents = tuple(float(c) for c in spec["extents"])
+            angle = float(spec["angle"])
+            if angle != 0.0:
+                ori = self.Quaternion(self.Vector3(*[float(c) for c in spec["axis"]]), angle)
+            else:
+                ori = self.Quaternion.Identity
+            return utils.box(center, extents, orientation=ori, fixed=True, material=cls,
+                             mask=FIXED_MASK)
+        raise Unsupported("wall body %r" % kind)
+
+    def set_wall_enabled(self, wall, enabled):
+        """Remove the bodies of a wall (with their interactions) or put them back under
+        their own ids; the collider picks them up again at the next step."""
+        O = self.O
+        for bid in self.wall_body_ids[wall]:
+            if not enabled and bid not in self.removed:
+                for I in O.interactions.withBodyAll(bid):
+                    O.interactions.erase(I.id1, I.id2)
+                self.removed[bid] = O.bodies[bid]
+                O.bodies.erase(bid)
+            elif enabled and bid in self.removed:
+                O.bodies.insertAtId(self.removed.pop(bid), bid)
+        self.dashpot = {}
 
     # ------------------------------------------------------------- inside a step
 
@@ -486,8 +711,6 @@ class Driver:
         mass = self.mass
         dyn = self.dynamic
         radius = self.radius
-        cls = self.cls
-        pair_k = self.pair_k
         planes = self.planes
         ratio2 = 2.0 * self.viscous_ratio
         equivalent = self.viscous_mass == "equivalent"
@@ -515,7 +738,8 @@ class Driver:
             if va is None:
                 v = states[a].vel
                 va = vel[a] = (v[0], v[1], v[2])
-            kn, ks = pair_k[(cls[a], cls[b])]
+            phys = I.phys
+            kn = phys.kn
             ma = mass[a]
             if b < n:
                 vb = vel.get(b)
@@ -564,7 +788,6 @@ class Driver:
                 fd = -kn * delta
             if collect:
                 store[(a, b)] = fd
-                phys = I.phys
                 total = phys.normalForce.norm() + fd
                 if shear:
                     mag = sqrt(total * total + phys.shearForce.squaredNorm())
@@ -588,7 +811,7 @@ class Driver:
                     fb[1] += fd * ny
                     fb[2] += fd * nz
             if tangential:
-                self.add_tangential_dashpot(I, ratio2 * sqrt(meq * ks))
+                self.add_tangential_dashpot(I, ratio2 * sqrt(meq * phys.ks))
         Vector3 = self.Vector3
         addF = self.forces.addF
         for i, f in acc.items():
@@ -780,7 +1003,7 @@ class Driver:
 
     # ------------------------------------------------------------- state frame
 
-    def state_frame(self, with_contacts):
+    def state_frame(self, with_contacts, with_angular=False):
         O = self.O
         n = self.n
         pos = self.pos_frame
@@ -832,6 +1055,13 @@ class Driver:
         parts = [MAGIC_STATE + struct.pack("<QdQ", O.iter, O.time, n),
                  f64_bytes(pos), f64_bytes(vel),
                  struct.pack("<ddQd", cmax, fmax, nc, ke)]
+        if with_angular:
+            W = list(map(_get_angvel, self.particle_states))
+            ang = [0.0] * (3 * n)
+            getitem = self.Vector3.__getitem__
+            for ax in range(3):
+                ang[ax::3] = list(map(getitem, W, self.axis_n[ax]))
+            parts.append(f64_bytes(ang))
         if with_contacts:
             parts.append(struct.pack("<Q", len(records)))
             parts.extend(records)
@@ -889,7 +1119,7 @@ class Driver:
                 cmax = mag
             nc += 1
             if with_contacts:
-                records.append(struct.pack("<QQd", a, b, total))
+                records.append(struct.pack("<QQd", a, self.record_id[b], total))
         return cmax, nc
 
 
@@ -913,8 +1143,19 @@ def serve(driver):
             else:
                 driver.clear_forces()
             driver.run(nsteps)
-            write_all(driver.state_frame(bool(flags & FLAG_CONTACTS)))
+            write_all(driver.state_frame(bool(flags & FLAG_CONTACTS),
+                                         bool(flags & FLAG_ANGULAR)))
+        elif magic == MAGIC_WALL:
+            wall, enabled = struct.unpack("<QI", read_exact(12))
+            ok = 0 <= wall < len(driver.wall_body_ids)
+            if ok:
+                driver.set_wall_enabled(wall, bool(enabled))
+            else:
+                log("WALL names wall %d of %d" % (wall, len(driver.wall_body_ids)))
+            write_all(MAGIC_WALL_DONE + struct.pack("<I", 0 if ok else 1))
         elif magic == MAGIC_QUIT:
+            if driver.dyn is not None:
+                log(driver.dyn.summary())
             log("quit")
             return
         else:

@@ -72,12 +72,22 @@ pub trait DemBackend {
     fn positions(&self) -> &[Vector3<f64>];
     /// Particle velocities [m/s] (the engine's current, half-step-lagged value).
     fn velocities(&self) -> &[Vector3<f64>];
+    /// Particle angular velocities [rad/s] (half-step-lagged like the velocities). An
+    /// external engine fetches them on the first call after an advance (and from then on
+    /// with every exchange), so runs that never ask do not pay for them.
+    fn angular_velocities(&self) -> &[Vector3<f64>];
     /// Particle radii [m].
     fn radii(&self) -> &[f64];
     /// Contact statistics after the last advance.
     fn stats(&self) -> DemStats;
     /// Normal forces of the current contacts.
     fn contact_forces(&self) -> Vec<ContactForce>;
+    /// Let wall `wall` (index into `DemSetup::walls`) take part in contacts or not, from
+    /// the next step on (a run stage removing the temporary middle wall of a hopper, or
+    /// opening a bin). A disabled wall makes no contacts and its persistent contacts are
+    /// dropped at once; enabled again, it starts with fresh contacts. A wall of fixed
+    /// spheres (made of particles) cannot be disabled.
+    fn set_wall_enabled(&mut self, wall: usize, enabled: bool) -> Result<(), BackendError>;
     /// Stop the engine (ends and reaps external processes).
     fn finish(&mut self) -> Result<(), BackendError>;
     /// Process ids of the engine's external processes (none for an in-process engine),

@@ -42,6 +42,12 @@ impl DemBackend for NativeDem {
     fn velocities(&self) -> &[Vector3<f64>] {
         &self.state.particles.velocity
     }
+    fn angular_velocities(&self) -> &[Vector3<f64>] {
+        &self.state.particles.angular_velocity
+    }
+    fn set_wall_enabled(&mut self, wall: usize, enabled: bool) -> Result<(), BackendError> {
+        NativeDem::set_wall_enabled(self, wall, enabled).map_err(BackendError::Other)
+    }
     fn radii(&self) -> &[f64] {
         &self.state.particles.radius
     }

@@ -2,7 +2,7 @@
 //! seam is implemented in `crate::backends::native_dem`.
 
 use super::pipeline::{contact_forces, DemPipeline};
-use super::setup::DemSetup;
+use super::setup::{DemSetup, WallShape};
 use super::state::DemState;
 use super::stats::{ContactForce, DemStats};
 
@@ -42,7 +42,33 @@ impl NativeDem {
 
     /// Normal forces of the current contacts (walls numbered `particles + wall`).
     pub fn contact_forces(&self) -> Vec<ContactForce> {
-        contact_forces(&self.state)
+        contact_forces(&self.state, self.pipeline.walls())
+    }
+
+    /// Let wall `wall` take part in contacts or not; disabling drops its persistent
+    /// contacts at once. A wall of fixed spheres (`spheres`) is made of particles and
+    /// cannot be disabled.
+    pub fn set_wall_enabled(&mut self, wall: usize, enabled: bool) -> Result<(), String> {
+        let Some(w) = self.setup.walls.get(wall) else {
+            return Err(format!(
+                "wall {wall} does not exist (the scene has {} walls)",
+                self.setup.walls.len()
+            ));
+        };
+        if let WallShape::Spheres { .. } = w.shape {
+            return Err(format!(
+                "wall {wall} is a wall of fixed spheres, made of particles; it cannot be \
+                 disabled"
+            ));
+        }
+        self.state.wall_enabled[wall] = enabled;
+        if !enabled {
+            let parts = self.pipeline.walls().parts_of(wall);
+            self.state
+                .wall_contacts
+                .retain(|c| !parts.contains(&(c.b as usize)));
+        }
+        Ok(())
     }
 }
 

@@ -111,28 +111,133 @@ pub struct Material {
     pub ks: f64,
 }
 
-/// Geometry of a rigid wall.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// The six faces of an axis-aligned box, in the order of [`BoxFace::ALL`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoxFace {
+    Xmin,
+    Xmax,
+    Ymin,
+    Ymax,
+    Zmin,
+    Zmax,
+}
+
+impl BoxFace {
+    /// Every face, in index order (`face as usize`).
+    pub const ALL: [BoxFace; 6] = [
+        BoxFace::Xmin,
+        BoxFace::Xmax,
+        BoxFace::Ymin,
+        BoxFace::Ymax,
+        BoxFace::Zmin,
+        BoxFace::Zmax,
+    ];
+
+    /// Axis normal to the face (0 = x, 1 = y, 2 = z).
+    pub fn axis(self) -> usize {
+        self as usize / 2
+    }
+
+    /// True for the face at `max[axis]`.
+    pub fn is_max(self) -> bool {
+        self as usize % 2 == 1
+    }
+
+    /// Name as written in a case file (`"zmax"`).
+    pub fn name(self) -> &'static str {
+        ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"][self as usize]
+    }
+}
+
+/// Geometry of a rigid wall (the narrow phase of each kind is in
+/// `dem::geometry::walls`, one file per kind).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum WallShape {
-    /// Infinite plane through `point`; particles live on the side `normal` points to.
+    /// Infinite one-sided plane through `point`; particles live on the side `normal`
+    /// (unit) points to; a particle behind it is pushed back to that side.
     Plane {
         point: Vector3<f64>,
         normal: Vector3<f64>,
     },
-    /// Solid axis-aligned box [min, max].
+    /// Finite planar convex polygon (≥ 3 vertices in order around its boundary; validated
+    /// by the case loader). Contacts on its face, edges and vertices. Two-sided unless
+    /// `one_sided`, then only particles on the side of the right-hand normal of the
+    /// vertex order touch it.
+    Facet {
+        vertices: Vec<Vector3<f64>>,
+        one_sided: bool,
+    },
+    /// Axis-aligned container [min, max]: thin rigid faces holding particles inside; the
+    /// faces listed in `open` are absent.
     Box {
         min: Vector3<f64>,
         max: Vector3<f64>,
+        open: Vec<BoxFace>,
     },
+    /// Solid axis-aligned block [min, max] (particles outside; what `box` meant before
+    /// containers).
+    Block {
+        min: Vector3<f64>,
+        max: Vector3<f64>,
+    },
+    /// Thin cylindrical mantle of `radius` around the axis from `start` to `end`
+    /// (particles inside), with optional flat caps at either end.
+    Cylinder {
+        start: Vector3<f64>,
+        end: Vector3<f64>,
+        radius: f64,
+        cap_start: bool,
+        cap_end: bool,
+    },
+    /// Fixed spheres expanded by the case loader into the particles `first ..
+    /// first + count` (`ParticleInit::fixed`); the wall itself makes no contacts.
+    Spheres {
+        first: usize,
+        count: usize,
+        radius: f64,
+    },
+}
+
+impl WallShape {
+    /// Kind name as written in a case file.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            WallShape::Plane { .. } => "plane",
+            WallShape::Facet { .. } => "facet",
+            WallShape::Box { .. } => "box",
+            WallShape::Block { .. } => "block",
+            WallShape::Cylinder { .. } => "cylinder",
+            WallShape::Spheres { .. } => "spheres",
+        }
+    }
 }
 
 /// A fixed rigid wall.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Wall {
+    /// Optional name, for run stages (enable, disable) and outputs.
+    pub name: Option<String>,
     pub shape: WallShape,
     /// Index into [`DemSetup::materials`].
     pub material: usize,
+    /// The wall stops particles but is marked as letting fluid through (a frit). DEM walls
+    /// never enter the fluid solution in any case (fluid walls are mesh patches and
+    /// `cfd.baffles`); the flag is kept so outputs can report it.
+    pub porous: bool,
+}
+
+impl Wall {
+    /// An unnamed, non-porous wall.
+    pub fn new(shape: WallShape, material: usize) -> Self {
+        Wall {
+            name: None,
+            shape,
+            material,
+            porous: false,
+        }
+    }
 }
 
 /// Initial state of one particle.

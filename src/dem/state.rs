@@ -7,7 +7,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use super::dynamics::contact_law::ContactParams;
+use super::dynamics::contact_law::ContactLaw;
 use super::setup::{sphere_volume, DemSetup};
 
 /// Per-particle arrays (struct of arrays; index = particle id).
@@ -47,7 +47,10 @@ impl ParticleState {
     }
 }
 
-/// A persistent contact between particles `a < b`, or particle `a` and wall `b`.
+/// A persistent contact between particles `a < b`, or particle `a` and wall part `b` (a
+/// scene part of `geometry::walls::WallSet`: a plane, a facet, one face of a container,
+/// …; parts are numbered from the resolved walls, so the state and the setup alone
+/// restore every contact).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Contact {
     pub a: u32,
@@ -59,8 +62,8 @@ pub struct Contact {
     pub normal_force: f64,
     /// Magnitude of the total contact force of the last step [N].
     pub force_magnitude: f64,
-    /// Parameters fixed when the contact was created.
-    pub params: ContactParams,
+    /// Law and constants fixed when the contact was created.
+    pub params: ContactLaw,
 }
 
 /// The complete evolving DEM state.
@@ -69,8 +72,12 @@ pub struct DemState {
     pub particles: ParticleState,
     /// Particle–particle contacts, sorted by (a, b).
     pub contacts: Vec<Contact>,
-    /// Particle–wall contacts, sorted by (particle, wall).
+    /// Particle–wall contacts, sorted by (particle, wall part).
     pub wall_contacts: Vec<Contact>,
+    /// Whether each wall of the setup takes part in contacts (a run stage may remove a
+    /// wall and put it back).
+    #[serde(default)]
+    pub wall_enabled: Vec<bool>,
     /// Time [s].
     pub time: f64,
     /// Steps done.
@@ -106,6 +113,7 @@ impl DemState {
         }
         DemState {
             particles: p,
+            wall_enabled: vec![true; setup.walls.len()],
             ..Default::default()
         }
     }

@@ -313,9 +313,13 @@ fn case_sets(sets: &[String], dt: f64) -> Vec<String> {
 /// Analytical reference of a loaded two-particle case.
 pub fn two_particle_reference(case: &LoadedCase, damping: Damping) -> Result<TwoParticle> {
     let d = Derived::of(&case.dem);
-    let top = match case.dem.walls.get(1).map(|w| w.shape) {
-        Some(crate::dem::setup::WallShape::Box { min, .. }) => min.z,
+    let top = match case.dem.walls.get(1).map(|w| &w.shape) {
+        Some(crate::dem::setup::WallShape::Block { min, .. }) => min.z,
         Some(crate::dem::setup::WallShape::Plane { point, .. }) => point.z,
+        Some(other) => bail!(
+            "the two-particle top wall must be a plane or a block, not a {}",
+            other.kind()
+        ),
         None => bail!("the two-particle case needs a top wall"),
     };
     Ok(TwoParticle::new(TwoParticleParams {

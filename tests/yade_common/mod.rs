@@ -52,13 +52,13 @@ pub fn damping(viscous: f64, local: f64) -> DampingSetup {
 }
 
 fn plane(z: f64, nz: f64) -> Wall {
-    Wall {
-        shape: WallShape::Plane {
+    Wall::new(
+        WallShape::Plane {
             point: Vector3::new(0.0, 0.0, z),
             normal: Vector3::new(0.0, 0.0, nz),
         },
-        material: 1,
-    }
+        1,
+    )
 }
 
 /// SPEC §4.1: one sphere (r0 = 0.1 m, 2600 kg/m³) at rest at z0 = 1 m above a fixed

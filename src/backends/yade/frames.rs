@@ -18,11 +18,18 @@ pub const MAGIC_STEP: [u8; 4] = *b"STEP";
 pub const MAGIC_STATE: [u8; 4] = *b"STAT";
 /// Driver → worker: exit.
 pub const MAGIC_QUIT: [u8; 4] = *b"QUIT";
+/// Driver → worker: enable or disable a wall (`u64 wall`, `u32 enabled` follow).
+pub const MAGIC_WALL: [u8; 4] = *b"WALL";
+/// Worker → driver: the wall command was carried out (`u32 status`, 0 = done, follows).
+pub const MAGIC_WALL_DONE: [u8; 4] = *b"WACK";
 
 /// STEP flag: 3N f64 external forces follow the header.
 pub const FLAG_FORCES: u32 = 1;
 /// STEP flag: the STATE reply carries the contact list.
 pub const FLAG_CONTACTS: u32 = 2;
+/// STEP flag: the STATE reply carries the angular velocities (3N f64 after the
+/// statistics block, before the contact list).
+pub const FLAG_ANGULAR: u32 = 4;
 
 /// Bytes of the READY frame.
 pub const READY_LEN: usize = 12;
@@ -32,13 +39,21 @@ pub const STATE_HEAD_LEN: usize = 28;
 pub const STATE_STATS_LEN: usize = 32;
 /// Bytes of one contact record.
 pub const CONTACT_LEN: usize = 24;
+/// Bytes of the WACK frame.
+pub const WALL_DONE_LEN: usize = 8;
 
 /// A frame that does not match the protocol.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrameError(pub String);
 
-/// Encode a STEP command. `forces` (one per particle) are sent when given.
-pub fn encode_step(nsteps: u64, forces: Option<&[Vector3<f64>]>, contacts: bool) -> Vec<u8> {
+/// Encode a STEP command. `forces` (one per particle) are sent when given; `contacts`,
+/// `angular`: what the STATE reply is to carry besides the state.
+pub fn encode_step(
+    nsteps: u64,
+    forces: Option<&[Vector3<f64>]>,
+    contacts: bool,
+    angular: bool,
+) -> Vec<u8> {
     let n = forces.map_or(0, <[_]>::len);
     let mut out = Vec::with_capacity(16 + 24 * n);
     out.extend_from_slice(&MAGIC_STEP);
@@ -50,6 +65,9 @@ pub fn encode_step(nsteps: u64, forces: Option<&[Vector3<f64>]>, contacts: bool)
     if contacts {
         flags |= FLAG_CONTACTS;
     }
+    if angular {
+        flags |= FLAG_ANGULAR;
+    }
     out.extend_from_slice(&flags.to_le_bytes());
     for f in forces.unwrap_or(&[]) {
         for c in f.iter() {
@@ -57,6 +75,21 @@ pub fn encode_step(nsteps: u64, forces: Option<&[Vector3<f64>]>, contacts: bool)
         }
     }
     out
+}
+
+/// Encode a WALL command.
+pub fn encode_wall(wall: u64, enabled: bool) -> Vec<u8> {
+    let mut out = Vec::with_capacity(16);
+    out.extend_from_slice(&MAGIC_WALL);
+    out.extend_from_slice(&wall.to_le_bytes());
+    out.extend_from_slice(&u32::from(enabled).to_le_bytes());
+    out
+}
+
+/// Decode the WACK frame: the worker's status (0 = done).
+pub fn decode_wall_done(b: &[u8; WALL_DONE_LEN]) -> Result<u32, FrameError> {
+    check_magic(b, MAGIC_WALL_DONE)?;
+    Ok(u32::from_le_bytes(b[4..8].try_into().expect("4 bytes")))
 }
 
 /// Encode the QUIT command.
@@ -143,16 +176,24 @@ mod tests {
     #[test]
     fn step_frame_layout() {
         let f = [Vector3::new(1.0, 2.0, 3.0)];
-        let b = encode_step(7, Some(&f), true);
+        let b = encode_step(7, Some(&f), true, false);
         assert_eq!(&b[..4], b"STEP");
         assert_eq!(u64_at(&b, 4), 7);
         assert_eq!(u32::from_le_bytes(b[12..16].try_into().unwrap()), 3);
         assert_eq!(f64_at(&b, 16), 1.0);
         assert_eq!(f64_at(&b, 32), 3.0);
         assert_eq!(b.len(), 40);
-        let b = encode_step(1, None, false);
+        let b = encode_step(1, None, false, false);
         assert_eq!(b.len(), 16);
         assert_eq!(u32::from_le_bytes(b[12..16].try_into().unwrap()), 0);
+        let b = encode_step(0, None, false, true);
+        assert_eq!(
+            u32::from_le_bytes(b[12..16].try_into().unwrap()),
+            FLAG_ANGULAR
+        );
+        let w = encode_wall(3, true);
+        assert_eq!((&w[..4], u64_at(&w, 4), w.len()), (&b"WALL"[..], 3, 16));
+        assert_eq!(u32::from_le_bytes(w[12..16].try_into().unwrap()), 1);
     }
 
     #[test]

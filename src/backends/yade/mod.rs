@@ -17,7 +17,7 @@
 
 pub mod frames;
 
-use std::cell::{Cell, RefCell};
+use std::cell::{Cell, OnceCell, RefCell};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -28,7 +28,7 @@ use serde::Serialize;
 
 use super::process::{ChildProcess, SpawnOptions, StdoutUse, INSTALL_HINT};
 use super::{BackendError, ContactForce, DemBackend, DemStats};
-use crate::dem::setup::{DampingMass, DemSetup, StiffnessRule, WallShape};
+use crate::dem::setup::{BoxFace, DampingMass, DemSetup, StiffnessRule, WallShape};
 
 /// The worker script, written into the run folder at start.
 pub const WORKER_SCRIPT: &str = include_str!("../../../yade_scripts/worker.py");
@@ -42,9 +42,12 @@ pub const DEFAULT_PYTHON: &str = "/usr/bin/python3";
 /// Default folder of YADE's Python package (Debian's yade-double build).
 pub const DEFAULT_YADE_PY: &str = "/usr/lib/x86_64-linux-gnu/yade-double/py";
 
-/// Most contact classes (distinct particle material/radius combinations) the YADE
-/// backend accepts; every pair of classes is one entry of YADE's MatchMaker tables.
-pub const MAX_CLASSES: usize = 200;
+/// Most particle contact classes (distinct material/radius combinations) whose
+/// particle–particle pairs are all tabulated at start in YADE's MatchMaker tables (one
+/// entry per pair of classes). Beyond it (a polydisperse assembly under a radius-dependent
+/// stiffness rule) the worker registers the pairs that may touch as they come within
+/// reach ([`DynamicPairs`]); there is no limit on the number of classes.
+pub const MAX_STATIC_CLASSES: usize = 200;
 
 /// Worker exit status: YADE cannot be imported.
 const EXIT_UNAVAILABLE: i32 = 3;
@@ -177,6 +180,59 @@ pub struct PairSpec {
     pub friction: f64,
 }
 
+/// Particle–particle pairs of a radius-dependent stiffness rule registered by the worker
+/// while it runs (more than [`MAX_STATIC_CLASSES`] classes).
+///
+/// One YADE material per class. After each run of YADE's collider (and before its
+/// interaction loop, so before any new contact gets its physics) the worker finds every
+/// pair of particles whose bounds, grown by the collider's Verlet distance, may overlap
+/// (a k-d tree in the max norm over the particle centres) and adds the class pairs not
+/// yet known to the `kn`/`ks` MatchMakers, with kn, ks computed by the macro–micro
+/// formula of [`StiffnessRule::pair`] vectorised in the same operation order (bit
+/// identical: checked at start against `check`, computed here with the Rust function).
+/// Unregistered pairs would get kn = NaN, loudly.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DynamicPairs {
+    /// Macro–micro constants α, β, γ (SPEC §3.2 (a)).
+    pub alpha: f64,
+    pub beta: f64,
+    pub gamma: f64,
+    /// tan φ particle–particle.
+    pub friction: f64,
+    /// Pairs of particle classes with their native parameters, for the worker's check.
+    pub check: Vec<PairSpec>,
+}
+
+/// One YADE body of a wall (a wall may be several: the faces of a container).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "body", rename_all = "snake_case")]
+pub enum WallBody {
+    /// `utils.wall(position, axis, sense)`: an axis-aligned one-sided plane.
+    Wall {
+        axis: usize,
+        sense: i32,
+        position: f64,
+    },
+    /// `utils.facet(vertices)`: a two-sided triangle.
+    Facet { vertices: [[f64; 3]; 3] },
+    /// `utils.box(center, extents)`, rotated by `angle` about `axis` (zero extent along
+    /// its local z for a thin rectangle).
+    Box {
+        center: [f64; 3],
+        extents: [f64; 3],
+        axis: [f64; 3],
+        angle: f64,
+    },
+}
+
+/// The YADE bodies of one wall.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WallBodies {
+    /// Index into [`DemSetup::walls`].
+    pub wall: usize,
+    pub bodies: Vec<WallBody>,
+}
+
 /// Everything the worker needs besides the setup itself.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Resolved {
@@ -184,7 +240,13 @@ pub struct Resolved {
     pub classes: Vec<ClassSpec>,
     pub particle_class: Vec<usize>,
     pub wall_class: Vec<usize>,
+    /// Contact parameters of every tabulated pair of classes (all pairs, or only the
+    /// particle–wall ones with [`Resolved::dynamic_pairs`]).
     pub pairs: Vec<PairSpec>,
+    /// Particle–particle pairs registered while running, for many classes.
+    pub dynamic_pairs: Option<DynamicPairs>,
+    /// The YADE bodies of every wall, in wall order (after the particles' bodies).
+    pub wall_bodies: Vec<WallBodies>,
     /// Particle masses [kg] ([`DemSetup::mass`]).
     pub masses: Vec<f64>,
     /// Moments of inertia I = (2/5) m r² [kg m²] (SPEC §3.3).
@@ -245,23 +307,139 @@ pub fn check_supported(setup: &DemSetup) -> Result<(), BackendError> {
                 w.material
             )));
         }
-        match w.shape {
-            WallShape::Plane { normal, .. } => {
-                if normal.iter().filter(|c| **c != 0.0).count() != 1 {
-                    return Err(unsupported(format!(
-                        "wall {k}: a plane with normal ({}, {}, {}) that is not along an axis",
-                        normal.x, normal.y, normal.z
-                    )));
-                }
+        wall_bodies(k, &w.shape)?;
+    }
+    Ok(())
+}
+
+/// Relative tolerance of the rectangle test of a 4-vertex facet.
+const RECTANGLE_TOLERANCE: f64 = 1e-12;
+
+/// The YADE bodies representing wall `k` exactly, or why there are none.
+///
+/// * `plane` along an axis: a `Wall`. Any other plane is refused.
+/// * `facet`: a triangle is one `Facet`; a rectangle a `Box` of zero thickness (exact
+///   closest point on the rectangle, two-sided like the native facet). A polygon of
+///   more vertices, or a non-rectangular quadrilateral, is refused: YADE's facets are
+///   triangles, and a polygon split into triangles pushes a sphere on a seam once per
+///   triangle where the native facet pushes once. One-sided facets are refused (YADE's
+///   facets are two-sided).
+/// * `box` (container): one zero-thickness `Box` per closed face. Outside a closed edge
+///   YADE counts both faces a sphere touches, where the native container counts one
+///   (its seam rule); inside the container both agree.
+/// * `block`: a solid `Box`.
+/// * `cylinder`: refused (YADE has no sphere–cylinder-wall contact; a mantle of facets
+///   would misplace the wall by up to R(1 − cos π/n) for n facets, far more than the
+///   overlaps of a contact, so the forces could not match the native ones).
+/// * `spheres`: no wall body; its spheres are fixed sphere bodies among the particles.
+pub fn wall_bodies(k: usize, shape: &WallShape) -> Result<Vec<WallBody>, BackendError> {
+    let arr = |v: &Vector3<f64>| [v.x, v.y, v.z];
+    let block = |min: Vector3<f64>, max: Vector3<f64>| WallBody::Box {
+        center: arr(&((min + max) * 0.5)),
+        extents: arr(&((max - min) * 0.5)),
+        axis: [0.0, 0.0, 1.0],
+        angle: 0.0,
+    };
+    Ok(match shape {
+        WallShape::Plane { point, normal } => {
+            let axes: Vec<usize> = (0..3).filter(|&a| normal[a] != 0.0).collect();
+            if axes.len() != 1 {
+                return Err(unsupported(format!(
+                    "wall {k}: a plane with normal ({}, {}, {}) that is not along an axis",
+                    normal.x, normal.y, normal.z
+                )));
             }
-            WallShape::Box { min, max } => {
-                if (0..3).any(|a| max[a] <= min[a]) {
-                    return Err(BackendError::Other(format!("wall {k}: empty box")));
+            let ax = axes[0];
+            vec![WallBody::Wall {
+                axis: ax,
+                sense: if normal[ax] > 0.0 { 1 } else { -1 },
+                position: point[ax],
+            }]
+        }
+        WallShape::Facet {
+            vertices,
+            one_sided,
+        } => {
+            if *one_sided {
+                return Err(unsupported(format!(
+                    "wall {k}: a one-sided facet (YADE's facets are two-sided)"
+                )));
+            }
+            match vertices.len() {
+                3 => vec![WallBody::Facet {
+                    vertices: [arr(&vertices[0]), arr(&vertices[1]), arr(&vertices[2])],
+                }],
+                4 if is_rectangle(vertices) => {
+                    let (v0, v1, v3) = (vertices[0], vertices[1], vertices[3]);
+                    let (a, b) = (v1 - v0, v3 - v0);
+                    let u = a.normalize();
+                    let w = (b - u * u.dot(&b)).normalize();
+                    let n = u.cross(&w);
+                    let rot = nalgebra::Rotation3::from_basis_unchecked(&[u, w, n]);
+                    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&rot);
+                    let (axis, angle) = q
+                        .axis_angle()
+                        .map_or(([0.0, 0.0, 1.0], 0.0), |(ax, an)| (arr(&ax), an));
+                    vec![WallBody::Box {
+                        center: arr(&(v0 + (a + b) * 0.5)),
+                        extents: [0.5 * a.norm(), 0.5 * b.norm(), 0.0],
+                        axis,
+                        angle,
+                    }]
+                }
+                m => {
+                    return Err(unsupported(format!(
+                        "wall {k}: a facet with {m} vertices that is not a triangle or a \
+                         rectangle (YADE's facets are triangles, and a polygon split into \
+                         triangles pushes a sphere on a seam once per triangle; give the \
+                         polygon as triangles, which both engines treat alike, or run it \
+                         with --dem native)"
+                    )))
                 }
             }
         }
-    }
-    Ok(())
+        WallShape::Box { min, max, open } => BoxFace::ALL
+            .into_iter()
+            .filter(|f| !open.contains(f))
+            .map(|f| {
+                let (a, c) = (
+                    f.axis(),
+                    if f.is_max() {
+                        max[f.axis()]
+                    } else {
+                        min[f.axis()]
+                    },
+                );
+                let (mut lo, mut hi) = (*min, *max);
+                lo[a] = c;
+                hi[a] = c;
+                block(lo, hi)
+            })
+            .collect(),
+        WallShape::Block { min, max } => {
+            if (0..3).any(|a| max[a] <= min[a]) {
+                return Err(BackendError::Other(format!("wall {k}: empty block")));
+            }
+            vec![block(*min, *max)]
+        }
+        WallShape::Cylinder { .. } => {
+            return Err(unsupported(format!(
+                "wall {k}: a cylinder (YADE has no sphere–cylinder-wall contact, and a \
+                 mantle of facets misplaces the wall by up to R(1 − cos π/n) for n facets, \
+                 far more than a contact's overlap, so its forces would not match the \
+                 native engine's; run this scene with --dem native)"
+            )))
+        }
+        WallShape::Spheres { .. } => Vec::new(),
+    })
+}
+
+/// Whether four vertices make a rectangle (a parallelogram with a right angle).
+fn is_rectangle(v: &[Vector3<f64>]) -> bool {
+    let size = (v[2] - v[0]).norm();
+    let (a, b) = (v[1] - v[0], v[3] - v[0]);
+    ((v[0] + v[2]) - (v[1] + v[3])).norm() <= RECTANGLE_TOLERANCE * size
+        && a.dot(&b).abs() <= RECTANGLE_TOLERANCE * a.norm() * b.norm()
 }
 
 /// Contact classes and their pair table (SPEC §3.2 through [`StiffnessRule::pair`]).
@@ -288,12 +466,7 @@ pub fn resolve(setup: &DemSetup) -> Result<Resolved, BackendError> {
         particle_class.push(k);
     }
     let nparticle_classes = classes.len();
-    if nparticle_classes > MAX_CLASSES {
-        return Err(unsupported(format!(
-            "a scene with {nparticle_classes} distinct particle material/radius classes under the \
-             macro-micro stiffness rule (polydisperse; at most {MAX_CLASSES})"
-        )));
-    }
+    let dynamic = nparticle_classes > MAX_STATIC_CLASSES;
     let mut wall_index: HashMap<usize, usize> = HashMap::new();
     let mut wall_class = Vec::with_capacity(setup.walls.len());
     for w in &setup.walls {
@@ -309,21 +482,46 @@ pub fn resolve(setup: &DemSetup) -> Result<Resolved, BackendError> {
         }
         wall_class.push(k);
     }
+    let pp_pair = |a: usize, b: usize| {
+        let (ra, ma) = (class_radius[a], &setup.materials[classes[a].material]);
+        let (rb, mb) = (class_radius[b], &setup.materials[classes[b].material]);
+        let p = setup
+            .stiffness
+            .pair(ra, ma, Some((rb, mb)), None, setup.friction_pp);
+        PairSpec {
+            a,
+            b,
+            kn: p.kn,
+            ks: p.ks,
+            friction: p.friction,
+        }
+    };
+    let dynamic_pairs = match setup.stiffness {
+        StiffnessRule::MacroMicro { alpha, beta, gamma } if dynamic => {
+            // A spread of class pairs for the worker's check of its formula.
+            let step = (nparticle_classes / 64).max(1);
+            let mut check = Vec::new();
+            for a in (0..nparticle_classes).step_by(step) {
+                for b in (a..nparticle_classes).step_by(step * 7 + 1) {
+                    check.push(pp_pair(a, b));
+                }
+                check.push(pp_pair(a, nparticle_classes - 1));
+            }
+            Some(DynamicPairs {
+                alpha,
+                beta,
+                gamma,
+                friction: setup.friction_pp,
+                check,
+            })
+        }
+        _ => None,
+    };
     let mut pairs = Vec::new();
     for a in 0..nparticle_classes {
         let (ra, ma) = (class_radius[a], &setup.materials[classes[a].material]);
-        for b in a..nparticle_classes {
-            let (rb, mb) = (class_radius[b], &setup.materials[classes[b].material]);
-            let p = setup
-                .stiffness
-                .pair(ra, ma, Some((rb, mb)), None, setup.friction_pp);
-            pairs.push(PairSpec {
-                a,
-                b,
-                kn: p.kn,
-                ks: p.ks,
-                friction: p.friction,
-            });
+        if dynamic_pairs.is_none() {
+            pairs.extend((a..nparticle_classes).map(|b| pp_pair(a, b)));
         }
         for (w, wc) in classes.iter().enumerate().skip(nparticle_classes) {
             let mw = &setup.materials[wc.material];
@@ -339,6 +537,17 @@ pub fn resolve(setup: &DemSetup) -> Result<Resolved, BackendError> {
             });
         }
     }
+    let wall_bodies = setup
+        .walls
+        .iter()
+        .enumerate()
+        .map(|(k, w)| {
+            Ok(WallBodies {
+                wall: k,
+                bodies: wall_bodies(k, &w.shape)?,
+            })
+        })
+        .collect::<Result<Vec<_>, BackendError>>()?;
     let masses: Vec<f64> = (0..setup.particles.len()).map(|i| setup.mass(i)).collect();
     let inertia = setup
         .particles
@@ -351,6 +560,8 @@ pub fn resolve(setup: &DemSetup) -> Result<Resolved, BackendError> {
         particle_class,
         wall_class,
         pairs,
+        dynamic_pairs,
+        wall_bodies,
         masses,
         inertia,
     })
@@ -381,6 +592,12 @@ pub struct YadeDem {
     stats: DemStats,
     iter: u64,
     time: f64,
+    /// Angular velocities of the current state, once fetched.
+    angular: OnceCell<Vec<Vector3<f64>>>,
+    /// Ask for the angular velocities with every exchange (after the first request).
+    angular_every_exchange: Cell<bool>,
+    /// Kind of each wall (for `set_wall_enabled`).
+    wall_kinds: Vec<&'static str>,
     contacts_every_exchange: Cell<bool>,
     /// [`YadeOptions::contacts_every_exchange`] was left to the backend.
     contacts_adaptive: bool,
@@ -468,6 +685,9 @@ impl YadeDem {
             stats: DemStats::default(),
             iter: 0,
             time: 0.0,
+            angular: OnceCell::new(),
+            angular_every_exchange: Cell::new(false),
+            wall_kinds: setup.walls.iter().map(|w| w.shape.kind()).collect(),
             contacts_every_exchange: Cell::new(opts.contacts_every_exchange.unwrap_or(false)),
             contacts_adaptive: opts.contacts_every_exchange.is_none(),
             contacts: RefCell::new(None),
@@ -486,17 +706,25 @@ impl YadeDem {
         self.child.borrow().last_lines()
     }
 
-    /// One STEP round trip; updates the state (and the contact cache when asked).
+    /// One STEP round trip; updates the state (and returns the contacts and angular
+    /// velocities when asked).
+    #[allow(clippy::too_many_arguments)]
     fn exchange(
         child: &mut ChildProcess,
         nsteps: u64,
         forces: Option<&[Vector3<f64>]>,
         want_contacts: bool,
+        want_angular: bool,
         n: usize,
         positions: &mut [Vector3<f64>],
         velocities: &mut [Vector3<f64>],
-    ) -> Result<(frames::StateHead, DemStats, Option<Vec<ContactForce>>), BackendError> {
-        child.write_all(&frames::encode_step(nsteps, forces, want_contacts))?;
+    ) -> Result<Exchanged, BackendError> {
+        child.write_all(&frames::encode_step(
+            nsteps,
+            forces,
+            want_contacts,
+            want_angular,
+        ))?;
         let mut head = [0u8; frames::STATE_HEAD_LEN];
         child.read_exact(&mut head)?;
         let head = frames::decode_state_head(&head).map_err(|e| protocol(e.0))?;
@@ -512,6 +740,15 @@ impl YadeDem {
         frames::decode_vectors(&buf[..24 * n], positions);
         frames::decode_vectors(&buf[24 * n..48 * n], velocities);
         let stats = frames::decode_stats(buf[48 * n..].try_into().expect("stats block"));
+        let angular = if want_angular {
+            let mut ab = vec![0u8; 24 * n];
+            child.read_exact(&mut ab)?;
+            let mut w = vec![Vector3::zeros(); n];
+            frames::decode_vectors(&ab, &mut w);
+            Some(w)
+        } else {
+            None
+        };
         let contacts = if want_contacts {
             let mut k = [0u8; 8];
             child.read_exact(&mut k)?;
@@ -528,8 +765,21 @@ impl YadeDem {
         } else {
             None
         };
-        Ok((head, stats, contacts))
+        Ok(Exchanged {
+            head,
+            stats,
+            contacts,
+            angular,
+        })
     }
+}
+
+/// What one STEP round trip brought back.
+struct Exchanged {
+    head: frames::StateHead,
+    stats: DemStats,
+    contacts: Option<Vec<ContactForce>>,
+    angular: Option<Vec<Vector3<f64>>>,
 }
 
 fn protocol(reason: String) -> BackendError {
@@ -606,19 +856,84 @@ impl DemBackend for YadeDem {
             .iter()
             .any(|f| *f != Vector3::zeros())
             .then_some(external_forces);
-        let (head, stats, contacts) = Self::exchange(
+        let x = Self::exchange(
             self.child.get_mut(),
             steps,
             forces,
             self.contacts_every_exchange.get(),
+            self.angular_every_exchange.get(),
             self.n,
             &mut self.positions,
             &mut self.velocities,
         )?;
-        self.iter = head.iter;
-        self.time = head.time;
-        self.stats = stats;
-        *self.contacts.get_mut() = contacts;
+        self.iter = x.head.iter;
+        self.time = x.head.time;
+        self.stats = x.stats;
+        *self.contacts.get_mut() = x.contacts;
+        self.angular = OnceCell::new();
+        if let Some(w) = x.angular {
+            let _ = self.angular.set(w);
+        }
+        Ok(())
+    }
+
+    fn angular_velocities(&self) -> &[Vector3<f64>] {
+        self.angular.get_or_init(|| {
+            let zeros = || vec![Vector3::zeros(); self.n];
+            if self.finished {
+                return zeros();
+            }
+            // A zero-step exchange returns the current state with them; a caller that
+            // asks once asks again, so from now on every exchange carries them.
+            self.angular_every_exchange.set(true);
+            let mut pos = vec![Vector3::zeros(); self.n];
+            let mut vel = vec![Vector3::zeros(); self.n];
+            let mut child = self.child.borrow_mut();
+            match Self::exchange(&mut child, 0, None, false, true, self.n, &mut pos, &mut vel) {
+                Ok(Exchanged {
+                    angular: Some(w), ..
+                }) => w,
+                Ok(_) => zeros(),
+                Err(e) => {
+                    *self.deferred.borrow_mut() = Some(e);
+                    zeros()
+                }
+            }
+        })
+    }
+
+    fn set_wall_enabled(&mut self, wall: usize, enabled: bool) -> Result<(), BackendError> {
+        if let Some(e) = self.deferred.get_mut().take() {
+            return Err(e);
+        }
+        match self.wall_kinds.get(wall) {
+            None => {
+                return Err(BackendError::Other(format!(
+                    "wall {wall} does not exist (the scene has {} walls)",
+                    self.wall_kinds.len()
+                )))
+            }
+            Some(&"spheres") => {
+                return Err(BackendError::Other(format!(
+                    "wall {wall} is a wall of fixed spheres, made of particles; it cannot be \
+                     disabled"
+                )))
+            }
+            Some(_) => {}
+        }
+        if self.finished {
+            return Err(protocol("set_wall_enabled after finish".into()));
+        }
+        let child = self.child.get_mut();
+        child.write_all(&frames::encode_wall(wall as u64, enabled))?;
+        let mut b = [0u8; frames::WALL_DONE_LEN];
+        child.read_exact(&mut b)?;
+        let status = frames::decode_wall_done(&b).map_err(|e| protocol(e.0))?;
+        if status != 0 {
+            return Err(protocol(format!("the worker could not change wall {wall}")));
+        }
+        // The contacts of the current state changed (the wall's are dropped).
+        *self.contacts.get_mut() = None;
         Ok(())
     }
 
@@ -653,8 +968,10 @@ impl DemBackend for YadeDem {
         let mut pos = vec![Vector3::zeros(); self.n];
         let mut vel = vec![Vector3::zeros(); self.n];
         let mut child = self.child.borrow_mut();
-        match Self::exchange(&mut child, 0, None, true, self.n, &mut pos, &mut vel) {
-            Ok((_, _, Some(c))) => {
+        match Self::exchange(&mut child, 0, None, true, false, self.n, &mut pos, &mut vel) {
+            Ok(Exchanged {
+                contacts: Some(c), ..
+            }) => {
                 *self.contacts.borrow_mut() = Some(c.clone());
                 c
             }
@@ -720,13 +1037,13 @@ mod tests {
                     fixed: false,
                 })
                 .collect(),
-            walls: vec![Wall {
-                shape: WallShape::Plane {
+            walls: vec![Wall::new(
+                WallShape::Plane {
                     point: Vector3::zeros(),
                     normal: Vector3::new(0.0, 0.0, 1.0),
                 },
-                material: 0,
-            }],
+                0,
+            )],
             stiffness: rule,
             friction_pp: 0.5,
             friction_pw: 0.25,
@@ -757,7 +1074,7 @@ mod tests {
     }
 
     #[test]
-    fn macro_micro_classes_by_radius_and_polydisperse_limit() {
+    fn macro_micro_classes_by_radius_and_dynamic_pairs_beyond_the_table() {
         let rule = StiffnessRule::MacroMicro {
             alpha: 2.5,
             beta: 2.0,
@@ -765,11 +1082,99 @@ mod tests {
         };
         let r = resolve(&setup(rule, &[0.1, 0.2, 0.1, 0.2])).unwrap();
         assert_eq!(r.particle_class, vec![0, 1, 0, 1]);
-        let radii: Vec<f64> = (0..MAX_CLASSES + 1)
-            .map(|i| 0.1 + 1e-4 * i as f64)
-            .collect();
-        let err = resolve(&setup(rule, &radii)).unwrap_err().to_string();
-        assert!(err.contains("not supported by the YADE backend"), "{err}");
+        assert!(r.dynamic_pairs.is_none());
+        assert_eq!(r.pairs.len(), 3 + 2);
+        let radii: Vec<f64> = (0..5000).map(|i| 0.1 + 1e-5 * i as f64).collect();
+        let s = setup(rule, &radii);
+        let r = resolve(&s).unwrap();
+        let d = r.dynamic_pairs.as_ref().expect("dynamic pairs");
+        // only the particle–wall pairs are tabulated
+        assert_eq!(r.pairs.len(), 5000);
+        assert!(r.pairs.iter().all(|p| r.classes[p.b].wall));
+        assert!(d.check.len() > 100);
+        for p in &d.check {
+            let (ca, cb) = (&r.classes[p.a], &r.classes[p.b]);
+            let want = s.stiffness.pair(
+                ca.radius.unwrap(),
+                &s.materials[ca.material],
+                Some((cb.radius.unwrap(), &s.materials[cb.material])),
+                None,
+                s.friction_pp,
+            );
+            assert_eq!((p.kn, p.ks), (want.kn, want.ks));
+        }
+    }
+
+    #[test]
+    fn wall_kinds_map_onto_yade_bodies_or_are_refused() {
+        let v = Vector3::new;
+        let tri = WallShape::Facet {
+            vertices: vec![v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, 0.0)],
+            one_sided: false,
+        };
+        assert!(matches!(
+            wall_bodies(0, &tri).unwrap()[..],
+            [WallBody::Facet { .. }]
+        ));
+        // a tilted rectangle: a thin box whose rotation maps local x, y onto its edges
+        let (sn, cs) = 0.3f64.sin_cos();
+        let (e1, e2) = (v(2.0 * cs, 0.0, 2.0 * sn), v(0.0, 1.0, 0.0));
+        let o = v(1.0, 2.0, 3.0);
+        let rect = WallShape::Facet {
+            vertices: vec![o, o + e1, o + e1 + e2, o + e2],
+            one_sided: false,
+        };
+        let b = wall_bodies(0, &rect).unwrap();
+        let WallBody::Box {
+            center,
+            extents,
+            axis,
+            angle,
+        } = b[0]
+        else {
+            panic!("{b:?}")
+        };
+        assert!((v(center[0], center[1], center[2]) - (o + (e1 + e2) * 0.5)).norm() < 1e-14);
+        assert!((extents[0] - 1.0).abs() < 1e-14 && (extents[1] - 0.5).abs() < 1e-14);
+        assert_eq!(extents[2], 0.0);
+        let q = nalgebra::UnitQuaternion::from_axis_angle(
+            &nalgebra::Unit::new_normalize(v(axis[0], axis[1], axis[2])),
+            angle,
+        );
+        assert!((q * v(1.0, 0.0, 0.0) - e1 / 2.0).norm() < 1e-14);
+        assert!((q * v(0.0, 1.0, 0.0) - e2).norm() < 1e-14);
+        // a container: one body per closed face
+        let bx = WallShape::Box {
+            min: v(0.0, 0.0, 0.0),
+            max: v(1.0, 1.0, 1.0),
+            open: vec![crate::dem::setup::BoxFace::Zmax],
+        };
+        assert_eq!(wall_bodies(0, &bx).unwrap().len(), 5);
+        let refused = |shape: WallShape| wall_bodies(2, &shape).unwrap_err().to_string();
+        let e = refused(WallShape::Cylinder {
+            start: v(0.0, 0.0, 0.0),
+            end: v(0.0, 0.0, 1.0),
+            radius: 0.5,
+            cap_start: true,
+            cap_end: false,
+        });
+        assert!(
+            e.contains("wall 2: a cylinder") && e.contains("--dem native"),
+            "{e}"
+        );
+        let e = refused(WallShape::Facet {
+            vertices: vec![o, o + e1, o + e1 * 1.5 + e2, o + e2],
+            one_sided: false,
+        });
+        assert!(
+            e.contains("4 vertices that is not a triangle or a rectangle"),
+            "{e}"
+        );
+        let e = refused(WallShape::Facet {
+            vertices: vec![v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, 0.0)],
+            one_sided: true,
+        });
+        assert!(e.contains("one-sided facet"), "{e}");
     }
 
     #[test]

@@ -5,7 +5,8 @@
 //!
 //! To add a particle generator, add an optional field to [`ParticlesSection`] and its
 //! expansion in [`particles::resolve`]; a wall kind, a [`WallSection`] variant and its arm
-//! in [`walls::resolve`].
+//! in [`walls::resolve`] (plus its geometry in `dem::geometry::walls`). The fixed spheres
+//! of `spheres` walls are appended after the particles of `[dem.particles]`.
 
 pub mod contact;
 pub mod damping;
@@ -97,8 +98,9 @@ impl DemSection {
             materials: &materials,
             default: self.particles.material.as_ref(),
         };
-        let particles = particles::resolve(&self.particles, &lookup)?;
-        let walls = walls::resolve(&self.walls, &lookup)?;
+        let mut particles = particles::resolve(&self.particles, &lookup)?;
+        let (walls, wall_spheres) = walls::resolve(&self.walls, &lookup, &particles)?;
+        particles.extend(wall_spheres);
         let contact = contact::resolve(&self.contact, &materials)?;
         let damping = damping::resolve(&self.damping)?;
         let setup = DemSetup {

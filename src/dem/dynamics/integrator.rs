@@ -5,7 +5,14 @@
 //! rotations analogous with ω̇ = M/I (spheres: orientation is not tracked). The first step
 //! follows [`FirstStepMode`]. Local damping multiplies each acceleration component by
 //! (1 − α sgn(a_j v_j)), v_j being the predicted v(t) (YADE 2023) or the lagged
-//! v(t − Δt/2). To add an integrator, implement [`Integrator`] in a new file.
+//! v(t − Δt/2).
+//!
+//! One scheme, no trait: leap-frog is the scheme of YADE and PFC that every engine
+//! combination is cross-checked against, and its variants (the first-step modes, the two
+//! local-damping velocities) are settings of [`StepControl`]. An `Integrator` trait with
+//! this single implementation was indirection without a second user, so it was removed.
+//! A second scheme (e.g. velocity Verlet) would become a case-file choice the project's
+//! way: an enum of schemes with one match arm each (as `ContactLaw`), not a trait.
 
 use nalgebra::Vector3;
 
@@ -51,15 +58,6 @@ pub struct StepControl {
     pub first_step: FirstStepMode,
 }
 
-/// Advances velocities and positions from the accumulated forces.
-pub trait Integrator {
-    fn integrate(&self, particles: &mut ParticleState, control: &StepControl);
-}
-
-/// The leap-frog scheme of YADE and PFC.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct LeapFrog;
-
 #[inline]
 fn damp(a: &mut Vector3<f64>, v: &Vector3<f64>, alpha: f64, mode: LocalDampingVelocity, dt: f64) {
     if alpha == 0.0 {
@@ -86,40 +84,40 @@ fn sign(x: f64) -> f64 {
     }
 }
 
-impl Integrator for LeapFrog {
-    fn integrate(&self, p: &mut ParticleState, c: &StepControl) {
-        let dt = c.dt;
-        let kick = if c.first && c.first_step == FirstStepMode::Yade {
-            0.5 * dt
-        } else {
-            dt
-        };
-        for i in 0..p.len() {
-            if p.fixed[i] {
-                continue;
-            }
-            let mut a = p.force[i] / p.mass[i];
-            let mut alpha_dot = p.torque[i] / p.inertia[i];
-            for j in 0..3 {
-                if c.blocked.translation[j] {
-                    a[j] = 0.0;
-                }
-                if c.blocked.rotation[j] {
-                    alpha_dot[j] = 0.0;
-                }
-            }
-            damp(&mut a, &p.velocity[i], c.local_alpha, c.local_velocity, dt);
-            damp(
-                &mut alpha_dot,
-                &p.angular_velocity[i],
-                c.local_alpha,
-                c.local_velocity,
-                dt,
-            );
-            p.velocity[i] += a * kick;
-            p.angular_velocity[i] += alpha_dot * kick;
-            let v = p.velocity[i];
-            p.position[i] += v * dt;
+/// Advance velocities and positions of the free particles from the accumulated forces
+/// by one leap-frog step.
+pub fn leap_frog(p: &mut ParticleState, c: &StepControl) {
+    let dt = c.dt;
+    let kick = if c.first && c.first_step == FirstStepMode::Yade {
+        0.5 * dt
+    } else {
+        dt
+    };
+    for i in 0..p.len() {
+        if p.fixed[i] {
+            continue;
         }
+        let mut a = p.force[i] / p.mass[i];
+        let mut alpha_dot = p.torque[i] / p.inertia[i];
+        for j in 0..3 {
+            if c.blocked.translation[j] {
+                a[j] = 0.0;
+            }
+            if c.blocked.rotation[j] {
+                alpha_dot[j] = 0.0;
+            }
+        }
+        damp(&mut a, &p.velocity[i], c.local_alpha, c.local_velocity, dt);
+        damp(
+            &mut alpha_dot,
+            &p.angular_velocity[i],
+            c.local_alpha,
+            c.local_velocity,
+            dt,
+        );
+        p.velocity[i] += a * kick;
+        p.angular_velocity[i] += alpha_dot * kick;
+        let v = p.velocity[i];
+        p.position[i] += v * dt;
     }
 }

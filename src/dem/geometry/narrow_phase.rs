@@ -1,21 +1,23 @@
-//! Narrow phase: exact contact geometry of a sphere with a sphere or a wall.
+//! Narrow phase: the exact geometry of one contact, and the sphere–sphere case.
 //!
-//! Each function returns `None` when the bodies do not overlap (SPEC §3.1: a contact
-//! exists while δ > 0). To add a wall shape, add a `WallShape` variant and its arm in
-//! [`contact_sphere_wall`].
+//! The sphere–wall cases are in [`super::walls`], one file per wall kind. Every function
+//! returns `None` when the bodies do not overlap (SPEC §3.1: a contact exists while
+//! δ > 0).
 
 use nalgebra::Vector3;
-
-use crate::dem::setup::WallShape;
 
 /// Geometry of one contact.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactGeometry {
-    /// Unit normal pointing from the first body (sphere `a`) towards the second.
+    /// Unit normal pointing from the first body (sphere `a`) towards the second (a
+    /// sphere, or into a wall).
     pub normal: Vector3<f64>,
     /// Overlap δ > 0 [m].
     pub overlap: f64,
-    /// Distance from the centre of `a` to the contact point along `normal` [m].
+    /// Signed distance from the centre of `a` to the contact point along `normal` [m]:
+    /// r_a − δ/2 between two spheres (the middle of the overlap), and for a wall the
+    /// distance from the centre to the wall surface, r − δ, where the contact point lies
+    /// (negative when the centre is inside a solid block).
     pub arm_a: f64,
 }
 
@@ -42,63 +44,21 @@ pub fn contact_sphere_sphere(
     })
 }
 
-/// Sphere–wall: δ = r − (distance from the centre to the wall). The normal points from
-/// the sphere into the wall.
+/// The geometry of a sphere (centre `x`, radius `r`) touching a wall surface at its
+/// closest point `cp` at distance `dist` (> 0) from the centre: normal (cp − x)/dist,
+/// δ = r − dist, arm = dist. `None` when dist ≥ r.
 #[inline]
-pub fn contact_sphere_wall(x: &Vector3<f64>, r: f64, wall: &WallShape) -> Option<ContactGeometry> {
-    match wall {
-        WallShape::Plane { point, normal } => {
-            let dist = (x - point).dot(normal);
-            let overlap = r - dist;
-            (overlap > 0.0).then(|| ContactGeometry {
-                normal: -normal,
-                overlap,
-                arm_a: r - overlap,
-            })
-        }
-        WallShape::Box { min, max } => {
-            let closest = Vector3::new(
-                x.x.clamp(min.x, max.x),
-                x.y.clamp(min.y, max.y),
-                x.z.clamp(min.z, max.z),
-            );
-            let d = closest - x;
-            let dist2 = d.norm_squared();
-            if dist2 > 0.0 {
-                if dist2 >= r * r {
-                    return None;
-                }
-                let dist = dist2.sqrt();
-                let overlap = r - dist;
-                return Some(ContactGeometry {
-                    normal: d / dist,
-                    overlap,
-                    arm_a: dist,
-                });
-            }
-            // Centre inside the box: push out through the nearest face.
-            let mut best = (f64::INFINITY, Vector3::zeros());
-            for axis in 0..3 {
-                let lo = x[axis] - min[axis];
-                let hi = max[axis] - x[axis];
-                if lo < best.0 {
-                    let mut n = Vector3::zeros();
-                    n[axis] = 1.0;
-                    best = (lo, n);
-                }
-                if hi < best.0 {
-                    let mut n = Vector3::zeros();
-                    n[axis] = -1.0;
-                    best = (hi, n);
-                }
-            }
-            Some(ContactGeometry {
-                normal: best.1,
-                overlap: r + best.0,
-                arm_a: r - 0.5 * (r + best.0),
-            })
-        }
-    }
+pub(crate) fn towards_point(
+    x: &Vector3<f64>,
+    r: f64,
+    cp: &Vector3<f64>,
+    dist: f64,
+) -> Option<ContactGeometry> {
+    (dist < r && dist > 0.0).then(|| ContactGeometry {
+        normal: (cp - x) / dist,
+        overlap: r - dist,
+        arm_a: dist,
+    })
 }
 
 #[cfg(test)]
@@ -111,28 +71,10 @@ mod tests {
             .unwrap();
         assert!((g.overlap - 0.02).abs() < 1e-15);
         assert_eq!(g.normal, Vector3::new(0.0, 0.0, 1.0));
+        assert!((g.arm_a - 0.09).abs() < 1e-15);
         assert!(
             contact_sphere_sphere(&Vector3::zeros(), 0.1, &Vector3::new(0.0, 0.0, 0.2), 0.1)
                 .is_none()
         );
-    }
-
-    #[test]
-    fn sphere_plane_and_box() {
-        let plane = WallShape::Plane {
-            point: Vector3::zeros(),
-            normal: Vector3::new(0.0, 0.0, 1.0),
-        };
-        let g = contact_sphere_wall(&Vector3::new(0.0, 0.0, 0.09), 0.1, &plane).unwrap();
-        assert!((g.overlap - 0.01).abs() < 1e-15);
-        assert_eq!(g.normal, Vector3::new(0.0, 0.0, -1.0));
-        let bx = WallShape::Box {
-            min: Vector3::new(-1.0, -1.0, -1.0),
-            max: Vector3::new(1.0, 1.0, 0.0),
-        };
-        let g = contact_sphere_wall(&Vector3::new(0.0, 0.0, 0.09), 0.1, &bx).unwrap();
-        assert!((g.overlap - 0.01).abs() < 1e-15);
-        assert_eq!(g.normal, Vector3::new(0.0, 0.0, -1.0));
-        assert!(contact_sphere_wall(&Vector3::new(0.0, 0.0, 0.11), 0.1, &bx).is_none());
     }
 }
