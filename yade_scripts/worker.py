@@ -560,8 +560,10 @@ class Driver:
             self.dyn.attach(ip2)
             import __main__
             __main__._yadefoam_register = self.dyn.after_collider
+            # initRun: a PeriodicEngine skips the very first step otherwise
             engines.append(yade.PyRunner(command="_yadefoam_register()", iterPeriod=1,
-                                         updateGlobals=False, label="yadefoam_pairs"))
+                                         initRun=True, updateGlobals=False,
+                                         label="yadefoam_pairs"))
         engines.append(
             yade.InteractionLoop(
                 # shear increments from the relative velocity at the contact point
@@ -577,8 +579,11 @@ class Driver:
         if self.driver_dashpot or self.lagged_local:
             import __main__
             __main__._yadefoam_in_step = self.in_step
+            # initRun: a PeriodicEngine skips the very first step otherwise (the dashpot
+            # and the lagged damping act from step 1, as in the native engine)
             self.runner = yade.PyRunner(command="_yadefoam_in_step()", iterPeriod=1,
-                                        updateGlobals=False, label="yadefoam_in_step")
+                                        initRun=True, updateGlobals=False,
+                                        label="yadefoam_in_step")
             engines.append(self.runner)
         engines.append(self.newton)
         O.engines = engines
