@@ -292,12 +292,7 @@ fn temporary_middle_wall_removed_and_put_back() {
     let particles = lattice(Vector3::new(0.0125, 0.0125, 0.112), [4, 4, 1], 3);
     let mut d = load(&case(2e4, 20.0, 0.5, 5e-5, &particles, &walls));
     let n = d.state.particles.len();
-    let middle = d
-        .setup
-        .walls
-        .iter()
-        .position(|w| w.name.as_deref() == Some("middle"))
-        .unwrap();
+    let middle = d.setup.wall_index("middle").unwrap();
     let on_middle = |d: &NativeDem| {
         d.contact_forces()
             .iter()

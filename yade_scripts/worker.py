@@ -17,10 +17,14 @@ no exactly equivalent engine, implement it in `Driver.in_step`.
 Frames (all little endian; a magic is the 4 ASCII bytes, i.e. a u32):
   worker -> driver  YRDY u64 nparticles                             (scene built)
   driver -> worker  STEP u64 nsteps u32 flags [f64 x 3N forces]      (bit0: forces follow,
-                                                                      bit1: send contacts)
+                                                                      bit1: send contacts,
+                                                                      bit2: send angVel)
   worker -> driver  STAT u64 iter f64 time u64 N f64[3N] pos f64[3N] vel
                     f64 max_contact_force f64 max_unbalanced_force u64 ncontacts
-                    f64 kinetic_energy [u64 nc, nc x (u64 a, u64 b, f64 normal_force)]
+                    f64 kinetic_energy [f64[3N] angular velocities]
+                    [u64 nc, nc x (u64 a, u64 b, f64 normal_force)]
+  driver -> worker  WALL u64 wall u32 enabled                        (remove / restore)
+  worker -> driver  WACK u32 status                                  (0 = done)
   driver -> worker  QUIT                                             (exit 0)
 EOF on stdin ends the worker with status 0; any exception prints a traceback on stderr
 and exits with status 1; a YADE import failure exits with status 3.

@@ -2,9 +2,9 @@
 //!
 //! * [`setup`]: the resolved scene shared with the YADE backend.
 //! * [`state`]: the evolving state (particles as struct of arrays, persistent contacts).
-//! * [`geometry`]: broad phase (Verlet list on a cell grid) and narrow phase
-//!   (`contact_sphere_sphere`, `contact_sphere_wall`).
-//! * [`dynamics`]: contact law and leap-frog integrator.
+//! * [`geometry`]: broad phases (Verlet list on a cell grid; wall parts on a cell grid)
+//!   and narrow phase (sphere–sphere, and every wall kind in `geometry::walls`).
+//! * [`dynamics`]: contact laws (one file per law behind `ContactLaw`) and leap-frog.
 //! * [`pipeline`]: one step in YADE's engine order; holds scratch only.
 //! * [`stats`]: contact statistics every engine reports ([`stats::DemStats`]).
 //! * [`engine`]: the native engine ([`NativeDem`]); its `DemBackend` seam is in

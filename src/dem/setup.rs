@@ -352,6 +352,13 @@ fn series(a: f64, b: f64) -> f64 {
 }
 
 impl DemSetup {
+    /// Index of the wall named `name`.
+    pub fn wall_index(&self, name: &str) -> Option<usize> {
+        self.walls
+            .iter()
+            .position(|w| w.name.as_deref() == Some(name))
+    }
+
     /// Mass of particle `i` [kg].
     pub fn mass(&self, i: usize) -> f64 {
         let p = &self.particles[i];

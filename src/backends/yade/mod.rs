@@ -4,9 +4,11 @@
 //!
 //! Owns: checking that a [`DemSetup`] can be represented exactly in YADE, resolving the
 //! contact parameters per contact class with the same [`StiffnessRule::pair`] the native
-//! engine uses (so YADE's contact stiffness is bit-identical), starting the worker with
-//! its scene JSON, and one binary STEP/STATE round trip per [`DemBackend::advance`]
-//! (layouts in [`frames`]). The mapping of every model onto YADE engines is documented in
+//! engine uses (so YADE's contact stiffness is bit-identical; tabulated at start up to
+//! [`MAX_STATIC_CLASSES`], registered while running beyond, [`DynamicPairs`]), mapping
+//! every wall onto YADE bodies ([`wall_bodies`]), starting the worker with its scene
+//! JSON, and one binary STEP/STATE round trip per [`DemBackend::advance`] (a WALL round
+//! trip per [`DemBackend::set_wall_enabled`]; layouts in [`frames`]). The mapping of every model onto YADE engines is documented in
 //! yade_scripts/README.md. To support a new model: add its data to [`Resolved`] (or read
 //! it from the setup in the worker), build it in the worker, and lift its check in
 //! [`check_supported`].

@@ -3,18 +3,19 @@
 
 use serde::Serialize;
 
-use crate::dem::setup::DemSetup;
+use crate::dem::setup::{DemSetup, WallShape};
 
 /// Derived quantities reported in `summary.json` (`derived`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Derived {
     /// Normal stiffness of a particle–particle contact between the two smallest particles [N/m].
     pub kn_particle_particle: Option<f64>,
-    /// Normal stiffness of a contact of the smallest particle with the first wall [N/m].
+    /// Normal stiffness of a contact of the smallest particle with the first wall that is
+    /// not a wall of spheres [N/m].
     pub kn_particle_wall: Option<f64>,
     /// Mass of each material's particles, smallest and largest [kg].
     pub mass: std::collections::BTreeMap<String, [f64; 2]>,
-    /// Smallest particle mass [kg].
+    /// Smallest mass of a free particle [kg].
     pub mass_min: f64,
     /// Largest contact stiffness [N/m].
     pub k_max: f64,
@@ -29,13 +30,16 @@ impl Derived {
         let mut mass = std::collections::BTreeMap::new();
         let mut mass_min = f64::INFINITY;
         let mut imin = 0;
+        // Fixed particles (walls of spheres) never move: they do not limit the time step,
+        // unless every particle is fixed.
+        let any_free = setup.particles.iter().any(|p| !p.fixed);
         for (i, p) in setup.particles.iter().enumerate() {
             let m = setup.mass(i);
             let name = setup.materials[p.material].name.clone();
             let e = mass.entry(name).or_insert([m, m]);
             e[0] = e[0].min(m);
             e[1] = e[1].max(m);
-            if m < mass_min {
+            if m < mass_min && (!p.fixed || !any_free) {
                 mass_min = m;
                 imin = i;
             }
@@ -63,18 +67,22 @@ impl Derived {
                 )
                 .kn
         });
-        let pw = setup.walls.first().map(|w| {
-            setup
-                .stiffness
-                .pair(
-                    pa.radius,
-                    mat_a,
-                    None,
-                    Some(&setup.materials[w.material]),
-                    0.0,
-                )
-                .kn
-        });
+        let pw = setup
+            .walls
+            .iter()
+            .find(|w| !matches!(w.shape, WallShape::Spheres { .. }))
+            .map(|w| {
+                setup
+                    .stiffness
+                    .pair(
+                        pa.radius,
+                        mat_a,
+                        None,
+                        Some(&setup.materials[w.material]),
+                        0.0,
+                    )
+                    .kn
+            });
         let k_max = pp.unwrap_or(0.0).max(pw.unwrap_or(0.0));
         let critical_dt = if k_max > 0.0 {
             (mass_min / k_max).sqrt()
