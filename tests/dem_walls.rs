@@ -20,10 +20,10 @@ const G: f64 = 9.81;
 fn case(kn: f64, friction_deg: f64, ratio: f64, dt: f64, particles: &str, walls: &str) -> String {
     format!(
         r#"
-kind = "dem"
+[run]
+duration = 1.0
 [dem]
 dt = {dt:e}
-duration = 1.0
 first_step = "yade"
 [dem.contact]
 stiffness = "direct"

@@ -52,10 +52,10 @@ fn vtoml(v: Vector3<f64>) -> String {
 fn scene(x: Vector3<f64>, u: Vector3<f64>, friction_deg: f64, walls: &str) -> DemSetup {
     let text = format!(
         r#"
-kind = "dem"
+[run]
+duration = 1.0
 [dem]
 dt = 1.0e-4
-duration = 1.0
 first_step = "leapfrog"
 [dem.contact]
 stiffness = "direct"
