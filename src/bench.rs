@@ -86,6 +86,7 @@ pub fn packing_setup(n: usize) -> DemSetup {
                     radius: r * (1.0 + 0.01 * rng.gen::<f64>()),
                     material: 0,
                     fixed: false,
+                    tag: 0,
                 });
             }
         }
@@ -138,6 +139,7 @@ pub fn packing_setup(n: usize) -> DemSetup {
             local_velocity: LocalDampingVelocity::Predicted,
             ..Default::default()
         },
+        generation: Vec::new(),
     }
 }
 

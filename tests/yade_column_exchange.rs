@@ -53,6 +53,7 @@ fn column(viscous: f64, local: f64, lift: &[f64]) -> DemSetup {
                 radius: R,
                 material: 0,
                 fixed: false,
+                tag: 0,
             })
             .collect(),
         walls: vec![Wall {
@@ -71,6 +72,7 @@ fn column(viscous: f64, local: f64, lift: &[f64]) -> DemSetup {
         friction_pp: 0.0,
         friction_pw: 0.0,
         damping: damping(viscous, local),
+        generation: Vec::new(),
     }
 }
 

@@ -80,6 +80,7 @@ mod tests {
                 radius: 0.1,
                 material: 0,
                 fixed: false,
+                tag: 0,
             }],
             walls: vec![],
             stiffness: StiffnessRule::Direct {
@@ -95,6 +96,7 @@ mod tests {
                 local_velocity,
                 ..Default::default()
             },
+            generation: Vec::new(),
         })
     }
 

@@ -5,6 +5,7 @@
 //! * [`geometry`]: broad phase (Verlet list on a cell grid) and narrow phase
 //!   (`contact_sphere_sphere`, `contact_sphere_wall`).
 //! * [`dynamics`]: contact law and leap-frog integrator.
+//! * [`generate`]: particle generators (lattices, random fills, pouring), seeded.
 //! * [`pipeline`]: one step in YADE's engine order; holds scratch only.
 //! * [`stats`]: contact statistics every engine reports ([`stats::DemStats`]).
 //! * [`engine`]: the native engine ([`NativeDem`]); its `DemBackend` seam is in
@@ -12,6 +13,7 @@
 
 pub mod dynamics;
 pub mod engine;
+pub mod generate;
 pub mod geometry;
 pub mod pipeline;
 pub mod setup;

@@ -145,6 +145,9 @@ pub struct ParticleInit {
     pub material: usize,
     /// A fixed particle never moves (it still takes part in contacts).
     pub fixed: bool,
+    /// A label for outputs and post-processing (colour band, generator); no physics.
+    #[serde(default)]
+    pub tag: u32,
 }
 
 /// The complete resolved DEM scene.
@@ -167,6 +170,10 @@ pub struct DemSetup {
     /// Friction coefficient tan φ, particle–wall.
     pub friction_pw: f64,
     pub damping: DampingSetup,
+    /// What the random generators produced (placement and pour), in generator order;
+    /// a record for `summary.json`, no engine reads it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub generation: Vec<super::generate::GenerationReport>,
 }
 
 impl StiffnessRule {

@@ -79,6 +79,7 @@ pub fn single_sphere(dt: f64, first_step: FirstStepMode, damping: DampingSetup) 
             radius: R0,
             material: 0,
             fixed: false,
+            tag: 0,
         }],
         walls: vec![plane(0.0, 1.0)],
         stiffness: StiffnessRule::Direct {
@@ -90,6 +91,7 @@ pub fn single_sphere(dt: f64, first_step: FirstStepMode, damping: DampingSetup) 
         friction_pp: 0.0,
         friction_pw: 0.0,
         damping,
+        generation: Vec::new(),
     }
 }
 
@@ -102,6 +104,7 @@ pub fn two_spheres(dt: f64, first_step: FirstStepMode, damping: DampingSetup) ->
         radius: R0,
         material,
         fixed: false,
+        tag: 0,
     };
     DemSetup {
         dt,
@@ -124,6 +127,7 @@ pub fn two_spheres(dt: f64, first_step: FirstStepMode, damping: DampingSetup) ->
         friction_pp: 0.0,
         friction_pw: 0.0,
         damping,
+        generation: Vec::new(),
     }
 }
 

@@ -718,6 +718,7 @@ mod tests {
                     radius: r,
                     material: i % 2,
                     fixed: false,
+                    tag: 0,
                 })
                 .collect(),
             walls: vec![Wall {
@@ -731,6 +732,7 @@ mod tests {
             friction_pp: 0.5,
             friction_pw: 0.25,
             damping: DampingSetup::default(),
+            generation: Vec::new(),
         }
     }
 

@@ -3,6 +3,7 @@
 
 use serde::Serialize;
 
+use crate::dem::generate::GenerationReport;
 use crate::dem::setup::DemSetup;
 
 /// Derived quantities reported in `summary.json` (`derived`).
@@ -22,22 +23,32 @@ pub struct Derived {
     pub critical_dt: f64,
     /// Explicit-dashpot stability limit (2/ω_max)(√(1+ξ²) − ξ) with ω_max = 2√(k/m) (SPEC §3.4) [s].
     pub dashpot_dt_limit: f64,
+    /// What each random generator reached: particles placed, solid fraction, trials,
+    /// and the pour's settling time and criterion (absent without random generators).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub generation: Vec<GenerationReport>,
 }
 
 impl Derived {
     pub fn of(setup: &DemSetup) -> Self {
-        let mut mass = std::collections::BTreeMap::new();
+        // Per material index first (no name lookup per particle), then by name.
+        let mut by_material: Vec<Option<[f64; 2]>> = vec![None; setup.materials.len()];
         let mut mass_min = f64::INFINITY;
         let mut imin = 0;
         for (i, p) in setup.particles.iter().enumerate() {
             let m = setup.mass(i);
-            let name = setup.materials[p.material].name.clone();
-            let e = mass.entry(name).or_insert([m, m]);
+            let e = by_material[p.material].get_or_insert([m, m]);
             e[0] = e[0].min(m);
             e[1] = e[1].max(m);
             if m < mass_min {
                 mass_min = m;
                 imin = i;
+            }
+        }
+        let mut mass = std::collections::BTreeMap::new();
+        for (k, e) in by_material.into_iter().enumerate() {
+            if let Some(e) = e {
+                mass.insert(setup.materials[k].name.clone(), e);
             }
         }
         let pa = &setup.particles[imin];
@@ -92,6 +103,7 @@ impl Derived {
             k_max,
             critical_dt,
             dashpot_dt_limit,
+            generation: setup.generation.clone(),
         }
     }
 }

@@ -3,9 +3,9 @@
 //! [`DemSetup`](crate::dem::setup::DemSetup); [`overlaps`] checks the initial scene and
 //! [`derived`] reports what follows from it.
 //!
-//! To add a particle generator, add an optional field to [`ParticlesSection`] and its
-//! expansion in [`particles::resolve`]; a wall kind, a [`WallSection`] variant and its arm
-//! in [`walls::resolve`].
+//! To add a particle generator, add it to `crate::dem::generate`, an optional field to
+//! [`ParticlesSection`] and its expansion in [`particles::resolve`]; a wall kind, a
+//! [`WallSection`] variant and its arm in [`walls::resolve`].
 
 pub mod contact;
 pub mod damping;
@@ -26,7 +26,9 @@ pub use contact::{ContactSection, StiffnessKind};
 pub use damping::{DampingKind, DampingSection};
 pub use derived::Derived;
 pub use materials::{MaterialLookup, MaterialSection};
-pub use particles::{ColumnGenerator, LatticeGenerator, ParticleEntry, ParticlesSection};
+pub use particles::{
+    ColumnGenerator, LatticeGenerator, ParticleEntry, ParticlesSection, RandomGenerator,
+};
 pub use walls::WallSection;
 
 fn default_gravity() -> [f64; 3] {
@@ -97,42 +99,56 @@ impl DemSection {
             materials: &materials,
             default: self.particles.material.as_ref(),
         };
-        let particles = particles::resolve(&self.particles, &lookup)?;
         let walls = walls::resolve(&self.walls, &lookup)?;
         let contact = contact::resolve(&self.contact, &materials)?;
         let damping = damping::resolve(&self.damping)?;
-        let setup = DemSetup {
+        // The scene without its particles: the random fills avoid its walls, a pour runs
+        // in it.
+        let scene = DemSetup {
             dt: self.dt,
             gravity: v3(self.gravity),
             first_step: self.first_step,
             blocked_dofs: self.blocked_dofs.clone(),
-            materials,
-            particles,
+            materials: materials.clone(),
+            particles: Vec::new(),
             walls,
             stiffness: contact.stiffness,
             friction_pp: contact.friction_pp,
             friction_pw: contact.friction_pw,
             damping,
+            generation: Vec::new(),
         };
-        let derived = Derived::of(&setup);
-        if self.dt > derived.critical_dt {
-            return Err(CaseError::invalid(
-                "dem.dt",
-                format!(
-                    "time step {} s exceeds the critical time step sqrt(m_min/k_max) = {:.6e} s by a factor {:.3} \
-                     (m_min = {:.6e} kg, k_max = {:.6e} N/m; SPEC §3.7); use dem.dt <= {:.6e}",
-                    self.dt,
-                    derived.critical_dt,
-                    self.dt / derived.critical_dt,
-                    derived.mass_min,
-                    derived.k_max,
-                    derived.critical_dt
-                ),
-            ));
-        }
+        let resolved = particles::resolve(&self.particles, &lookup, &scene, &check_dt)?;
+        let setup = DemSetup {
+            particles: resolved.particles,
+            generation: resolved.generation,
+            ..scene
+        };
+        check_dt(&setup)?;
         if !self.allow_initial_overlap {
-            overlaps::check(&setup)?;
+            overlaps::check(&setup, &resolved.overlap_allowance)?;
         }
         Ok(setup)
     }
+}
+
+/// Refuse a time step above the critical one, sqrt(m_min/k_max) (SPEC §3.7).
+fn check_dt(setup: &DemSetup) -> Result<(), CaseError> {
+    let derived = Derived::of(setup);
+    if setup.dt > derived.critical_dt {
+        return Err(CaseError::invalid(
+            "dem.dt",
+            format!(
+                "time step {} s exceeds the critical time step sqrt(m_min/k_max) = {:.6e} s by a factor {:.3} \
+                 (m_min = {:.6e} kg, k_max = {:.6e} N/m; SPEC §3.7); use dem.dt <= {:.6e}",
+                setup.dt,
+                derived.critical_dt,
+                setup.dt / derived.critical_dt,
+                derived.mass_min,
+                derived.k_max,
+                derived.critical_dt
+            ),
+        ));
+    }
+    Ok(())
 }

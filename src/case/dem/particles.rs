@@ -1,12 +1,21 @@
-//! `[dem.particles]`: an explicit list and the generators (column, lattice), expanded
-//! into the initial particles of the scene.
+//! `[dem.particles]`: an explicit list and the generators (column, lattice, random
+//! fills with an optional pour), validated and expanded into the initial particles of the
+//! scene by [`crate::dem::generate`].
+//!
+//! Expansion order: `list`, `column`, `lattice`, then each `[[dem.particles.random]]` in
+//! file order. A random fill avoids every particle before it and the walls; its pour (if
+//! any) settles the particles of all random fills so far, the others held fixed.
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use super::materials::MaterialLookup;
 use super::{finite3, v3};
-use crate::dem::setup::ParticleInit;
+use crate::dem::generate::{
+    self, bands, lattice, EnergyTolerance, GenerationReport, HalfSpace, Obstacles, Order, Pour,
+    Region, SizeDistribution, Tails, Target,
+};
+use crate::dem::setup::{DemSetup, ParticleInit, WallShape};
 use crate::error::{check, CaseError};
 
 /// One explicitly listed particle.
@@ -24,6 +33,9 @@ pub struct ParticleEntry {
     pub material: Option<String>,
     #[serde(default)]
     pub fixed: bool,
+    /// Label for outputs (default 0).
+    #[serde(default)]
+    pub tag: u32,
 }
 
 /// A straight chain of equal spheres (the 1D column of SPEC §4.3).
@@ -41,6 +53,8 @@ pub struct ColumnGenerator {
     /// Centre spacing [m] (default 2r: touching, no overlap).
     pub spacing: Option<f64>,
     pub material: Option<String>,
+    #[serde(default)]
+    pub tag: u32,
 }
 
 fn up() -> [f64; 3] {
@@ -60,6 +74,188 @@ pub struct LatticeGenerator {
     /// Centre spacing along x, y, z [m].
     pub spacing: [f64; 3],
     pub material: Option<String>,
+    /// Fixed spheres (a rough wall, SPEC §4.5).
+    #[serde(default)]
+    pub fixed: bool,
+    #[serde(default)]
+    pub tag: u32,
+}
+
+/// A coordinate axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+impl Axis {
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A coordinate plane of a polygon region; its vertices are given in these two
+/// coordinates, in this order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CoordinatePlane {
+    Xy,
+    Xz,
+    Yz,
+}
+
+impl CoordinatePlane {
+    /// The axis normal to the plane.
+    fn normal_axis(self) -> usize {
+        match self {
+            CoordinatePlane::Yz => 0,
+            CoordinatePlane::Xz => 1,
+            CoordinatePlane::Xy => 2,
+        }
+    }
+}
+
+/// One bounding plane of a polyhedron region: the region is on the side `normal`
+/// points to (as for a plane wall).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneSection {
+    pub point: [f64; 3],
+    pub normal: [f64; 3],
+}
+
+/// The region of a random fill.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RegionSection {
+    /// Axis-aligned box.
+    Box { min: [f64; 3], max: [f64; 3] },
+    /// Convex polygon in a coordinate plane (`plane = "xz"`: vertices as [x, z]),
+    /// extruded along the plane's normal axis over `span` = [from, to] [m].
+    Polygon {
+        plane: CoordinatePlane,
+        vertices: Vec<[f64; 2]>,
+        span: [f64; 2],
+    },
+    /// Bounded convex polyhedron: the intersection of the half-spaces of `planes`.
+    Polyhedron { planes: Vec<PlaneSection> },
+    /// Solid cylinder: a disc of `radius` centred on `base`, extruded `height` along `axis`.
+    Cylinder {
+        base: [f64; 3],
+        axis: [f64; 3],
+        radius: f64,
+        height: f64,
+    },
+}
+
+/// `gaussian = { mean, sd, min, max, tails }`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaussianSection {
+    pub mean: f64,
+    pub sd: f64,
+    pub min: f64,
+    pub max: f64,
+    /// "resample" (truncated normal, default) or "clip" (set to the nearer bound).
+    #[serde(default)]
+    pub tails: Tails,
+}
+
+/// What list fractions count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FractionBasis {
+    /// Fractions of the number of particles.
+    #[default]
+    Number,
+    /// Fractions of the solid volume (a grading curve).
+    Volume,
+}
+
+/// `radius = { ... }` or `diameter = { ... }`: one of `uniform`, `gaussian`, `list`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SizeSection {
+    /// Uniform in [lo, hi] (lo = hi: equal spheres).
+    pub uniform: Option<[f64; 2]>,
+    pub gaussian: Option<GaussianSection>,
+    /// Given sizes, with `counts` or `fractions`.
+    pub list: Option<Vec<f64>>,
+    pub counts: Option<Vec<usize>>,
+    pub fractions: Option<Vec<f64>>,
+    /// What `fractions` count: "number" (default) or "volume".
+    #[serde(default)]
+    pub by: FractionBasis,
+}
+
+/// `bands = { count, axis }`: colour bands by initial position.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BandsSection {
+    pub count: u32,
+    pub axis: Axis,
+}
+
+fn default_force_ratio() -> f64 {
+    1e-2
+}
+
+/// Default relative kinetic-energy tolerance of a pour: KE per particle below 1e-6 of
+/// m̄|g|d̄, an rms speed of about 1.4e-3·√(|g|d̄) (0.14 mm/s for 1 mm grains).
+pub const DEFAULT_KINETIC_ENERGY_RATIO: f64 = 1e-6;
+
+/// `pour = { ... }`: settle under gravity after placement.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PourSection {
+    /// Give up (an error) after this simulated time [s].
+    pub max_time: f64,
+    /// Do not stop before this time [s] (default: free fall over the assembly height).
+    pub min_time: Option<f64>,
+    /// Mean kinetic energy per poured particle to stop below [J].
+    pub kinetic_energy: Option<f64>,
+    /// The same relative to m̄·|g|·d̄ (default 1e-6; not with `kinetic_energy`).
+    pub kinetic_energy_ratio: Option<f64>,
+    /// Largest convergence ratio R = max|F_unbal|/max|F_contact| to stop at (default 1e-2).
+    #[serde(default = "default_force_ratio")]
+    pub force_ratio: f64,
+}
+
+fn default_attempts() -> u64 {
+    10_000
+}
+
+/// `[[dem.particles.random]]`: a random non-overlapping fill of a region.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomGenerator {
+    pub region: RegionSection,
+    /// Number of particles (or `solid_fraction`, or `area_fraction`).
+    pub count: Option<usize>,
+    /// Σ particle volume / region volume to reach.
+    pub solid_fraction: Option<f64>,
+    /// Σ πr² / layer area to reach (box or polygon slab one layer thick).
+    pub area_fraction: Option<f64>,
+    /// Radius distribution [m] (or `diameter`).
+    pub radius: Option<SizeSection>,
+    /// Diameter distribution [m].
+    pub diameter: Option<SizeSection>,
+    /// Seed of the random stream (the same seed gives the same assembly).
+    pub seed: u64,
+    pub material: Option<String>,
+    /// Tag of every particle, or of the first band.
+    #[serde(default)]
+    pub tag: u32,
+    pub bands: Option<BandsSection>,
+    /// "random" (as drawn, default) or "largest_first".
+    #[serde(default)]
+    pub order: Order,
+    /// Trial positions per particle before the fill counts as jammed.
+    #[serde(default = "default_attempts")]
+    pub max_attempts: u64,
+    pub pour: Option<PourSection>,
 }
 
 /// `[dem.particles]`.
@@ -72,14 +268,29 @@ pub struct ParticlesSection {
     pub list: Vec<ParticleEntry>,
     pub column: Option<ColumnGenerator>,
     pub lattice: Option<LatticeGenerator>,
+    #[serde(default)]
+    pub random: Vec<RandomGenerator>,
 }
 
-/// Validate `[dem.particles]` and expand it (list first, then column, then lattice).
+/// The expanded particles and what the random generators reached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedParticles {
+    pub particles: Vec<ParticleInit>,
+    pub generation: Vec<GenerationReport>,
+    /// Overlap each particle may have initially [m]: the largest contact overlap of the
+    /// settled packing for poured particles, 0 for the others.
+    pub overlap_allowance: Vec<f64>,
+}
+
+/// Validate `[dem.particles]` and expand it. `scene` is the resolved scene without
+/// particles: its walls are obstacles of the random fills and a pour runs in it.
+/// `check_dt` checks the time step against a scene before a pour runs it.
 pub fn resolve(
     section: &ParticlesSection,
     lookup: &MaterialLookup,
-) -> Result<Vec<ParticleInit>, CaseError> {
-    // Particles.
+    scene: &DemSetup,
+    check_dt: &dyn Fn(&DemSetup) -> Result<(), CaseError>,
+) -> Result<ResolvedParticles, CaseError> {
     let mut particles = Vec::new();
     for (i, p) in section.list.iter().enumerate() {
         let key = format!("dem.particles.list[{i}]");
@@ -92,6 +303,7 @@ pub fn resolve(
             radius: p.radius,
             material: lookup.index(&format!("{key}.material"), &p.material)?,
             fixed: p.fixed,
+            tag: p.tag,
         });
     }
     if let Some(c) = &section.column {
@@ -110,49 +322,439 @@ pub fn resolve(
         if c.count == 0 {
             return Err(CaseError::invalid(format!("{key}.count"), "must be >= 1"));
         }
-        let mat = lookup.index(&format!("{key}.material"), &c.material)?;
-        let dir = dir.normalize();
-        for i in 0..c.count {
-            particles.push(ParticleInit {
-                position: v3(c.first) + dir * (spacing * i as f64),
-                velocity: Vector3::zeros(),
-                radius: c.radius,
-                material: mat,
-                fixed: false,
-            });
-        }
+        particles.extend(lattice::column(&lattice::Column {
+            count: c.count,
+            radius: c.radius,
+            first: v3(c.first),
+            direction: dir.normalize(),
+            spacing,
+            material: lookup.index(&format!("{key}.material"), &c.material)?,
+            tag: c.tag,
+        }));
     }
     if let Some(l) = &section.lattice {
         let key = "dem.particles.lattice";
         check::positive(&format!("{key}.radius"), l.radius)?;
+        finite3(&format!("{key}.first"), &l.first)?;
         for a in 0..3 {
             check::positive(&format!("{key}.spacing[{a}]"), l.spacing[a])?;
         }
-        let mat = lookup.index(&format!("{key}.material"), &l.material)?;
-        for k in 0..l.counts[2] {
-            for j in 0..l.counts[1] {
-                for i in 0..l.counts[0] {
-                    let off = Vector3::new(
-                        i as f64 * l.spacing[0],
-                        j as f64 * l.spacing[1],
-                        k as f64 * l.spacing[2],
-                    );
-                    particles.push(ParticleInit {
-                        position: v3(l.first) + off,
-                        velocity: Vector3::zeros(),
-                        radius: l.radius,
-                        material: mat,
-                        fixed: false,
-                    });
+        particles.extend(lattice::lattice(&lattice::Lattice {
+            counts: l.counts,
+            radius: l.radius,
+            first: v3(l.first),
+            spacing: l.spacing,
+            material: lookup.index(&format!("{key}.material"), &l.material)?,
+            fixed: l.fixed,
+            tag: l.tag,
+        }));
+    }
+    let mut allowance: Vec<f64> = vec![0.0; particles.len()];
+    let mut random = vec![false; particles.len()];
+    let mut generation = Vec::new();
+    let walls: Vec<WallShape> = scene.walls.iter().map(|w| w.shape).collect();
+    for (i, g) in section.random.iter().enumerate() {
+        let key = format!("dem.particles.random[{i}]");
+        let plan = random_plan(&key, g, lookup)?;
+        let placed = generate::place(
+            &plan.placement,
+            Obstacles {
+                particles: &particles,
+                walls: &walls,
+            },
+            g.seed,
+        )
+        .map_err(|e| CaseError::invalid(format!("{key}.{}", plan.target_key), e.to_string()))?;
+        let first = particles.len();
+        particles.extend(placed.particles);
+        allowance.resize(particles.len(), 0.0);
+        random.resize(particles.len(), true);
+        let mut report = GenerationReport {
+            generator: key.clone(),
+            seed: g.seed,
+            placed: particles.len() - first,
+            attempts: placed.attempts,
+            solid_fraction: placed.solid_fraction,
+            area_fraction: placed.area_fraction,
+            pour: None,
+        };
+        if let Some(pour) = &plan.pour {
+            let mut setup = scene.clone();
+            setup.particles = particles;
+            check_dt(&setup)?;
+            let (positions, poured) = generate::pour(&setup, &random, pour)
+                .map_err(|e| CaseError::invalid(format!("{key}.pour"), e.to_string()))?;
+            particles = setup.particles;
+            for (k, p) in particles.iter_mut().enumerate() {
+                if random[k] && !p.fixed {
+                    p.position = positions[k];
+                    p.velocity = Vector3::zeros();
+                    allowance[k] = allowance[k].max(poured.max_overlap_m);
                 }
             }
+            report.pour = Some(poured);
         }
+        if let Some(b) = &g.bands {
+            bands::tag_bands(&mut particles[first..], b.axis.index(), b.count, g.tag);
+        }
+        generation.push(report);
     }
     if particles.is_empty() {
         return Err(CaseError::invalid(
             "dem.particles",
-            "no particles: give `list`, `column` or `lattice`",
+            "no particles: give `list`, `column`, `lattice` or `random`",
         ));
     }
-    Ok(particles)
+    Ok(ResolvedParticles {
+        particles,
+        generation,
+        overlap_allowance: allowance,
+    })
+}
+
+/// A validated random generator.
+struct RandomPlan {
+    placement: generate::Placement,
+    /// The key that sets the number of particles (for a jam error).
+    target_key: &'static str,
+    pour: Option<Pour>,
+}
+
+fn random_plan(
+    key: &str,
+    g: &RandomGenerator,
+    lookup: &MaterialLookup,
+) -> Result<RandomPlan, CaseError> {
+    let region = region(&format!("{key}.region"), &g.region)?;
+    let (sizes, size_key) = match (&g.radius, &g.diameter) {
+        (Some(r), None) => (sizes(&format!("{key}.radius"), r, 1.0)?, "radius"),
+        (None, Some(d)) => (sizes(&format!("{key}.diameter"), d, 0.5)?, "diameter"),
+        _ => {
+            return Err(CaseError::invalid(
+                key,
+                "give exactly one of `radius` and `diameter` (e.g. radius = { uniform = [4.75e-4, 5e-4] })",
+            ))
+        }
+    };
+    let fixed = sizes.fixed_count();
+    let (target, target_key) = match (g.count, g.solid_fraction, g.area_fraction, fixed) {
+        (Some(n), None, None, _) => {
+            if n == 0 {
+                return Err(CaseError::invalid(format!("{key}.count"), "must be >= 1"));
+            }
+            if let Some(m) = fixed.filter(|&m| m != n) {
+                return Err(CaseError::invalid(
+                    format!("{key}.count"),
+                    format!("{n} differs from the sum of the size list's counts, {m}; omit count"),
+                ));
+            }
+            (Target::Count(n), "count")
+        }
+        (None, None, None, Some(m)) => (Target::Count(m), size_key),
+        (None, Some(f), None, None) => {
+            fraction(&format!("{key}.solid_fraction"), f)?;
+            (Target::SolidFraction(f), "solid_fraction")
+        }
+        (None, None, Some(f), None) => {
+            fraction(&format!("{key}.area_fraction"), f)?;
+            if region.layer_thickness().is_none() {
+                return Err(CaseError::invalid(
+                    format!("{key}.area_fraction"),
+                    "needs a layer region (kind = \"box\" or \"polygon\"); use solid_fraction",
+                ));
+            }
+            (Target::AreaFraction(f), "area_fraction")
+        }
+        (_, _, _, Some(_)) => {
+            return Err(CaseError::invalid(
+                key,
+                "a size list with `counts` fixes the number of particles: omit solid_fraction and area_fraction",
+            ))
+        }
+        _ => {
+            return Err(CaseError::invalid(
+                key,
+                "give exactly one of `count`, `solid_fraction` (0 < f < 1) and `area_fraction` (0 < f < 1)",
+            ))
+        }
+    };
+    if g.max_attempts == 0 {
+        return Err(CaseError::invalid(
+            format!("{key}.max_attempts"),
+            "must be >= 1 (trial positions per particle)",
+        ));
+    }
+    if let Some(b) = &g.bands {
+        if b.count == 0 {
+            return Err(CaseError::invalid(
+                format!("{key}.bands.count"),
+                "must be >= 1",
+            ));
+        }
+        if g.tag.checked_add(b.count - 1).is_none() {
+            return Err(CaseError::invalid(
+                format!("{key}.tag"),
+                format!("tag + bands.count - 1 must not exceed {}", u32::MAX),
+            ));
+        }
+    }
+    let pour = g
+        .pour
+        .as_ref()
+        .map(|p| pour(&format!("{key}.pour"), p))
+        .transpose()?;
+    Ok(RandomPlan {
+        placement: generate::Placement {
+            region,
+            sizes,
+            target,
+            order: g.order,
+            max_attempts: g.max_attempts,
+            material: lookup.index(&format!("{key}.material"), &g.material)?,
+            tag: g.tag,
+        },
+        target_key,
+        pour,
+    })
+}
+
+fn fraction(key: &str, f: f64) -> Result<(), CaseError> {
+    if f.is_finite() && f > 0.0 && f < 1.0 {
+        Ok(())
+    } else {
+        Err(CaseError::out_of_range(key, f, "0 < f < 1"))
+    }
+}
+
+fn finite2(key: &str, a: &[f64; 2]) -> Result<(), CaseError> {
+    for (i, x) in a.iter().enumerate() {
+        check::finite(&format!("{key}[{i}]"), *x)?;
+    }
+    Ok(())
+}
+
+fn region(key: &str, r: &RegionSection) -> Result<Region, CaseError> {
+    let built = match r {
+        RegionSection::Box { min, max } => {
+            finite3(&format!("{key}.min"), min)?;
+            finite3(&format!("{key}.max"), max)?;
+            Region::cuboid(v3(*min), v3(*max)).map_err(|m| (format!("{key}.max"), m))
+        }
+        RegionSection::Polygon {
+            plane,
+            vertices,
+            span,
+        } => {
+            for (i, v) in vertices.iter().enumerate() {
+                finite2(&format!("{key}.vertices[{i}]"), v)?;
+            }
+            finite2(&format!("{key}.span"), span)?;
+            Region::polygon(plane.normal_axis(), vertices, *span)
+                .map_err(|m| (format!("{key}.vertices"), m))
+        }
+        RegionSection::Polyhedron { planes } => {
+            let mut hs = Vec::with_capacity(planes.len());
+            for (i, p) in planes.iter().enumerate() {
+                let k = format!("{key}.planes[{i}]");
+                finite3(&format!("{k}.point"), &p.point)?;
+                finite3(&format!("{k}.normal"), &p.normal)?;
+                if !(v3(p.normal).norm() > 0.0) {
+                    return Err(CaseError::invalid(
+                        format!("{k}.normal"),
+                        "must be a non-zero vector",
+                    ));
+                }
+                hs.push(HalfSpace::through(v3(p.point), v3(p.normal)));
+            }
+            Region::polyhedron(&hs).map_err(|m| (format!("{key}.planes"), m))
+        }
+        RegionSection::Cylinder {
+            base,
+            axis,
+            radius,
+            height,
+        } => {
+            finite3(&format!("{key}.base"), base)?;
+            finite3(&format!("{key}.axis"), axis)?;
+            check::positive(&format!("{key}.radius"), *radius)?;
+            check::positive(&format!("{key}.height"), *height)?;
+            Region::cylinder(v3(*base), v3(*axis), *radius, *height)
+                .map_err(|m| (format!("{key}.axis"), m))
+        }
+    };
+    built.map_err(|(k, m)| CaseError::invalid(k, m))
+}
+
+/// The size distribution of `s`, radii = `scale` × the given sizes.
+fn sizes(key: &str, s: &SizeSection, scale: f64) -> Result<SizeDistribution, CaseError> {
+    let given = [s.uniform.is_some(), s.gaussian.is_some(), s.list.is_some()];
+    if given.iter().filter(|&&b| b).count() != 1 {
+        return Err(CaseError::invalid(
+            key,
+            "give exactly one of `uniform = [lo, hi]`, `gaussian = { mean, sd, min, max }` and `list = [...]` (with `counts` or `fractions`)",
+        ));
+    }
+    if s.list.is_none()
+        && (s.counts.is_some() || s.fractions.is_some() || s.by != FractionBasis::Number)
+    {
+        return Err(CaseError::invalid(
+            key,
+            "`counts`, `fractions` and `by` belong to a `list`",
+        ));
+    }
+    if let Some([lo, hi]) = s.uniform {
+        check::positive(&format!("{key}.uniform[0]"), lo)?;
+        check::positive(&format!("{key}.uniform[1]"), hi)?;
+        if hi < lo {
+            return Err(CaseError::invalid(
+                format!("{key}.uniform"),
+                format!("[{lo}, {hi}]: the second bound must be >= the first"),
+            ));
+        }
+        return Ok(SizeDistribution::Uniform {
+            lo: lo * scale,
+            hi: hi * scale,
+        });
+    }
+    if let Some(g) = &s.gaussian {
+        let k = format!("{key}.gaussian");
+        check::positive(&format!("{k}.sd"), g.sd)?;
+        check::positive(&format!("{k}.min"), g.min)?;
+        check::positive(&format!("{k}.max"), g.max)?;
+        if g.max < g.min {
+            return Err(CaseError::invalid(
+                format!("{k}.max"),
+                format!("{} must be >= min = {}", g.max, g.min),
+            ));
+        }
+        if !(g.mean >= g.min && g.mean <= g.max) {
+            return Err(CaseError::out_of_range(
+                format!("{k}.mean"),
+                g.mean,
+                &format!("[min, max] = [{}, {}]", g.min, g.max),
+            ));
+        }
+        return Ok(SizeDistribution::Gaussian {
+            mean: g.mean * scale,
+            sd: g.sd * scale,
+            min: g.min * scale,
+            max: g.max * scale,
+            tails: g.tails,
+        });
+    }
+    let list = s.list.as_ref().expect("one of the three is given");
+    if list.is_empty() {
+        return Err(CaseError::invalid(
+            format!("{key}.list"),
+            "must hold at least one size",
+        ));
+    }
+    for (i, &r) in list.iter().enumerate() {
+        check::positive(&format!("{key}.list[{i}]"), r)?;
+    }
+    let radii: Vec<f64> = list.iter().map(|r| r * scale).collect();
+    let same_length = |what: &str, n: usize| {
+        if n == list.len() {
+            Ok(())
+        } else {
+            Err(CaseError::invalid(
+                format!("{key}.{what}"),
+                format!("has {n} entries; `list` has {}", list.len()),
+            ))
+        }
+    };
+    match (&s.counts, &s.fractions) {
+        (Some(counts), None) => {
+            same_length("counts", counts.len())?;
+            if s.by != FractionBasis::Number {
+                return Err(CaseError::invalid(
+                    format!("{key}.by"),
+                    "applies to `fractions`, not to `counts`",
+                ));
+            }
+            if counts.iter().sum::<usize>() == 0 {
+                return Err(CaseError::invalid(
+                    format!("{key}.counts"),
+                    "must add up to at least 1 particle",
+                ));
+            }
+            Ok(SizeDistribution::Counts {
+                radii,
+                counts: counts.clone(),
+            })
+        }
+        (None, Some(fractions)) => {
+            same_length("fractions", fractions.len())?;
+            for (i, &f) in fractions.iter().enumerate() {
+                check::non_negative(&format!("{key}.fractions[{i}]"), f)?;
+            }
+            let sum: f64 = fractions.iter().sum();
+            if (sum - 1.0).abs() > 1e-6 {
+                return Err(CaseError::invalid(
+                    format!("{key}.fractions"),
+                    format!("add up to {sum}; they must add up to 1 (within 1e-6)"),
+                ));
+            }
+            // Number fractions: by volume, n_i ∝ f_i / r_i³.
+            let w: Vec<f64> = match s.by {
+                FractionBasis::Number => fractions.clone(),
+                FractionBasis::Volume => fractions
+                    .iter()
+                    .zip(&radii)
+                    .map(|(f, r)| f / r.powi(3))
+                    .collect(),
+            };
+            let total: f64 = w.iter().sum();
+            Ok(SizeDistribution::Fractions {
+                radii,
+                fractions: w.iter().map(|x| x / total).collect(),
+            })
+        }
+        _ => Err(CaseError::invalid(
+            key,
+            "a `list` needs exactly one of `counts` and `fractions`",
+        )),
+    }
+}
+
+fn pour(key: &str, p: &PourSection) -> Result<Pour, CaseError> {
+    check::positive(&format!("{key}.max_time"), p.max_time)?;
+    if let Some(t) = p.min_time {
+        if !(t.is_finite() && t >= 0.0 && t <= p.max_time) {
+            return Err(CaseError::out_of_range(
+                format!("{key}.min_time"),
+                t,
+                &format!("[0, max_time = {}]", p.max_time),
+            ));
+        }
+    }
+    let kinetic_energy =
+        match (p.kinetic_energy, p.kinetic_energy_ratio) {
+            (Some(_), Some(_)) => return Err(CaseError::invalid(
+                key,
+                "give at most one of `kinetic_energy` (J per particle) and `kinetic_energy_ratio`",
+            )),
+            (Some(e), None) => {
+                check::positive(&format!("{key}.kinetic_energy"), e)?;
+                EnergyTolerance::Absolute(e)
+            }
+            (None, r) => {
+                let r = r.unwrap_or(DEFAULT_KINETIC_ENERGY_RATIO);
+                check::positive(&format!("{key}.kinetic_energy_ratio"), r)?;
+                EnergyTolerance::Relative(r)
+            }
+        };
+    if !(p.force_ratio > 0.0) {
+        return Err(CaseError::out_of_range(
+            format!("{key}.force_ratio"),
+            p.force_ratio,
+            "> 0",
+        ));
+    }
+    Ok(Pour {
+        max_time: p.max_time,
+        min_time: p.min_time,
+        kinetic_energy,
+        force_ratio: p.force_ratio,
+    })
 }
