@@ -2,11 +2,13 @@
 //! settled positions of the native pour. The scene it receives carries the particle tags
 //! and the generation record, which the worker ignores.
 //!
-//! Tolerance: from rest, over 200 steps (4 ms) the packing barely moves (a settled
-//! packing under gravity, kinetic energy per particle below 1e-6·m̄·g·d̄); native and YADE
-//! integrate the same contact law, so their positions agree to far better than 1e-3 of a
-//! radius (1 µm here). Step-by-step agreement to 10 digits is tested in yade_vs_native.rs;
-//! this test is about the hand-over.
+//! Tolerances: the initial state carries no shear history (contacts start with zero
+//! shear spring), so a frictional packing creeps a little while its friction is
+//! re-mobilised: measured 2.6e-3 radii in 200 steps (4 ms); allowed 1e-2. Native and YADE
+//! integrate the same contact law from the same positions, so they differ by rounding
+//! grown through the contact network: measured 1.5e-9 m; allowed 1e-4 of a radius
+//! (1e-7 m). Step-by-step agreement to 10 digits is tested in yade_vs_native.rs; this
+//! test is about the hand-over.
 
 mod generate_fixture;
 mod yade_common;
@@ -48,17 +50,17 @@ pour = { max_time = 2.0 }
     let zero = vec![Vector3::zeros(); setup.particles.len()];
     yade.advance(200, &zero).unwrap();
     native.advance(200, &zero).unwrap();
-    let mut worst = 0.0f64;
+    let (mut worst, mut moved) = (0.0f64, 0.0f64);
     for (i, p) in setup.particles.iter().enumerate() {
         let (y, n) = (yade.positions()[i], native.positions()[i]);
         worst = worst.max((y - n).norm());
-        // Both still where the pour left them.
-        assert!(
-            (y - p.position).norm() < 1e-3 * p.radius,
-            "particle {i} moved"
-        );
+        moved = moved.max((y - p.position).norm() / p.radius);
     }
-    println!("largest YADE–native position difference after 200 steps: {worst:.3e} m");
-    assert!(worst < 1e-6, "{worst}");
+    println!(
+        "after 200 steps: largest YADE-native position difference {worst:.3e} m, \
+         largest displacement {moved:.3e} radii"
+    );
+    assert!(moved < 1e-2, "moved {moved} radii");
+    assert!(worst < 1e-7, "{worst}");
     yade.finish().unwrap();
 }

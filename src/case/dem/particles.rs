@@ -227,6 +227,13 @@ fn default_attempts() -> u64 {
     10_000
 }
 
+/// Most particles one random fill may hold.
+pub const MAX_PARTICLES: usize = 10_000_000;
+
+/// Most trial positions per particle (`max_attempts`): a fill is bounded by
+/// `MAX_PARTICLES · MAX_ATTEMPTS` trials, never endless.
+pub const MAX_ATTEMPTS: u64 = 10_000_000;
+
 /// `[[dem.particles.random]]`: a random non-overlapping fill of a region.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -478,10 +485,34 @@ fn random_plan(
             ))
         }
     };
-    if g.max_attempts == 0 {
+    // The expected number of particles, to refuse a fill that could not be held.
+    let expected = match target {
+        Target::Count(n) => n as f64,
+        Target::SolidFraction(f) => {
+            f * region.volume() / (4.0 / 3.0 * std::f64::consts::PI * sizes.mean_cube())
+        }
+        Target::AreaFraction(f) => {
+            let (lo, hi) = sizes.bounds();
+            let area = region.volume() / region.layer_thickness().unwrap_or(f64::INFINITY);
+            f * area / (std::f64::consts::PI * (lo * hi))
+        }
+    };
+    if !(expected <= MAX_PARTICLES as f64) {
+        return Err(CaseError::invalid(
+            format!("{key}.{target_key}"),
+            format!(
+                "asks for about {expected:.3e} particles; a random fill holds at most \
+                 {MAX_PARTICLES} (use a smaller region, fraction or count, or larger particles)"
+            ),
+        ));
+    }
+    if !(1..=MAX_ATTEMPTS).contains(&g.max_attempts) {
         return Err(CaseError::invalid(
             format!("{key}.max_attempts"),
-            "must be >= 1 (trial positions per particle)",
+            format!(
+                "{} is out of range; allowed: 1 ..= {MAX_ATTEMPTS} trial positions per particle",
+                g.max_attempts
+            ),
         ));
     }
     if let Some(b) = &g.bands {
