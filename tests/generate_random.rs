@@ -298,10 +298,10 @@ fn layered_fills_and_mixed_generators_do_not_overlap() {
     // A fixed lattice (a rough floor), an explicit sphere, then two random fills of
     // different materials in overlapping regions: none overlaps another.
     let text = r#"
-kind = "dem"
+[run]
+duration = 1e-3
 [dem]
 dt = 1e-5
-duration = 1e-3
 [dem.contact]
 stiffness = "direct"
 kn = 1e3

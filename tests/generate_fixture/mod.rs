@@ -12,10 +12,10 @@ use yadefoam::dem::setup::ParticleInit;
 pub fn case_text(dt: f64, kn: f64, walls: &str, particles: &str) -> String {
     format!(
         r#"
-kind = "dem"
+[run]
+duration = 1e-3
 [dem]
 dt = {dt}
-duration = 1e-3
 [dem.contact]
 stiffness = "direct"
 kn = {kn}
