@@ -10,7 +10,10 @@
 //! * standard normal: Box–Muller, with `ln`, `cos` and `sin` from the pure-Rust `libm`
 //!   crate (not the platform's C library, whose last bit may differ between systems).
 //!
-//! So the same seed gives bit for bit the same assembly on every machine and every run.
+//! So the same seed gives bit for bit the same placement on every machine and every run.
+//! A pour then runs the DEM, whose arithmetic is IEEE-754 too except the friction
+//! coefficient tan φ of the case loader (the platform's C library): a poured assembly is
+//! the same on every run, and on every machine with the same build and C library.
 //! `rand_chacha` and `libm` are pinned to exact versions in `Cargo.toml`: a newer version
 //! could change the stream (or the last bit of a logarithm) and so the assembly of a
 //! given seed.
