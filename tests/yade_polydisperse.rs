@@ -66,6 +66,7 @@ fn assembly(rule: StiffnessRule) -> DemSetup {
                     radius: 0.008 + 0.0019 * order[k] as f64 / (n - 1) as f64,
                     material: 0,
                     fixed: false,
+                    tag: 0,
                 });
                 k += 1;
             }
@@ -106,6 +107,7 @@ fn assembly(rule: StiffnessRule) -> DemSetup {
             local_velocity: LocalDampingVelocity::Predicted,
             ..Default::default()
         },
+        generation: Vec::new(),
     }
 }
 

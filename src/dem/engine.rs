@@ -106,6 +106,7 @@ mod tests {
                 radius: 0.1,
                 material: 0,
                 fixed: false,
+                tag: 0,
             }],
             walls: vec![],
             stiffness: StiffnessRule::Direct {
@@ -121,6 +122,7 @@ mod tests {
                 local_velocity,
                 ..Default::default()
             },
+            generation: Vec::new(),
         })
     }
 

@@ -1037,6 +1037,7 @@ mod tests {
                     radius: r,
                     material: i % 2,
                     fixed: false,
+                    tag: 0,
                 })
                 .collect(),
             walls: vec![Wall::new(
@@ -1050,6 +1051,7 @@ mod tests {
             friction_pp: 0.5,
             friction_pw: 0.25,
             damping: DampingSetup::default(),
+            generation: Vec::new(),
         }
     }
 

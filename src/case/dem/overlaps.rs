@@ -1,4 +1,8 @@
 //! The initial-overlap check of a resolved scene (particle–particle and particle–wall).
+//!
+//! Particle pairs come from the broad phase (a cell grid, O(N)); particle–wall pairs from
+//! the wall broad phase (wall parts on a cell grid), so a scene of many facets costs
+//! O(N + parts) as well.
 
 use crate::dem::geometry::broad_phase::BroadPhase;
 use crate::dem::geometry::narrow_phase::contact_sphere_sphere;
@@ -7,15 +11,19 @@ use crate::dem::geometry::walls::WallSet;
 use crate::dem::setup::DemSetup;
 use crate::error::CaseError;
 
-/// Refuse a scene whose particles overlap each other or a wall initially (touching
-/// within 1e-9 of the smaller radius is not an overlap). Fixed particles may overlap one
-/// another (they never touch) and are not tested against walls (they never touch them
-/// either).
-pub fn check(setup: &DemSetup) -> Result<(), CaseError> {
+/// Touching within this fraction of the smaller radius is not an overlap (rounding).
+const TOLERANCE: f64 = 1e-9;
+
+/// Refuse a scene whose particles overlap each other or a wall initially. `allowance[i]`
+/// [m] is the overlap particle i may have (the contact overlaps of a poured, settled
+/// packing; 0 for placed particles); a pair may overlap by the larger allowance of its
+/// two particles. Touching within 1e-9 of the smaller radius is not an overlap. Fixed
+/// particles may overlap one another (they never touch) and are not tested against walls
+/// (they never touch them either).
+pub fn check(setup: &DemSetup, allowance: &[f64]) -> Result<(), CaseError> {
     let pos: Vec<_> = setup.particles.iter().map(|p| p.position).collect();
     let rad: Vec<_> = setup.particles.iter().map(|p| p.radius).collect();
-    // Touching within rounding is not an overlap.
-    let tol = 1e-9;
+    let allowed = |i: usize| allowance.get(i).copied().unwrap_or(0.0);
     let mut bp = BroadPhase::new(0.0);
     bp.update(&pos, &rad);
     for &(a, b) in bp.pairs() {
@@ -24,7 +32,7 @@ pub fn check(setup: &DemSetup) -> Result<(), CaseError> {
             continue;
         }
         if let Some(g) = contact_sphere_sphere(&pos[a], rad[a], &pos[b], rad[b]) {
-            if g.overlap > tol * rad[a].min(rad[b]) {
+            if g.overlap > allowed(a).max(allowed(b)) + TOLERANCE * rad[a].min(rad[b]) {
                 return Err(CaseError::invalid(
                     "dem.particles",
                     format!(
@@ -43,7 +51,7 @@ pub fn check(setup: &DemSetup) -> Result<(), CaseError> {
         let (a, part) = (a as usize, part as usize);
         let p = &setup.particles[a];
         if let Some(g) = walls.contact(part, &p.position, p.radius) {
-            if g.overlap > tol * p.radius {
+            if g.overlap > allowed(a) + TOLERANCE * p.radius {
                 return Err(CaseError::invalid(
                     format!("dem.walls[{}]", walls.wall_of(part)),
                     format!(

@@ -163,13 +163,13 @@ fn count_along(length: f64, spacing: f64) -> usize {
     (length / spacing * (1.0 + 1e-12)).floor() as usize + 1
 }
 
-/// Validate the walls and resolve them in file order. `particles` are the particles of
-/// `[dem.particles]`; the fixed particles of `spheres` walls are returned to be appended
-/// after them.
+/// Validate the walls and resolve them in file order. The fixed particles of `spheres`
+/// walls are returned to be appended after the particles of `[dem.particles]`; until
+/// [`place_spheres`] moves them there, a `Spheres { first, .. }` counts from the first
+/// wall sphere.
 pub fn resolve(
     sections: &[WallSection],
     lookup: &MaterialLookup,
-    particles: &[ParticleInit],
 ) -> Result<(Vec<Wall>, Vec<ParticleInit>), CaseError> {
     let mut walls = Vec::new();
     let mut spheres: Vec<ParticleInit> = Vec::new();
@@ -237,16 +237,6 @@ pub fn resolve(
                     ));
                 }
                 let (lo, hi) = (v3(*min), v3(*max));
-                let inside = |x: &Vector3<f64>| (0..3).all(|a| x[a] > lo[a] && x[a] < hi[a]);
-                if faces.is_empty() && !particles.iter().any(|p| inside(&p.position)) {
-                    return Err(CaseError::invalid(
-                        format!("{key}.kind"),
-                        "a `box` is a closed container and this one holds no particle, so \
-                         none can ever enter it; for a solid block with the particles \
-                         outside (what `box` meant in earlier versions) write kind = \
-                         \"block\"",
-                    ));
-                }
                 WallShape::Box {
                     min: lo,
                     max: hi,
@@ -322,7 +312,7 @@ pub fn resolve(
                         ),
                     ));
                 }
-                let first_index = particles.len() + spheres.len();
+                let first_index = spheres.len();
                 for j in 0..nb {
                     for k in 0..na {
                         spheres.push(ParticleInit {
@@ -333,6 +323,7 @@ pub fn resolve(
                             radius: *radius,
                             material,
                             fixed: true,
+                            tag: 0,
                         });
                     }
                 }
@@ -351,6 +342,37 @@ pub fn resolve(
         });
     }
     Ok((walls, spheres))
+}
+
+/// Number the fixed spheres of `spheres` walls after the `n_particles` particles of
+/// `[dem.particles]`, where they are appended.
+pub fn place_spheres(walls: &mut [Wall], n_particles: usize) {
+    for w in walls.iter_mut() {
+        if let WallShape::Spheres { first, .. } = &mut w.shape {
+            *first += n_particles;
+        }
+    }
+}
+
+/// Refuse a closed `box` (no open face) holding none of `particles`: none can ever enter
+/// it, and what the user meant is almost surely a solid block (what `box` meant in earlier
+/// versions).
+pub fn check_closed_boxes(walls: &[Wall], particles: &[ParticleInit]) -> Result<(), CaseError> {
+    for (i, w) in walls.iter().enumerate() {
+        if let WallShape::Box { min, max, open } = &w.shape {
+            let inside = |x: &Vector3<f64>| (0..3).all(|a| x[a] > min[a] && x[a] < max[a]);
+            if open.is_empty() && !particles.iter().any(|p| inside(&p.position)) {
+                return Err(CaseError::invalid(
+                    format!("dem.walls[{i}].kind"),
+                    "a `box` is a closed container and this one holds no particle, so \
+                     none can ever enter it; for a solid block with the particles \
+                     outside (what `box` meant in earlier versions) write kind = \
+                     \"block\"",
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -376,6 +398,7 @@ mod tests {
             radius: 0.05,
             material: 0,
             fixed: false,
+            tag: 0,
         }
     }
 
@@ -396,7 +419,10 @@ mod tests {
             materials: &m,
             default: None,
         };
-        resolve(&walls(toml_text), &lookup, particles)
+        let (mut w, spheres) = resolve(&walls(toml_text), &lookup)?;
+        check_closed_boxes(&w, particles)?;
+        place_spheres(&mut w, particles.len());
+        Ok((w, spheres))
     }
 
     #[test]
