@@ -1,6 +1,7 @@
 //! yadefoam: coupled CFD–DEM for saturated granular media.
 //!
 //! * [`error`]: the leaf error module (case-file errors naming the key, range checks).
+//! * [`box_face`]: the six faces of an axis-aligned box (leaf; shared by DEM and fluid).
 //! * [`case`]: case files (schema, validation, overrides).
 //! * [`dem`]: the native DEM.
 //! * [`backends`]: the `DemBackend` / `CfdBackend` traits and their engines.
@@ -17,6 +18,7 @@
 pub mod backends;
 pub mod bench;
 pub mod bench_coupling;
+pub mod box_face;
 pub mod case;
 pub mod cfd;
 pub mod cli;

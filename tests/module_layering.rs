@@ -139,11 +139,12 @@ fn physics_modules_import_only_what_they_are_allowed_to() {
     // module -> the top-level modules it may import.
     let allowed: &[(&str, &[&str])] = &[
         ("error", &[]),
-        ("dem", &["error"]),
-        ("cfd", &["error"]),
+        ("box_face", &["error"]),
+        ("dem", &["error", "box_face"]),
+        ("cfd", &["error", "box_face"]),
         ("coupling", &["error"]),
         ("output", &["error"]),
-        ("case", &["error", "dem", "cfd", "coupling"]),
+        ("case", &["error", "box_face", "dem", "cfd", "coupling"]),
     ];
     let mut bad = Vec::new();
     for ((from, to), at) in &edges {

@@ -564,3 +564,206 @@ fn fluid_series_read_back_by_vtk() {
         }
     }
 }
+
+/// Values of a float array of a read-back data set.
+fn f64_values(attrs: &Value, name: &str, what: &str) -> Vec<f64> {
+    attrs["arrays"][name]["values"]
+        .as_array()
+        .unwrap_or_else(|| panic!("{what}: no array `{name}` in {attrs:#}"))
+        .iter()
+        .map(|v| f64::from_bits(v.as_u64().unwrap()))
+        .collect()
+}
+
+/// The `vtk` observer of a coupled run (the 2D packed bed, native engines, shortened): both
+/// stages write particle and fluid streams and the walls, the frames follow the interval,
+/// and what VTK reads agrees with the physics and with the run's CSV outputs.
+#[test]
+fn vtk_observer_of_a_coupled_run_reads_back() {
+    if !python_vtk() {
+        return;
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tmp = tempfile::tempdir().unwrap();
+    let mut text = std::fs::read_to_string(root.join("reference/packed_bed_2d/case.toml")).unwrap();
+    text.push_str(
+        "\n[observe.vtk_settle]\nkind = \"vtk\"\nstage = \"settle\"\ninterval = 40\n\
+         \n[observe.vtk]\ninterval = 7\n",
+    );
+    let case = tmp.path().join("case.toml");
+    std::fs::write(&case, text).unwrap();
+    let out = tmp.path().join("run");
+    let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .current_dir(root)
+        .arg("run")
+        .arg(&case)
+        .arg("--out")
+        .arg(&out)
+        .args([
+            "--set",
+            "settle.tolerance=1e-3",
+            "--set",
+            "run.duration=0.002",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "run failed:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let dt_fluid = summary["results"]["dt_fluid_s"].as_f64().unwrap();
+    let loading_steps = (0.002 / dt_fluid).round() as usize;
+    let pvds: Vec<PathBuf> = [
+        "settle_particles.pvd",
+        "settle_fluid.pvd",
+        "run_particles.pvd",
+        "run_fluid.pvd",
+        "walls.vtp",
+    ]
+    .iter()
+    .map(|f| out.join(f))
+    .collect();
+    let read = read_back(&pvds);
+    let get = |f: &str| &read[out.join(f).to_str().unwrap()];
+    let settle_p = frames(get("settle_particles.pvd"), "settle_particles", "vtp");
+    let settle_f = frames(get("settle_fluid.pvd"), "settle_fluid", "vtr");
+    let run_p = frames(get("run_particles.pvd"), "run_particles", "vtp");
+    let run_f = frames(get("run_fluid.pvd"), "run_fluid", "vtr");
+    // Frames at the start, every 7th step and at the end of the loading stage.
+    let expected = 1 + loading_steps / 7 + usize::from(loading_steps % 7 != 0);
+    assert_eq!(run_p.len(), expected, "{loading_steps} loading steps");
+    assert_eq!(run_f.len(), expected);
+    assert!(settle_p.len() >= 2 && settle_p.len() == settle_f.len());
+    // One clock through both stages: DEM time, increasing, the run after the settling.
+    let times: Vec<f64> = settle_p.iter().chain(&run_p).map(|f| f.0).collect();
+    for w in times.windows(2) {
+        assert!(w[1] >= w[0], "times {w:?}");
+    }
+    let (t_end, _) = run_p.last().unwrap();
+    let t_run0 = run_p[0].0;
+    assert!(
+        ((t_end - t_run0) - loading_steps as f64 * dt_fluid).abs() < 1e-9,
+        "run frames span {} s",
+        t_end - t_run0
+    );
+    assert_eq!(
+        summary["results"]["vtk"]["frames"].as_u64(),
+        Some(expected as u64),
+        "{:#}",
+        summary["results"]
+    );
+
+    // Settled bed: each particle rests, so the resultant of its contact forces balances
+    // its weight and the fluid force on it. Settling stops at R = max|F_unbal|/max|F_contact|
+    // < 1e-3; the largest contact force (bottom row) is about 12 weights, so a particle's
+    // unbalance is below ~1.2 % of its weight; tangential contact forces and the dashpots
+    // (in the unbalanced force, not in `contact_force`) add to it. 3 % bounds both.
+    let (_, last) = settle_p.last().unwrap();
+    let pd = &last["point_data"];
+    let radius = f64_values(pd, "radius", "settle");
+    let contact = f64_values(pd, "contact_force", "settle");
+    let fluid = f64_values(pd, "fluid_force", "settle");
+    assert_eq!(radius.len(), 240);
+    let weight = 2650.0 * 4.0 / 3.0 * std::f64::consts::PI * 5e-4f64.powi(3) * 9.80665;
+    for i in 0..240 {
+        assert_eq!(radius[i], 5e-4);
+        let fz = fluid[3 * i + 2];
+        let net = (weight - fz).abs();
+        assert!(
+            (contact[i] - net).abs() < 0.03 * weight,
+            "particle {i}: contact resultant {:.4e} N, weight less fluid force {net:.4e} N",
+            contact[i]
+        );
+    }
+    // The porosity of the last settling frame is the settling porosity profile.
+    let (_, fl) = settle_f.last().unwrap();
+    let porosity = f64_values(&fl["cell_data"], "porosity", "settle fluid");
+    assert_eq!(porosity.len(), 80);
+    let mut r = csv::Reader::from_path(out.join("porosity_profile.csv")).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let col = header.len() - 1;
+    let profile: Vec<f64> = r
+        .records()
+        .map(|x| x.unwrap()[col].parse::<f64>().unwrap())
+        .collect();
+    assert_eq!(profile.len(), 8, "{header:?}");
+    // The profile line stands at the mesh centre, x = 10 mm: between cells 4 and 5 of 10;
+    // a centre-binned lattice has the same porosity in both.
+    for (k, n) in profile.iter().enumerate() {
+        let a = porosity[10 * k + 4];
+        let b = porosity[10 * k + 5];
+        assert!(
+            (a - n).abs() < 1e-9 || (b - n).abs() < 1e-9 || ((a + b) / 2.0 - n).abs() < 1e-9,
+            "row {k}: profile {n}, cells {a} {b}"
+        );
+    }
+    // Three planes drawn, each with its wall index.
+    let walls = get("walls.vtp");
+    let ids: Vec<u64> = walls["cell_data"]["arrays"]["wall"]["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(ids, [0, 1, 2]);
+}
+
+/// The `vtk` observer of a DEM-only run (the free-fall sphere on a block): the particle
+/// stream follows the trajectory output frame by frame, and the block is drawn as six
+/// faces.
+#[test]
+fn vtk_observer_of_a_dem_run_follows_the_trajectory() {
+    if !python_vtk() {
+        return;
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tmp = tempfile::tempdir().unwrap();
+    let mut text = std::fs::read_to_string(root.join("reference/free_fall/case.toml")).unwrap();
+    text.push_str("\n[observe.vtk]\ninterval = 50\n");
+    let case = tmp.path().join("case.toml");
+    std::fs::write(&case, text).unwrap();
+    let out = tmp.path().join("run");
+    let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .current_dir(root)
+        .arg("run")
+        .arg(&case)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "run failed:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let read = read_back(&[out.join("run_particles.pvd"), out.join("walls.vtp")]);
+    let pvd = &read[out.join("run_particles.pvd").to_str().unwrap()];
+    let got = frames(pvd, "run_particles", "vtp");
+    let mut r = csv::Reader::from_path(out.join("trajectory.csv")).unwrap();
+    let rows: Vec<(f64, f64)> = r
+        .records()
+        .map(|x| {
+            let x = x.unwrap();
+            (x[0].parse().unwrap(), x[1].parse().unwrap())
+        })
+        .collect();
+    // Rows: the start and every step; frames: the start, every 50th row, and the end.
+    let steps = rows.len() - 1;
+    assert_eq!(got.len(), 1 + steps / 50 + usize::from(steps % 50 != 0));
+    for (k, (t, data)) in got.iter().enumerate() {
+        let row = if k * 50 <= steps { k * 50 } else { steps };
+        let (t_row, z_row) = rows[row];
+        // The CSV holds shortest round-trip decimals: equal to the double.
+        assert!((t - t_row).abs() < 1e-12, "frame {k}: t {t} vs row {t_row}");
+        let z = f64::from_bits(data["points"]["values"][2].as_u64().unwrap());
+        assert_eq!(z, z_row, "frame {k}");
+    }
+    let walls = &read[out.join("walls.vtp").to_str().unwrap()];
+    let ids = walls["cell_data"]["arrays"]["wall"]["values"]
+        .as_array()
+        .unwrap();
+    assert_eq!(ids.len(), 6, "a block: six faces");
+}

@@ -275,6 +275,25 @@ pub struct BounceSpec {
     pub wall_height: f64,
 }
 
+/// `kind = "vtk"`: ParaView files of the stage every `interval` steps (fluid steps in a
+/// coupled run, DEM chunks of `output.interval` steps otherwise), at its start and at its
+/// end: `<stage>_particles.pvd`, `<stage>_fluid.pvd` (coupled runs) and `walls.vtp`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VtkSpec {
+    #[serde(default = "d_run")]
+    pub stage: StageName,
+    /// Steps between frames, >= 1.
+    #[serde(default = "d_one")]
+    pub interval: u64,
+    /// Write the fluid cells too (coupled runs).
+    #[serde(default = "d_true")]
+    pub fluid: bool,
+    /// Write `walls.vtp`.
+    #[serde(default = "d_true")]
+    pub walls: bool,
+}
+
 /// One observer of a case (`[observe.<name>]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -285,6 +304,7 @@ pub enum ObserverSpec {
     Trajectory(TrajectorySpec),
     ContactForces(ContactForcesSpec),
     Bounce(BounceSpec),
+    Vtk(VtkSpec),
 }
 
 /// The observer kinds, for messages and for naming a table after its kind.
@@ -295,6 +315,7 @@ pub const OBSERVER_KINDS: &[&str] = &[
     "trajectory",
     "contact_forces",
     "bounce",
+    "vtk",
 ];
 
 impl ObserverSpec {
@@ -305,6 +326,7 @@ impl ObserverSpec {
             ObserverSpec::Profile(s) => s.stage,
             ObserverSpec::Trajectory(s) => s.stage,
             ObserverSpec::ContactForces(s) => s.stage,
+            ObserverSpec::Vtk(s) => s.stage,
             ObserverSpec::Quick(_) | ObserverSpec::Bounce(_) => StageName::Run,
         }
     }
@@ -404,6 +426,16 @@ impl ObserverSpec {
                 line(key, &s.line)
             }
             ObserverSpec::Trajectory(s) => file(&s.file),
+            ObserverSpec::Vtk(s) => {
+                if s.interval == 0 {
+                    return Err(CaseError::out_of_range(
+                        format!("{key}.interval"),
+                        0.0,
+                        ">= 1",
+                    ));
+                }
+                Ok(())
+            }
             ObserverSpec::ContactForces(s) => {
                 file(&s.file)?;
                 if s.pairs.is_empty() {

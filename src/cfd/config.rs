@@ -31,8 +31,8 @@
 
 use serde::{Deserialize, Serialize};
 
-pub use super::box_face::BoxFace;
 use super::faces::FaceGrid;
+pub use crate::box_face::BoxFace;
 use crate::error::check;
 use crate::error::CaseError;
 

@@ -1,7 +1,7 @@
 //! Native porous PISO solver for the volume-averaged Navier–Stokes equations (SPEC §1.2,
 //! §1.3, §2): the Rust counterpart of the porous icoFoam variant.
 //!
-//! * [`box_face`]: [`BoxFace`], the six faces of the mesh box;
+//! * [`BoxFace`] (from the leaf `crate::box_face`): the six faces of the mesh box;
 //! * [`mesh`]: structured Cartesian mesh and its face addressing;
 //! * [`fields`]: [`FlowState`], the serialisable solver state (U, p̃, φ, time, step);
 //! * [`faces`]: which faces a patch part or a baffle selects (shared with the OpenFOAM
@@ -18,7 +18,6 @@
 //! condition into `boundary.rs`.
 
 pub mod boundary;
-pub mod box_face;
 pub mod config;
 pub mod faces;
 pub mod fields;
@@ -30,8 +29,8 @@ pub mod piso;
 
 use nalgebra::Vector3;
 
+pub use crate::box_face::BoxFace;
 pub use boundary::Boundary;
-pub use box_face::BoxFace;
 pub use fields::FlowState;
 pub use linear_solver::SolverPerformance;
 pub use mesh::{CellId, StructuredMesh};

@@ -111,44 +111,7 @@ pub struct Material {
     pub ks: f64,
 }
 
-/// The six faces of an axis-aligned box, in the order of [`BoxFace::ALL`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum BoxFace {
-    Xmin,
-    Xmax,
-    Ymin,
-    Ymax,
-    Zmin,
-    Zmax,
-}
-
-impl BoxFace {
-    /// Every face, in index order (`face as usize`).
-    pub const ALL: [BoxFace; 6] = [
-        BoxFace::Xmin,
-        BoxFace::Xmax,
-        BoxFace::Ymin,
-        BoxFace::Ymax,
-        BoxFace::Zmin,
-        BoxFace::Zmax,
-    ];
-
-    /// Axis normal to the face (0 = x, 1 = y, 2 = z).
-    pub fn axis(self) -> usize {
-        self as usize / 2
-    }
-
-    /// True for the face at `max[axis]`.
-    pub fn is_max(self) -> bool {
-        self as usize % 2 == 1
-    }
-
-    /// Name as written in a case file (`"zmax"`).
-    pub fn name(self) -> &'static str {
-        ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"][self as usize]
-    }
-}
+pub use crate::box_face::BoxFace;
 
 /// Geometry of a rigid wall (the narrow phase of each kind is in
 /// `dem::geometry::walls`, one file per kind).

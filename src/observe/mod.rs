@@ -14,7 +14,8 @@
 //! * [`quick`]: the quick condition (contacts lost or the base of the bed unloaded);
 //! * [`trajectory`]: the height of every particle (`trajectory.csv`);
 //! * [`contact_forces`]: the normal force of chosen contacts (`contacts.csv`);
-//! * [`bounce`]: the events of a sphere bouncing on a wall (SPEC §4.1).
+//! * [`bounce`]: the events of a sphere bouncing on a wall (SPEC §4.1);
+//! * [`vtk`]: ParaView files of the particles, the fluid cells and the walls.
 //!
 //! To add an observer: its spec in `crate::case::observe`, a file here implementing
 //! [`Observer`], and its arm in [`build`].
@@ -26,6 +27,7 @@ pub mod profile;
 pub mod quick;
 pub mod series;
 pub mod trajectory;
+pub mod vtk;
 
 use nalgebra::Vector3;
 use serde_json::{Map, Value};
@@ -45,6 +47,11 @@ pub enum ObserveError {
         observer: String,
         file: String,
         source: std::io::Error,
+    },
+    #[error("observer `{observer}` cannot write its ParaView files: {source}")]
+    Vtk {
+        observer: String,
+        source: crate::output::vtk::VtkError,
     },
 }
 
@@ -186,6 +193,7 @@ pub fn build(name: &str, spec: &ObserverSpec, run: &RunInfo, out: &RunDir) -> Bo
             Box::new(contact_forces::ContactForces::new(name, s, run, out))
         }
         ObserverSpec::Bounce(s) => Box::new(bounce::Bounce::new(s, run)),
+        ObserverSpec::Vtk(s) => Box::new(vtk::VtkObserver::new(name, s, run, out)),
     }
 }
 

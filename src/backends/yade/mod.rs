@@ -406,7 +406,7 @@ pub fn wall_bodies(k: usize, shape: &WallShape) -> Result<Vec<WallBody>, Backend
             .map(|f| {
                 let (a, c) = (
                     f.axis(),
-                    if f.is_max() {
+                    if f.is_high() {
                         max[f.axis()]
                     } else {
                         min[f.axis()]

@@ -71,7 +71,7 @@ impl Container {
     }
 
     fn plane(&self, f: BoxFace) -> f64 {
-        if f.is_max() {
+        if f.is_high() {
             self.max[f.axis()]
         } else {
             self.min[f.axis()]
@@ -122,7 +122,7 @@ impl Container {
         if dist == 0.0 {
             // Centre on the face: push it into the box.
             let mut n = Vector3::zeros();
-            n[f.axis()] = if f.is_max() { 1.0 } else { -1.0 };
+            n[f.axis()] = if f.is_high() { 1.0 } else { -1.0 };
             return Some(ContactGeometry {
                 normal: n,
                 overlap: r,

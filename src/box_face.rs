@@ -1,8 +1,9 @@
-//! The six faces of the structured mesh box: xmin, xmax, ymin, ymax, zmin, zmax.
+//! The six faces of an axis-aligned box: xmin, xmax, ymin, ymax, zmin, zmax.
 //!
-//! One type for every place that names a side of the box: the `[cfd.patches.<face>]` tables,
-//! `inlet.patch`, the boundary-face blocks of the native mesh and the patches of the OpenFOAM
-//! case. The order of [`BoxFace::ALL`] is the order of those blocks and patches (also
+//! One type for every place that names a side of a box: the `[cfd.patches.<face>]` tables,
+//! `inlet.patch`, the boundary-face blocks of the native mesh, the patches of the OpenFOAM
+//! case, and the faces of a DEM `box` wall (`open`). A leaf module (it imports only
+//! `error`), so the DEM and the fluid side share it. The order of [`BoxFace::ALL`] is the order of those blocks and patches (also
 //! OpenFOAM's `blockMesh` patch order of the `box` template).
 
 use std::fmt;
