@@ -4,6 +4,7 @@
 # test, including those that drive the real YADE and OpenFOAM.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+bash scripts/check-toolchain.sh
 if [ -x scripts/install-externals.sh ]; then
   bash scripts/install-externals.sh
 fi
