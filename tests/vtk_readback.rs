@@ -575,14 +575,27 @@ fn f64_values(attrs: &Value, name: &str, what: &str) -> Vec<f64> {
         .collect()
 }
 
-/// The `vtk` observer of a coupled run (the 2D packed bed, native engines, shortened): both
-/// stages write particle and fluid streams and the walls, the frames follow the interval,
-/// and what VTK reads agrees with the physics and with the run's CSV outputs.
+/// The `vtk` observer of a coupled run (the 2D packed bed, shortened) on native/native:
+/// both stages write particle and fluid streams and the walls, the frames follow the
+/// interval, and what VTK reads agrees with the physics and with the run's CSV outputs.
 #[test]
-fn vtk_observer_of_a_coupled_run_reads_back() {
+fn vtk_observer_of_a_native_coupled_run_reads_back() {
     if !python_vtk() {
         return;
     }
+    coupled_vtk("native", "native");
+}
+
+/// The same on YADE/OpenFOAM: the observer sees the engines only through their seams.
+#[test]
+fn vtk_observer_of_a_yade_openfoam_coupled_run_reads_back() {
+    if !python_vtk() || !common::yade() || !common::openfoam() {
+        return;
+    }
+    coupled_vtk("yade", "openfoam");
+}
+
+fn coupled_vtk(dem: &str, cfd: &str) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let tmp = tempfile::tempdir().unwrap();
     let mut text = std::fs::read_to_string(root.join("reference/packed_bed_2d/case.toml")).unwrap();
@@ -599,6 +612,7 @@ fn vtk_observer_of_a_coupled_run_reads_back() {
         .arg(&case)
         .arg("--out")
         .arg(&out)
+        .args(["--dem", dem, "--cfd", cfd])
         .args([
             "--set",
             "settle.tolerance=1e-3",
@@ -609,7 +623,7 @@ fn vtk_observer_of_a_coupled_run_reads_back() {
         .unwrap();
     assert!(
         o.status.success(),
-        "run failed:\n{}",
+        "{dem}/{cfd} run failed:\n{}",
         String::from_utf8_lossy(&o.stderr)
     );
     let summary: Value =
