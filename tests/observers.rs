@@ -173,3 +173,66 @@ fn two_and_three_dimensional_beds_need_only_a_case_file() {
         );
     }
 }
+
+/// `discharge` and `cross_section` on the 2D packed bed (u* = 5 mm/s up through a 20 mm x
+/// 1 mm section, 10 x 1 x 8 cells): the discharge through the outlet face, a mid-height
+/// plane and the left half of the outlet, per width; and the porosity across the bed.
+///
+/// Incompressible flow: every plane carries the inflow u*·A = 1e-7 m³/s. The observer takes
+/// n·U from the cells (the mean of the two cells at an interior plane), which the solver
+/// makes conserve mass to its tolerances (p to 1e-9 relative here; measured continuity
+/// error ~1e-12): required to 1e-6 relative. The lattice is uniform in x, so the left half
+/// of the outlet carries half, to the same 1e-6 (the side walls are slip). Each 2 x 1 x 2
+/// mm cell holds four sphere centres: n = 1 − π/6 exactly in every cell of the section.
+#[test]
+fn discharge_through_planes_and_a_porosity_cross_section() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bed");
+    let sets = [
+        "settle.tolerance=1e-2",
+        "run.duration=0.002",
+        "observe.outflow={ kind = \"discharge\", axis = \"z\", at = 0.016, width_axis = \"x\" }",
+        "observe.middle={ kind = \"discharge\", axis = \"z\", at = 0.0081, interval = 5 }",
+        "observe.left={ kind = \"discharge\", axis = \"z\", at = 0.016, max = [0.01, 1.0, 1.0] }",
+        "observe.across={ kind = \"cross_section\", field = \"porosity\", axis = \"x\", at = [0.0005, 0.007], at_stage_end = true }",
+    ];
+    let s = run("packed_bed_2d", &sets, &dir);
+    let r = &s["results"];
+    let q0 = 0.005 * 0.02 * 0.001;
+    let rel = |k: &str, want: f64| {
+        let got = r[k].as_f64().unwrap_or_else(|| panic!("{k} in {r:#}"));
+        assert!(
+            ((got - want) / want).abs() < 1e-6,
+            "{k}: {got:e}, expected {want:e}"
+        );
+    };
+    rel("outflow_m3_s", q0);
+    rel("outflow_per_width_m2_s", q0 / 0.02);
+    rel("outflow_superficial_velocity_m_s", 0.005);
+    rel("middle_m3_s", q0);
+    rel("left_m3_s", 0.5 * q0);
+    assert_eq!(r["outflow_faces"], 10);
+    assert_eq!(r["left_faces"], 5);
+    assert_eq!(
+        r["middle_plane_m"], 0.008,
+        "snapped to the nearest face plane"
+    );
+    let (header, rows) = csv(&dir.join("middle.csv"));
+    assert_eq!(header, ["t", "discharge", "superficial_velocity"]);
+    assert_eq!(
+        rows.len(),
+        200 / 5,
+        "a row every 5 of the 200 loading steps"
+    );
+    let (header, rows) = csv(&dir.join("across.csv"));
+    assert_eq!(header, ["x", "n"]);
+    assert_eq!(rows.len(), 10);
+    let n = 1.0 - std::f64::consts::PI / 6.0;
+    for (k, row) in rows.iter().enumerate() {
+        assert!(
+            (row[0] - (0.001 + 0.002 * k as f64)).abs() < 1e-15,
+            "{row:?}"
+        );
+        assert!((row[1] - n).abs() < 1e-12, "cell {k}: n = {}", row[1]);
+    }
+}

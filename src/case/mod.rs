@@ -243,6 +243,18 @@ impl Case {
                 dem.particles.len(),
             )
             .map_err(|e| e.in_file(path))?;
+            if let (observe::ObserverSpec::Discharge(d), Some(c)) = (o, &coupled) {
+                let a = d.axis.index();
+                let (lo, hi) = (c.mesh.origin[a], c.mesh.origin[a] + c.mesh.lengths[a]);
+                if !(d.at >= lo && d.at <= hi) {
+                    return Err(CaseError::out_of_range(
+                        format!("observe.{name}.at"),
+                        d.at,
+                        &format!("[{lo}, {hi}] (the mesh along the plane's axis)"),
+                    )
+                    .in_file(path));
+                }
+            }
             if o.stage() == observe::StageName::Settle && settle.is_none() {
                 return Err(CaseError::invalid(
                     format!("observe.{name}.stage"),

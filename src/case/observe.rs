@@ -22,6 +22,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+pub use super::dem::particles::Axis;
 use crate::error::{check, CaseError};
 
 /// The stage of a run an observer watches.
@@ -294,6 +295,49 @@ pub struct VtkSpec {
     pub walls: bool,
 }
 
+/// `kind = "discharge"`: the volumetric discharge through a plane of cell faces every
+/// `interval` steps (`t,discharge,superficial_velocity[,per_width]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DischargeSpec {
+    #[serde(default = "d_run")]
+    pub stage: StageName,
+    pub file: Option<String>,
+    #[serde(default = "d_one")]
+    pub interval: u64,
+    /// Normal of the plane; the discharge is positive along +axis.
+    pub axis: Axis,
+    /// Coordinate of the plane along `axis` [m], within the mesh; the nearest plane of cell
+    /// faces is used (a mesh face included).
+    pub at: f64,
+    /// Only the faces whose centres lie in [min, max] along the two other axes [m] (the
+    /// entry along `axis` is ignored); default the whole plane.
+    pub min: Option<[f64; 3]>,
+    pub max: Option<[f64; 3]>,
+    /// Also write `per_width`: the discharge divided by the extent of the faces along this
+    /// axis [m²/s] (the flow per unit width of a plane model).
+    pub width_axis: Option<Axis>,
+}
+
+/// `kind = "cross_section"`: a fluid field along a line of cells parallel to `axis`
+/// through the point `at` (the coordinates of the two other axes, in axis order; default
+/// the mesh centre), at given times (rows `t,<axis>,value`) or at the end of the stage
+/// (rows `<axis>,value`); coordinates are the cell centres [m].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrossSectionSpec {
+    #[serde(default = "d_run")]
+    pub stage: StageName,
+    pub file: Option<String>,
+    pub field: ProfileField,
+    pub axis: Axis,
+    pub at: Option<[f64; 2]>,
+    #[serde(default)]
+    pub times: Vec<f64>,
+    #[serde(default)]
+    pub at_stage_end: bool,
+}
+
 /// One observer of a case (`[observe.<name>]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -305,6 +349,8 @@ pub enum ObserverSpec {
     ContactForces(ContactForcesSpec),
     Bounce(BounceSpec),
     Vtk(VtkSpec),
+    Discharge(DischargeSpec),
+    CrossSection(CrossSectionSpec),
 }
 
 /// The observer kinds, for messages and for naming a table after its kind.
@@ -316,6 +362,8 @@ pub const OBSERVER_KINDS: &[&str] = &[
     "contact_forces",
     "bounce",
     "vtk",
+    "discharge",
+    "cross_section",
 ];
 
 impl ObserverSpec {
@@ -327,6 +375,8 @@ impl ObserverSpec {
             ObserverSpec::Trajectory(s) => s.stage,
             ObserverSpec::ContactForces(s) => s.stage,
             ObserverSpec::Vtk(s) => s.stage,
+            ObserverSpec::Discharge(s) => s.stage,
+            ObserverSpec::CrossSection(s) => s.stage,
             ObserverSpec::Quick(_) | ObserverSpec::Bounce(_) => StageName::Run,
         }
     }
@@ -338,7 +388,10 @@ impl ObserverSpec {
                 .columns
                 .as_ref()
                 .is_some_and(|c| c.iter().any(|c| c.needs_fluid())),
-            ObserverSpec::Profile(_) | ObserverSpec::Quick(_) => true,
+            ObserverSpec::Profile(_)
+            | ObserverSpec::Quick(_)
+            | ObserverSpec::Discharge(_)
+            | ObserverSpec::CrossSection(_) => true,
             _ => false,
         }
     }
@@ -426,6 +479,47 @@ impl ObserverSpec {
                 line(key, &s.line)
             }
             ObserverSpec::Trajectory(s) => file(&s.file),
+            ObserverSpec::Discharge(s) => {
+                file(&s.file)?;
+                if s.interval == 0 {
+                    return Err(CaseError::out_of_range(
+                        format!("{key}.interval"),
+                        0.0,
+                        ">= 1",
+                    ));
+                }
+                check::finite(&format!("{key}.at"), s.at)?;
+                if let (Some(lo), Some(hi)) = (s.min, s.max) {
+                    for a in 0..3 {
+                        if !(lo[a] <= hi[a]) {
+                            return Err(CaseError::invalid(
+                                format!("{key}.max[{a}]"),
+                                format!("must be >= min[{a}] = {}", lo[a]),
+                            ));
+                        }
+                    }
+                }
+                if s.width_axis == Some(s.axis) {
+                    return Err(CaseError::invalid(
+                        format!("{key}.width_axis"),
+                        "must be one of the two axes in the plane, not its normal `axis`",
+                    ));
+                }
+                Ok(())
+            }
+            ObserverSpec::CrossSection(s) => {
+                file(&s.file)?;
+                for (i, t) in s.times.iter().enumerate() {
+                    check::non_negative(&format!("{key}.times[{i}]"), *t)?;
+                }
+                if s.at_stage_end == !s.times.is_empty() {
+                    return Err(CaseError::invalid(
+                        format!("{key}.times"),
+                        "give either `times` or `at_stage_end = true` (one of them)",
+                    ));
+                }
+                Ok(())
+            }
             ObserverSpec::Vtk(s) => {
                 if s.interval == 0 {
                     return Err(CaseError::out_of_range(

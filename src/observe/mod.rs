@@ -15,6 +15,8 @@
 //! * [`trajectory`]: the height of every particle (`trajectory.csv`);
 //! * [`contact_forces`]: the normal force of chosen contacts (`contacts.csv`);
 //! * [`bounce`]: the events of a sphere bouncing on a wall (SPEC §4.1);
+//! * [`discharge`]: the discharge through a plane of cell faces (a patch, a layer);
+//! * [`cross_section`]: a fluid field along a line of cells parallel to any axis;
 //! * [`vtk`]: ParaView files of the particles, the fluid cells and the walls.
 //!
 //! To add an observer: its spec in `crate::case::observe`, a file here implementing
@@ -22,6 +24,8 @@
 
 pub mod bounce;
 pub mod contact_forces;
+pub mod cross_section;
+pub mod discharge;
 pub mod line;
 pub mod profile;
 pub mod quick;
@@ -194,6 +198,8 @@ pub fn build(name: &str, spec: &ObserverSpec, run: &RunInfo, out: &RunDir) -> Bo
         }
         ObserverSpec::Bounce(s) => Box::new(bounce::Bounce::new(s, run)),
         ObserverSpec::Vtk(s) => Box::new(vtk::VtkObserver::new(name, s, run, out)),
+        ObserverSpec::Discharge(s) => Box::new(discharge::Discharge::new(name, s, out)),
+        ObserverSpec::CrossSection(s) => Box::new(cross_section::CrossSection::new(name, s, out)),
     }
 }
 

@@ -56,25 +56,36 @@ impl Profile {
     /// The field's values along the line into `self.values`.
     fn sample(&mut self, f: &FluidView, vertical: usize) {
         let Some(line) = &self.line else { return };
-        let cell_field: &[f64] = match self.field {
-            ProfileField::Pressure => f.pressure,
-            ProfileField::Porosity => f.porosity,
-            ProfileField::VelocityVertical | ProfileField::SuperficialVelocityVertical => {
-                let superficial = self.field == ProfileField::SuperficialVelocityVertical;
-                self.scratch.clear();
-                self.scratch.extend(f.velocity.iter().zip(f.porosity).map(
-                    |(u, n): (&Vector3<f64>, &f64)| {
-                        if superficial {
-                            n * u[vertical]
-                        } else {
-                            u[vertical]
-                        }
-                    },
-                ));
-                &self.scratch
-            }
-        };
+        let cell_field = cell_values(self.field, f, vertical, &mut self.scratch);
         line.sample(cell_field, &mut self.values);
+    }
+}
+
+/// The cell values of `field` (velocity components along the vertical axis `vertical`),
+/// computed into `scratch` when the field is not stored as such.
+pub(crate) fn cell_values<'a>(
+    field: ProfileField,
+    f: &FluidView<'a>,
+    vertical: usize,
+    scratch: &'a mut Vec<f64>,
+) -> &'a [f64] {
+    match field {
+        ProfileField::Pressure => f.pressure,
+        ProfileField::Porosity => f.porosity,
+        ProfileField::VelocityVertical | ProfileField::SuperficialVelocityVertical => {
+            let superficial = field == ProfileField::SuperficialVelocityVertical;
+            scratch.clear();
+            scratch.extend(f.velocity.iter().zip(f.porosity).map(
+                |(u, n): (&Vector3<f64>, &f64)| {
+                    if superficial {
+                        n * u[vertical]
+                    } else {
+                        u[vertical]
+                    }
+                },
+            ));
+            scratch
+        }
     }
 }
 

@@ -1,0 +1,149 @@
+//! `cross_section`: a fluid field along a line of cells parallel to any axis (a
+//! horizontal porosity or exit-velocity section, say), through a point of the two other
+//! axes (default the mesh centre): at given times (rows `t,<axis>,value`, a time written at
+//! the first step within half a step of it) or once at the end of the stage (rows
+//! `<axis>,value`). Coordinates are the cell centres [m].
+
+use serde_json::{Map, Value};
+
+use super::profile::cell_values;
+use super::{file_name, ObserveError, Observer, StepView, Verdict};
+use crate::case::observe::{CrossSectionSpec, StageName};
+use crate::coupling::CellGrid;
+use crate::output::{RunDir, SeriesWriter};
+
+const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
+
+/// The cells of a line along `axis` through `at` (clamped into the mesh), in order, and
+/// their centre coordinates along the axis.
+pub(crate) fn axis_line(
+    grid: &CellGrid,
+    axis: usize,
+    at: Option<[f64; 2]>,
+) -> (Vec<usize>, Vec<f64>) {
+    let others: Vec<usize> = (0..3).filter(|a| *a != axis).collect();
+    let mut ijk = [0usize; 3];
+    for (slot, &a) in others.iter().enumerate() {
+        let x = match at {
+            Some(at) => at[slot],
+            None => grid.origin[a] + 0.5 * grid.dims[a] as f64 * grid.spacing[a],
+        };
+        let f = ((x - grid.origin[a]) / grid.spacing[a]).floor();
+        ijk[a] = if f.is_finite() {
+            (f.max(0.0) as usize).min(grid.dims[a] - 1)
+        } else {
+            0
+        };
+    }
+    let mut cells = Vec::with_capacity(grid.dims[axis]);
+    let mut coords = Vec::with_capacity(grid.dims[axis]);
+    for k in 0..grid.dims[axis] {
+        ijk[axis] = k;
+        let c = grid.index(ijk[0], ijk[1], ijk[2]);
+        cells.push(c);
+        coords.push(grid.centre(c)[axis]);
+    }
+    (cells, coords)
+}
+
+pub struct CrossSection {
+    name: String,
+    file: String,
+    path: std::path::PathBuf,
+    spec: CrossSectionSpec,
+    times: Vec<f64>,
+    next: usize,
+    line: Option<(Vec<usize>, Vec<f64>)>,
+    writer: Option<SeriesWriter>,
+    scratch: Vec<f64>,
+}
+
+impl CrossSection {
+    pub fn new(name: &str, spec: &CrossSectionSpec, out: &RunDir) -> Self {
+        let mut times = spec.times.clone();
+        times.sort_by(f64::total_cmp);
+        let file = file_name(name, &spec.file);
+        CrossSection {
+            name: name.to_string(),
+            path: out.file(&file),
+            file,
+            spec: spec.clone(),
+            times,
+            next: 0,
+            line: None,
+            writer: None,
+            scratch: Vec::new(),
+        }
+    }
+
+    fn err(&self, e: std::io::Error) -> ObserveError {
+        ObserveError::io(&self.name, &self.file, e)
+    }
+
+    /// Write the line's values, with `t` first unless `None`.
+    fn write(&mut self, view: &StepView, t: Option<f64>) -> Result<(), ObserveError> {
+        let (Some(f), Some((cells, coords))) = (view.fluid, self.line.as_ref()) else {
+            return Ok(());
+        };
+        let values = cell_values(self.spec.field, &f, view.run.vertical, &mut self.scratch);
+        let rows: Vec<Vec<f64>> = cells
+            .iter()
+            .zip(coords)
+            .map(|(&c, &x)| match t {
+                Some(t) => vec![t, x, values[c]],
+                None => vec![x, values[c]],
+            })
+            .collect();
+        if let Some(w) = self.writer.as_mut() {
+            for r in rows {
+                w.row(&r)
+                    .map_err(|e| ObserveError::io(&self.name, &self.file, e))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Observer for CrossSection {
+    fn stage(&self) -> StageName {
+        self.spec.stage
+    }
+
+    fn start(&mut self, view: &StepView) -> Result<(), ObserveError> {
+        if let Some(f) = &view.fluid {
+            self.line = Some(axis_line(f.grid, self.spec.axis.index(), self.spec.at));
+        }
+        let x = AXIS_NAMES[self.spec.axis.index()];
+        let v = self.spec.field.header();
+        let header: Vec<&str> = if self.spec.at_stage_end {
+            vec![x, v]
+        } else {
+            vec!["t", x, v]
+        };
+        self.writer = Some(SeriesWriter::create(&self.path, &header).map_err(|e| self.err(e))?);
+        Ok(())
+    }
+
+    fn observe(&mut self, view: &StepView) -> Result<Verdict, ObserveError> {
+        let half = 0.5 * view.stage.step_dt;
+        while self.next < self.times.len() && view.t >= self.times[self.next] - half {
+            self.write(view, Some(self.times[self.next]))?;
+            self.next += 1;
+        }
+        Ok(Verdict::Continue)
+    }
+
+    fn finish(
+        &mut self,
+        view: &StepView,
+        _results: &mut Map<String, Value>,
+    ) -> Result<(), ObserveError> {
+        if self.spec.at_stage_end {
+            self.write(view, None)?;
+        }
+        if let Some(w) = self.writer.take() {
+            w.finish().map_err(|e| self.err(e))?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,202 @@
+//! `discharge`: the volumetric discharge through a plane of cell faces normal to an axis
+//! (a mesh face, or a plane between two layers of cells), optionally restricted to the
+//! faces whose centres lie in a box: the flow out of the downstream surface beside a sheet
+//! pile, through a frit, across a layer of a column.
+//!
+//! Q = Σ_faces (n·U)_f · e_axis · A_f [m³/s], positive along +axis, where the superficial
+//! velocity n·U at an interior face is the mean of its two cells' and at a mesh face that
+//! of the cell behind it (the observer sees cell values, not the solver's face fluxes; the
+//! two agree to the interpolation error, exactly for a uniform flow). Rows
+//! `t,discharge,superficial_velocity` (Q / ΣA_f [m/s]) and, with `width_axis`, `per_width`
+//! (Q / the extent of the faces along that axis [m²/s]). Results at the end of the stage:
+//! `<name>_m3_s`, `<name>_superficial_velocity_m_s`, `<name>_per_width_m2_s`,
+//! `<name>_plane_m` (the plane used) and `<name>_faces`.
+
+use serde_json::{json, Map, Value};
+
+use super::{file_name, FluidView, ObserveError, Observer, StepView, Verdict};
+use crate::case::observe::{DischargeSpec, StageName};
+use crate::coupling::CellGrid;
+use crate::output::{RunDir, SeriesWriter};
+
+/// The faces of the plane: for each, the cell(s) whose superficial velocity it takes.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct FacePlane {
+    /// (cell below, cell above) along the axis; one of them is `None` on a mesh face.
+    pub faces: Vec<(Option<usize>, Option<usize>)>,
+    /// Area of one face [m²].
+    pub area: f64,
+    /// Coordinate of the plane [m].
+    pub at: f64,
+    /// Extent of the faces along the width axis [m], if asked for.
+    pub width: Option<f64>,
+}
+
+impl FacePlane {
+    pub fn new(grid: &CellGrid, spec: &DischargeSpec) -> Self {
+        let a = spec.axis.index();
+        let n = grid.dims[a];
+        let f = ((spec.at - grid.origin[a]) / grid.spacing[a]).round();
+        let f = if f.is_finite() {
+            (f.max(0.0) as usize).min(n)
+        } else {
+            0
+        };
+        let others: Vec<usize> = (0..3).filter(|b| *b != a).collect();
+        let inside = |ijk: [usize; 3]| -> bool {
+            others.iter().all(|&b| {
+                let c = grid.origin[b] + (ijk[b] as f64 + 0.5) * grid.spacing[b];
+                spec.min.is_none_or(|lo| c >= lo[b]) && spec.max.is_none_or(|hi| c <= hi[b])
+            })
+        };
+        let mut faces = Vec::new();
+        let mut span: Option<(usize, usize)> = None;
+        let (b0, b1) = (others[0], others[1]);
+        for q in 0..grid.dims[b1] {
+            for p in 0..grid.dims[b0] {
+                let mut ijk = [0usize; 3];
+                ijk[b0] = p;
+                ijk[b1] = q;
+                if !inside(ijk) {
+                    continue;
+                }
+                let cell = |k: usize| {
+                    let mut c = ijk;
+                    c[a] = k;
+                    grid.index(c[0], c[1], c[2])
+                };
+                let below = (f > 0).then(|| cell(f - 1));
+                let above = (f < n).then(|| cell(f));
+                faces.push((below, above));
+                if let Some(w) = spec.width_axis {
+                    let i = ijk[w.index()];
+                    span = Some(span.map_or((i, i), |(lo, hi)| (lo.min(i), hi.max(i))));
+                }
+            }
+        }
+        let area = others.iter().map(|&b| grid.spacing[b]).product();
+        let width = spec.width_axis.map(|w| {
+            span.map_or(0.0, |(lo, hi)| {
+                (hi - lo + 1) as f64 * grid.spacing[w.index()]
+            })
+        });
+        FacePlane {
+            faces,
+            area,
+            at: grid.origin[a] + f as f64 * grid.spacing[a],
+            width,
+        }
+    }
+
+    /// Q [m³/s] along +axis.
+    pub fn discharge(&self, f: &FluidView, axis: usize) -> f64 {
+        let q = |c: usize| f.porosity[c] * f.velocity[c][axis];
+        self.faces
+            .iter()
+            .map(|&(b, t)| match (b, t) {
+                (Some(b), Some(t)) => 0.5 * (q(b) + q(t)),
+                (Some(c), None) | (None, Some(c)) => q(c),
+                (None, None) => 0.0,
+            })
+            .sum::<f64>()
+            * self.area
+    }
+}
+
+pub struct Discharge {
+    name: String,
+    file: String,
+    path: std::path::PathBuf,
+    spec: DischargeSpec,
+    plane: Option<FacePlane>,
+    writer: Option<SeriesWriter>,
+    last: Option<[f64; 3]>,
+}
+
+impl Discharge {
+    pub fn new(name: &str, spec: &DischargeSpec, out: &RunDir) -> Self {
+        let file = file_name(name, &spec.file);
+        Discharge {
+            name: name.to_string(),
+            path: out.file(&file),
+            file,
+            spec: spec.clone(),
+            plane: None,
+            writer: None,
+            last: None,
+        }
+    }
+
+    fn err(&self, e: std::io::Error) -> ObserveError {
+        ObserveError::io(&self.name, &self.file, e)
+    }
+
+    /// [Q, Q/A, Q/width] of the step.
+    fn measure(&self, view: &StepView) -> Option<[f64; 3]> {
+        let (f, p) = (view.fluid.as_ref()?, self.plane.as_ref()?);
+        let q = p.discharge(f, self.spec.axis.index());
+        let total = p.area * p.faces.len() as f64;
+        let per_width = p
+            .width
+            .map_or(f64::NAN, |w| if w > 0.0 { q / w } else { 0.0 });
+        Some([q, if total > 0.0 { q / total } else { 0.0 }, per_width])
+    }
+}
+
+impl Observer for Discharge {
+    fn stage(&self) -> StageName {
+        self.spec.stage
+    }
+
+    fn start(&mut self, view: &StepView) -> Result<(), ObserveError> {
+        if let Some(f) = &view.fluid {
+            self.plane = Some(FacePlane::new(f.grid, &self.spec));
+        }
+        let mut header = vec!["t", "discharge", "superficial_velocity"];
+        if self.spec.width_axis.is_some() {
+            header.push("per_width");
+        }
+        self.writer = Some(SeriesWriter::create(&self.path, &header).map_err(|e| self.err(e))?);
+        Ok(())
+    }
+
+    fn observe(&mut self, view: &StepView) -> Result<Verdict, ObserveError> {
+        if view.step % self.spec.interval != 0 {
+            return Ok(Verdict::Continue);
+        }
+        if let Some(m) = self.measure(view) {
+            self.last = Some(m);
+            let mut row = vec![view.t, m[0], m[1]];
+            if self.spec.width_axis.is_some() {
+                row.push(m[2]);
+            }
+            if let Some(w) = self.writer.as_mut() {
+                w.row(&row)
+                    .map_err(|e| ObserveError::io(&self.name, &self.file, e))?;
+            }
+        }
+        Ok(Verdict::Continue)
+    }
+
+    fn finish(
+        &mut self,
+        view: &StepView,
+        results: &mut Map<String, Value>,
+    ) -> Result<(), ObserveError> {
+        if let Some(w) = self.writer.take() {
+            w.finish().map_err(|e| self.err(e))?;
+        }
+        let m = self.measure(view).or(self.last);
+        if let (Some(m), Some(p)) = (m, &self.plane) {
+            let n = &self.name;
+            results.insert(format!("{n}_m3_s"), json!(m[0]));
+            results.insert(format!("{n}_superficial_velocity_m_s"), json!(m[1]));
+            if self.spec.width_axis.is_some() {
+                results.insert(format!("{n}_per_width_m2_s"), json!(m[2]));
+            }
+            results.insert(format!("{n}_plane_m"), json!(p.at));
+            results.insert(format!("{n}_faces"), json!(p.faces.len()));
+        }
+        Ok(())
+    }
+}
