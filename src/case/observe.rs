@@ -512,7 +512,7 @@ impl ObserverSpec {
                 for (i, t) in s.times.iter().enumerate() {
                     check::non_negative(&format!("{key}.times[{i}]"), *t)?;
                 }
-                if s.at_stage_end == !s.times.is_empty() {
+                if s.at_stage_end != s.times.is_empty() {
                     return Err(CaseError::invalid(
                         format!("{key}.times"),
                         "give either `times` or `at_stage_end = true` (one of them)",

@@ -46,7 +46,7 @@ impl FacePlane {
         let inside = |ijk: [usize; 3]| -> bool {
             others.iter().all(|&b| {
                 let c = grid.origin[b] + (ijk[b] as f64 + 0.5) * grid.spacing[b];
-                spec.min.is_none_or(|lo| c >= lo[b]) && spec.max.is_none_or(|hi| c <= hi[b])
+                spec.min.map_or(true, |lo| c >= lo[b]) && spec.max.map_or(true, |hi| c <= hi[b])
             })
         };
         let mut faces = Vec::new();
@@ -198,5 +198,69 @@ impl Observer for Discharge {
             results.insert(format!("{n}_faces"), json!(p.faces.len()));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::case::observe::Axis;
+    use nalgebra::Vector3;
+
+    fn spec(at: f64) -> DischargeSpec {
+        DischargeSpec {
+            stage: StageName::Run,
+            file: None,
+            interval: 1,
+            axis: Axis::Z,
+            at,
+            min: None,
+            max: None,
+            width_axis: Some(Axis::X),
+        }
+    }
+
+    #[test]
+    fn uniform_and_linear_flows_through_planes() {
+        let grid = CellGrid {
+            origin: Vector3::zeros(),
+            spacing: Vector3::new(0.5, 1.0, 0.25),
+            dims: [4, 1, 3],
+        };
+        let n = grid.dims.iter().product::<usize>();
+        let porosity = vec![0.4; n];
+        // n·U_z = 0.4 · (1 + k) in layer k: 0.4, 0.8, 1.2.
+        let velocity: Vec<Vector3<f64>> = (0..n)
+            .map(|c| Vector3::new(0.3, 0.0, 1.0 + grid.ijk(c)[2] as f64))
+            .collect();
+        let zeros = vec![0.0; n];
+        let forces: Vec<Vector3<f64>> = Vec::new();
+        let view = FluidView {
+            grid: &grid,
+            porosity: &porosity,
+            velocity: &velocity,
+            pressure: &zeros,
+            ksl: &zeros,
+            particle_forces: &forces,
+            continuity_error: 0.0,
+            max_courant: 0.0,
+        };
+        let area = 2.0 * 1.0;
+        for (at, q) in [(0.0, 0.4), (0.26, 0.6), (0.5, 1.0), (0.75, 1.2), (9.0, 1.2)] {
+            let p = FacePlane::new(&grid, &spec(at));
+            assert_eq!(p.faces.len(), 4);
+            assert!((p.discharge(&view, 2) - q * area).abs() < 1e-12, "at {at}");
+            assert_eq!(p.width, Some(2.0));
+        }
+        let mut s = spec(0.5);
+        s.min = Some([0.6, -1.0, 0.0]);
+        s.max = Some([1.6, 1.0, 0.0]);
+        let p = FacePlane::new(&grid, &s);
+        assert_eq!(
+            p.faces.len(),
+            2,
+            "the faces with centres at x = 0.75 and 1.25"
+        );
+        assert_eq!(p.width, Some(1.0));
     }
 }
