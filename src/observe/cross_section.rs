@@ -6,45 +6,13 @@
 
 use serde_json::{Map, Value};
 
+use super::line::axis_line;
 use super::profile::cell_values;
 use super::{file_name, ObserveError, Observer, StepView, Verdict};
 use crate::case::observe::{CrossSectionSpec, StageName};
-use crate::coupling::CellGrid;
 use crate::output::{RunDir, SeriesWriter};
 
 const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
-
-/// The cells of a line along `axis` through `at` (clamped into the mesh), in order, and
-/// their centre coordinates along the axis.
-pub(crate) fn axis_line(
-    grid: &CellGrid,
-    axis: usize,
-    at: Option<[f64; 2]>,
-) -> (Vec<usize>, Vec<f64>) {
-    let others: Vec<usize> = (0..3).filter(|a| *a != axis).collect();
-    let mut ijk = [0usize; 3];
-    for (slot, &a) in others.iter().enumerate() {
-        let x = match at {
-            Some(at) => at[slot],
-            None => grid.origin[a] + 0.5 * grid.dims[a] as f64 * grid.spacing[a],
-        };
-        let f = ((x - grid.origin[a]) / grid.spacing[a]).floor();
-        ijk[a] = if f.is_finite() {
-            (f.max(0.0) as usize).min(grid.dims[a] - 1)
-        } else {
-            0
-        };
-    }
-    let mut cells = Vec::with_capacity(grid.dims[axis]);
-    let mut coords = Vec::with_capacity(grid.dims[axis]);
-    for k in 0..grid.dims[axis] {
-        ijk[axis] = k;
-        let c = grid.index(ijk[0], ijk[1], ijk[2]);
-        cells.push(c);
-        coords.push(grid.centre(c)[axis]);
-    }
-    (cells, coords)
-}
 
 pub struct CrossSection {
     name: String,

@@ -1,10 +1,40 @@
-//! A vertical line of fluid cells: the cells stacked along the vertical axis through one
+//! Lines of fluid cells: [`axis_line`], the cells along any axis through a point of the
+//! two others; [`VerticalLine`], the cells stacked along the vertical axis through one
 //! point of the horizontal plane, with their centre heights measured from the bed base.
 //! Profiles are the cell values along it; a value at a height is interpolated linearly
 //! between cell centres (and held constant beyond the first and last centre).
 
 use crate::case::observe::LineSpec;
 use crate::coupling::CellGrid;
+
+/// The cells of the line of cells parallel to `axis` through `at` (the coordinates of the
+/// two other axes, in axis order; default the mesh centre; clamped into the mesh), in
+/// order along the axis, and their centre coordinates along it [m].
+pub fn axis_line(grid: &CellGrid, axis: usize, at: Option<[f64; 2]>) -> (Vec<usize>, Vec<f64>) {
+    let others: Vec<usize> = (0..3).filter(|a| *a != axis).collect();
+    let mut ijk = [0usize; 3];
+    for (slot, &a) in others.iter().enumerate() {
+        let x = match at {
+            Some(at) => at[slot],
+            None => grid.origin[a] + 0.5 * grid.dims[a] as f64 * grid.spacing[a],
+        };
+        let f = ((x - grid.origin[a]) / grid.spacing[a]).floor();
+        ijk[a] = if f.is_finite() {
+            (f.max(0.0) as usize).min(grid.dims[a] - 1)
+        } else {
+            0
+        };
+    }
+    let mut cells = Vec::with_capacity(grid.dims[axis]);
+    let mut coords = Vec::with_capacity(grid.dims[axis]);
+    for k in 0..grid.dims[axis] {
+        ijk[axis] = k;
+        let c = grid.index(ijk[0], ijk[1], ijk[2]);
+        cells.push(c);
+        coords.push(grid.centre(c)[axis]);
+    }
+    (cells, coords)
+}
 
 /// The cells of a vertical line, bottom to top.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,28 +49,8 @@ impl VerticalLine {
     /// The line through `spec.at` (default: the centre of the mesh in the horizontal
     /// plane), clamped into the mesh.
     pub fn new(grid: &CellGrid, vertical: usize, bed_base: f64, spec: &LineSpec) -> Self {
-        let horizontal: Vec<usize> = (0..3).filter(|a| *a != vertical).collect();
-        let mut ijk = [0usize; 3];
-        for (slot, &a) in horizontal.iter().enumerate() {
-            let x = match spec.at {
-                Some(at) => at[slot],
-                None => grid.origin[a] + 0.5 * grid.dims[a] as f64 * grid.spacing[a],
-            };
-            let f = ((x - grid.origin[a]) / grid.spacing[a]).floor();
-            ijk[a] = if f.is_finite() {
-                (f.max(0.0) as usize).min(grid.dims[a] - 1)
-            } else {
-                0
-            };
-        }
-        let mut cells = Vec::with_capacity(grid.dims[vertical]);
-        let mut heights = Vec::with_capacity(grid.dims[vertical]);
-        for k in 0..grid.dims[vertical] {
-            ijk[vertical] = k;
-            let c = grid.index(ijk[0], ijk[1], ijk[2]);
-            cells.push(c);
-            heights.push(grid.centre(c)[vertical] - bed_base);
-        }
+        let (cells, coords) = axis_line(grid, vertical, spec.at);
+        let heights = coords.iter().map(|z| z - bed_base).collect();
         VerticalLine { cells, heights }
     }
 
