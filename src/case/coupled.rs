@@ -35,6 +35,13 @@ pub struct CouplingSection {
     /// Lower clamp of the cell porosity (SPEC §1.1 guard).
     #[serde(default = "d_floor")]
     pub porosity_floor: f64,
+    /// Largest porosity jump V_p/V_cell of `porosity = "centre"` a run accepts (`case::limits`).
+    #[serde(default = "d_jump")]
+    pub porosity_jump_limit: f64,
+}
+
+fn d_jump() -> f64 {
+    0.1
 }
 
 impl Default for CouplingSection {
@@ -44,6 +51,7 @@ impl Default for CouplingSection {
             porosity: PorosityModel::default(),
             drag: DragModel::default(),
             porosity_floor: 0.05,
+            porosity_jump_limit: d_jump(),
         }
     }
 }
@@ -51,35 +59,79 @@ impl Default for CouplingSection {
 fn d_tol() -> f64 {
     1e-3
 }
-fn d_settle_max() -> f64 {
-    1.0
+fn d_fluid_tol() -> f64 {
+    1e-3
 }
 fn d_settle_min() -> f64 {
     0.0
 }
 
-/// `[settle]`: settling under gravity and buoyancy with the coupled drag active, until
-/// the convergence ratio R = max|F_unbal|/max|F_contact| < `tolerance` (SPEC §3.8, §4.3).
+/// `[settle]`: settling under gravity and buoyancy with the coupled drag active, until the
+/// contact forces balance, R = max|F_unbal|/max|F_contact| < `tolerance` (SPEC §3.8,
+/// §4.3), and the flow carries no weight any more, Φ = max|f_fluid|/max W′ <
+/// `fluid_force_tolerance` (f_fluid the drag and excess-pressure force of Eq. 3.9, W′ the
+/// buoyant weight of a particle; Φ = 0 in the hydrostatic state). R alone is not enough:
+/// in a viscous fluid a consolidating bed creeps with balanced forces (R small) while the
+/// flow still carries a fraction of its weight.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SettleSection {
     /// Convergence tolerance on R.
     #[serde(default = "d_tol")]
     pub tolerance: f64,
+    /// Convergence tolerance on Φ (coupled cases).
+    #[serde(default = "d_fluid_tol")]
+    pub fluid_force_tolerance: f64,
     /// Settle at least this long [s].
     #[serde(default = "d_settle_min")]
     pub min_time: f64,
-    /// Give up after this long [s] (error: not converged).
-    #[serde(default = "d_settle_max")]
-    pub max_time: f64,
+    /// Give up after this long [s] (error: not converged). Default: 1 s for a DEM-only
+    /// case; max(1 s, 40 τ_c) for a coupled one, τ_c the consolidation time of the bed
+    /// (`case::limits`).
+    #[serde(default)]
+    pub max_time: Option<f64>,
 }
 
 impl Default for SettleSection {
     fn default() -> Self {
         SettleSection {
-            tolerance: 1e-3,
+            tolerance: d_tol(),
+            fluid_force_tolerance: d_fluid_tol(),
             min_time: 0.0,
-            max_time: 1.0,
+            max_time: None,
+        }
+    }
+}
+
+/// The settling stage of a run, resolved: the criteria and the maximum time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Settling {
+    pub tolerance: f64,
+    /// Tolerance on Φ (infinite for a DEM-only case: no fluid).
+    pub fluid_force_tolerance: f64,
+    pub min_time: f64,
+    pub max_time: f64,
+    /// Whether `max_time` is the derived default (not set in the case).
+    pub max_time_derived: bool,
+    /// Consolidation time τ_c of the bed [s] (0 for a DEM-only case).
+    pub consolidation_time_s: f64,
+}
+
+impl SettleSection {
+    /// Resolve with the consolidation time `tau_c` of a coupled case (None: DEM-only).
+    pub fn resolve(&self, limits: Option<&crate::case::limits::CoupledLimits>) -> Settling {
+        let derived = limits.map_or(1.0, |l| l.default_settle_time());
+        Settling {
+            tolerance: self.tolerance,
+            fluid_force_tolerance: if limits.is_some() {
+                self.fluid_force_tolerance
+            } else {
+                f64::INFINITY
+            },
+            min_time: self.min_time,
+            max_time: self.max_time.unwrap_or(derived),
+            max_time_derived: self.max_time.is_none(),
+            consolidation_time_s: limits.map_or(0.0, |l| l.consolidation_time_s),
         }
     }
 }
@@ -141,6 +193,14 @@ impl CouplingSection {
                 "must be >= 1 (DEM steps per fluid step)",
             ));
         }
+        let j = self.porosity_jump_limit;
+        if !(j > 0.0 && j <= 1.0) {
+            return Err(CaseError::out_of_range(
+                "coupling.porosity_jump_limit",
+                j,
+                "(0, 1]",
+            ));
+        }
         self.config().validate("coupling")
     }
 
@@ -157,9 +217,12 @@ impl CouplingSection {
 impl SettleSection {
     pub fn validate(&self) -> Result<(), CaseError> {
         check::positive("settle.tolerance", self.tolerance)?;
+        check::positive("settle.fluid_force_tolerance", self.fluid_force_tolerance)?;
         check::non_negative("settle.min_time", self.min_time)?;
-        check::positive("settle.max_time", self.max_time)?;
-        if self.min_time > self.max_time {
+        if let Some(m) = self.max_time {
+            check::positive("settle.max_time", m)?;
+        }
+        if self.max_time.is_some_and(|m| self.min_time > m) {
             return Err(CaseError::invalid(
                 "settle.min_time",
                 "must not exceed settle.max_time",

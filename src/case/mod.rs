@@ -13,6 +13,7 @@
 
 pub mod coupled;
 pub mod dem;
+pub mod limits;
 pub mod observe;
 pub mod overrides;
 
@@ -142,7 +143,9 @@ pub struct LoadedCase {
     /// The resolved fluid side, for coupled cases.
     pub coupled: Option<CoupledCase>,
     /// The settling stage, if the run has one.
-    pub settle: Option<coupled::SettleSection>,
+    pub settle: Option<coupled::Settling>,
+    /// The limits and time scales of a coupled case (checked when loading).
+    pub limits: Option<limits::CoupledLimits>,
     /// The observers (declared, or the defaults), by name.
     pub observers: std::collections::BTreeMap<String, observe::ObserverSpec>,
     /// Height of the base of the particle bed (lowest sphere bottom of the initial scene,
@@ -235,6 +238,14 @@ impl Case {
         if let Some(s) = &settle {
             s.validate().map_err(|e| e.in_file(path))?;
         }
+        let limits = match &coupled {
+            Some(cc) => Some(
+                limits::check(&dem, cc, dem::Derived::of(&dem).kn_particle_particle)
+                    .map_err(|e| e.in_file(path))?,
+            ),
+            None => None,
+        };
+        let settle = settle.map(|s| s.resolve(limits.as_ref()));
         let observers = case.observe.clone();
         for (name, o) in &observers {
             o.validate(
@@ -274,6 +285,7 @@ impl Case {
             dem,
             coupled,
             settle,
+            limits,
             observers,
             bed_base,
         })

@@ -196,8 +196,12 @@ pub struct ProfileSpec {
     pub line: LineSpec,
 }
 
+/// Half a particle's buoyant weight: in a static bed the bottom contact carries at least
+/// the weight of the particles above it (≥ 1 W′ for two layers), while the touching
+/// particles of a liquid-fluidized bed keep brushing with forces ≪ W′ (the 1D column at
+/// u* = 0.018 m/s: 9e-7 N = 0.1 W′ once quick), so contacts never vanish altogether.
 fn d_eps() -> f64 {
-    1e-6
+    0.5
 }
 fn d_fraction() -> f64 {
     0.999

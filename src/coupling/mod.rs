@@ -85,7 +85,7 @@ pub struct CouplingConfig {
 impl Default for CouplingConfig {
     fn default() -> Self {
         CouplingConfig {
-            porosity: PorosityModel::Centre,
+            porosity: PorosityModel::default(),
             drag: DragModel::ErgunWenYu,
             porosity_floor: DEFAULT_POROSITY_FLOOR,
         }

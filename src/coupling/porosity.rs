@@ -102,10 +102,12 @@ impl CellFields {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PorosityModel {
-    /// Whole volume to the cell of the centre (SPEC §1.1).
-    #[default]
+    /// Whole volume to the cell of the centre (SPEC §1.1; the source's model). The porosity
+    /// of a cell jumps by V_p/V_cell when a centre crosses a face (`case::limits`).
     Centre,
-    /// Exact split of the volume over the overlapped cells.
+    /// Exact split of the volume over the overlapped cells: continuous in the positions
+    /// (the default).
+    #[default]
     Divided,
 }
 
@@ -195,8 +197,18 @@ pub fn sphere_box_volume(
     if (0..3).any(|i| b[i] <= -r || a[i] >= r || b[i] <= a[i]) {
         return 0.0;
     }
-    if (0..3).all(|i| a[i] <= -r && b[i] >= r) {
-        return sphere_volume(r);
+    // Axes along which the box cuts the sphere.
+    let cut = |i: usize| a[i] > -r || b[i] < r;
+    match (cut(0), cut(1), cut(2)) {
+        (false, false, false) => return sphere_volume(r),
+        // A slab of the sphere (the common case of a sphere straddling one face):
+        // π [r² (z1 − z0) − (z1³ − z0³)/3], exact.
+        (true, false, false) | (false, true, false) | (false, false, true) => {
+            let i = (0..3).find(|&i| cut(i)).expect("one cut axis");
+            let (z0, z1) = (a[i].max(-r), b[i].min(r));
+            return std::f64::consts::PI * (r * r * (z1 - z0) - (z1.powi(3) - z0.powi(3)) / 3.0);
+        }
+        _ => {}
     }
     let (x0, x1, y0, y1) = (a.x, b.x, a.y, b.y);
     let z0 = a.z.max(-r);

@@ -19,17 +19,23 @@ pub enum RunError {
     /// An observer could not write its output.
     #[error(transparent)]
     Observe(#[from] ObserveError),
-    /// The settling stage did not reach its criterion in time.
-    #[error(
-        "settling did not converge: R = {ratio:.3e} >= settle.tolerance = {tolerance:.1e} after \
-         settle.max_time = {max_time} s (a very viscous fluid settles slowly: raise \
-         settle.max_time or loosen settle.tolerance)"
-    )]
+    /// The settling stage did not reach its criteria in time.
+    #[error("settling did not converge after settle.max_time = {max_time} s{}: {}",
+        if *max_time_derived { " (the default: max(1 s, 40 τ_c))" } else { "" },
+        not_settled_reason(*ratio, *tolerance, *fluid_ratio, *fluid_tolerance, *consolidation_time_s, *kinetic_energy))]
     NotSettled {
-        /// The convergence ratio reached.
+        /// The convergence ratio R reached.
         ratio: f64,
         tolerance: f64,
+        /// Φ = max|f_fluid|/max W′ reached (0 without fluid).
+        fluid_ratio: f64,
+        fluid_tolerance: f64,
         max_time: f64,
+        max_time_derived: bool,
+        /// τ_c of the bed [s] (0 without fluid).
+        consolidation_time_s: f64,
+        /// Kinetic energy of the particles [J].
+        kinetic_energy: f64,
     },
     /// A particle state turned non-finite.
     #[error(
@@ -62,4 +68,39 @@ impl RunError {
             other => other,
         }
     }
+}
+
+/// Why settling has not converged, and what to change.
+fn not_settled_reason(
+    ratio: f64,
+    tolerance: f64,
+    fluid_ratio: f64,
+    fluid_tolerance: f64,
+    tau_c: f64,
+    kinetic_energy: f64,
+) -> String {
+    let mut parts = Vec::new();
+    if fluid_ratio >= fluid_tolerance {
+        parts.push(format!(
+            "the flow still carries Φ = {fluid_ratio:.3e} of the largest buoyant weight \
+             (settle.fluid_force_tolerance = {fluid_tolerance:.1e}): the bed is still \
+             consolidating, its consolidation time is τ_c = {tau_c:.3e} s; raise \
+             settle.max_time or settle.fluid_force_tolerance"
+        ));
+    }
+    if ratio >= tolerance {
+        parts.push(format!(
+            "the contact forces are not balanced, R = {ratio:.3e} >= settle.tolerance = \
+             {tolerance:.1e}, with a kinetic energy of {kinetic_energy:.3e} J (the particles \
+             still oscillate or move); raise settle.max_time, loosen settle.tolerance or add \
+             damping (dem.damping)"
+        ));
+    }
+    if parts.is_empty() {
+        parts.push(format!(
+            "R = {ratio:.3e}, Φ = {fluid_ratio:.3e} are within their tolerances only at the \
+             very end"
+        ));
+    }
+    parts.join("; and ")
 }

@@ -118,6 +118,12 @@ impl Exchange {
         }
     }
 
+    /// The fluid force f_D of Eq. 3.9 (drag and excess-pressure force) of the last
+    /// exchange, one per particle [N].
+    pub fn drag(&self) -> &[Vector3<f64>] {
+        &self.drag
+    }
+
     /// The fluid cells.
     pub fn grid(&self) -> &CellGrid {
         &self.grid

@@ -64,7 +64,16 @@ pub fn run_case(
             cfd: cfds.as_ref().map_or("none", |c| c.name()).into(),
         },
         parameters: serde_json::to_value(&case.case).unwrap_or(Value::Null),
-        derived: serde_json::to_value(Derived::of(setup)).unwrap_or(Value::Null),
+        derived: {
+            let mut d = serde_json::to_value(Derived::of(setup)).unwrap_or(Value::Null);
+            if let (Some(l), Value::Object(m)) = (&case.limits, &mut d) {
+                m.insert(
+                    "coupled".into(),
+                    serde_json::to_value(l).unwrap_or(Value::Null),
+                );
+            }
+            d
+        },
         results: Value::Null,
         wall_time_s: 0.0,
         dem_steps: 0,
@@ -144,11 +153,17 @@ impl Simulation<'_, '_> {
         if let Some(settle) = self.case.settle.clone() {
             let end = self.stage(StageName::Settle, settle.max_time)?;
             let ratio = self.dem.stats().ratio();
+            let fluid_ratio = self.step.as_ref().map_or(0.0, |s| s.fluid_force_ratio());
             let StageEnd::Done(time) = end else {
                 return Err(RunError::NotSettled {
                     ratio,
                     tolerance: settle.tolerance,
+                    fluid_ratio,
+                    fluid_tolerance: settle.fluid_force_tolerance,
                     max_time: settle.max_time,
+                    max_time_derived: settle.max_time_derived,
+                    consolidation_time_s: settle.consolidation_time_s,
+                    kinetic_energy: self.dem.stats().kinetic_energy,
                 });
             };
             let top = top_particle(self.dem, self.info.vertical);
@@ -158,6 +173,9 @@ impl Simulation<'_, '_> {
                 json!({
                     "time_s": time,
                     "ratio": ratio,
+                    "fluid_force_ratio": fluid_ratio,
+                    "max_time_s": settle.max_time,
+                    "consolidation_time_s": settle.consolidation_time_s,
                     "top_z_m": top_z,
                     "settlement_from_initial_m":
                         self.case.dem.particles[top].position[self.info.vertical] - top_z,
@@ -307,7 +325,11 @@ impl Simulation<'_, '_> {
             self.progress
                 .set_fluid(progress_base + t, self.fluid_steps.max(n));
             if let Some(s) = &settle {
-                if t >= s.min_time && self.dem.stats().ratio() < s.tolerance {
+                let fluid_ratio = self.step.as_ref().map_or(0.0, |s| s.fluid_force_ratio());
+                if t >= s.min_time
+                    && self.dem.stats().ratio() < s.tolerance
+                    && fluid_ratio < s.fluid_force_tolerance
+                {
                     break StageEnd::Done(t);
                 }
                 if t >= s.max_time {

@@ -47,6 +47,10 @@ pub struct CoupledStep {
     /// Fluid steps done in the current stage.
     step: u64,
     info: FluidStepInfo,
+    /// Free particles (fixed ones carry no weight of the bed).
+    free: Vec<bool>,
+    /// Largest buoyant weight |m g (1 − ρ_f/ρ_p)| of a free particle [N].
+    max_buoyant_weight: f64,
 }
 
 impl CoupledStep {
@@ -59,6 +63,32 @@ impl CoupledStep {
             dt_f: cc.coupling.ndf as f64 * setup.dt,
             step: 0,
             info: FluidStepInfo::default(),
+            free: setup.particles.iter().map(|p| !p.fixed).collect(),
+            max_buoyant_weight: (0..setup.particles.len())
+                .filter(|&i| !setup.particles[i].fixed)
+                .map(|i| {
+                    let rho_p = setup.materials[setup.particles[i].material].density;
+                    (setup.mass(i) * setup.gravity.norm() * (1.0 - cc.fluid.density / rho_p)).abs()
+                })
+                .fold(0.0, f64::max),
+        }
+    }
+
+    /// Φ = max|f_D| / max W′ over the free particles: the fraction of the buoyant weight
+    /// the flow still carries (0 in the hydrostatic state; settling criterion).
+    pub fn fluid_force_ratio(&self) -> f64 {
+        let f = self
+            .ex
+            .drag()
+            .iter()
+            .zip(&self.free)
+            .filter(|(_, &free)| free)
+            .map(|(d, _)| d.norm())
+            .fold(0.0, f64::max);
+        if self.max_buoyant_weight > 0.0 {
+            f / self.max_buoyant_weight
+        } else {
+            0.0
         }
     }
 

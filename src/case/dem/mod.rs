@@ -156,5 +156,17 @@ fn check_dt(setup: &DemSetup) -> Result<(), CaseError> {
             ),
         ));
     }
+    if setup.dt > derived.dashpot_dt_limit {
+        return Err(CaseError::invalid(
+            "dem.dt",
+            format!(
+                "time step {} s exceeds the stability limit of the explicit contact dashpot, \
+                 (2/ω_max)(√(1+ξ²) − ξ) = {:.6e} s with ω_max = 2√(k_max/m_min) (SPEC §3.4): \
+                 the damping would amplify every contact; use dem.dt <= {:.6e} or a smaller \
+                 damping ratio (dem.damping)",
+                setup.dt, derived.dashpot_dt_limit, derived.dashpot_dt_limit
+            ),
+        ));
+    }
     Ok(())
 }

@@ -1,0 +1,246 @@
+//! Limits of a coupled case, checked before a run starts, and the time scales they derive.
+//!
+//! A case outside a limit is refused with the limit, the value and the key to change
+//! (exit code 2), instead of diverging minutes into the run. From the initial scene binned
+//! with the case's own porosity model (so n, d are the cell values the coupling uses):
+//!
+//! ```text
+//! drag response time   τ_p = m_p / ((β/(1−n)) V_p) = ρ_p / (β/(1−n))        (Eq. 3.9)
+//!     β/(1−n) of the particle's cell, slip = the inlet's interstitial velocity u*/n;
+//!     the drag is held for the NDF DEM steps of a fluid step: forward Euler on
+//!     dv/dt = (U − v)/τ_p is unstable for Δt_f = NDF·Δt > 2 τ_p; limit Δt_f ≤ τ_p.
+//! Courant number       Co = (u*/n_min) Δt_f / Δx_inlet-axis ≤ 1             (PISO, SPEC §2.3)
+//! porosity jump        "centre": a whole particle enters a cell in one step,
+//!                      δn = V_p,max / V_cell ≤ coupling.porosity_jump_limit (default 0.1);
+//!                      "divided": continuous in the positions (no jump).
+//! consolidation time   τ_c = (β/(1−n)) V_p (2N/π)² / (n k_n)                (settling)
+//!     the slowest mode of a drag-damped chain of N = H/d̄ particles with contact
+//!     stiffness k_n; 1/n because the fluid a settling bed displaces flows up through it
+//!     (U = −(1−n) v/n over a closed base, slip v/n): the time the bed needs to settle
+//!     under a viscous fluid (measured: Φ < 1e-3 after 17 τ_c for the 1D column in
+//!     0.05–0.1 Pa·s oils); the default `settle.max_time` is max(1 s, 40 τ_c).
+//! ```
+//!
+//! The DEM step against the contact time (√(m/k), and the dashpot limit) is checked with the
+//! scene (`case::dem`).
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use super::coupled::CouplingSection;
+use super::CoupledCase;
+use crate::coupling::porosity::sphere_volume;
+use crate::coupling::{CellGrid, DragLaw, ExchangeFields, Fluid, ParticleView, PorosityModel};
+use crate::dem::setup::DemSetup;
+use crate::error::CaseError;
+
+/// Time scales and dimensionless numbers of a coupled case (reported in `summary.json`,
+/// `derived.coupled`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CoupledLimits {
+    /// Δt_f = NDF·Δt [s].
+    pub fluid_dt_s: f64,
+    /// Smallest drag response time τ_p over the particles [s] (∞ without particles in the
+    /// mesh).
+    pub drag_response_time_s: f64,
+    /// Largest Courant number of the inlet flow in the packing, (u*/n_min) Δt_f/Δx.
+    pub inlet_courant: f64,
+    /// Largest porosity change of a cell when one particle centre crosses a face (0 for the
+    /// volume-divided model).
+    pub porosity_jump: f64,
+    /// Smallest initial cell porosity.
+    pub min_porosity: f64,
+    /// Consolidation (settling) time τ_c of the bed [s].
+    pub consolidation_time_s: f64,
+}
+
+/// Factor between τ_c and the default maximum settling time.
+pub const SETTLE_TIME_FACTOR: f64 = 40.0;
+
+impl CoupledLimits {
+    /// The default `settle.max_time`: max(1 s, 40 τ_c) [s].
+    pub fn default_settle_time(&self) -> f64 {
+        (SETTLE_TIME_FACTOR * self.consolidation_time_s).max(1.0)
+    }
+}
+
+/// Derive the limits of the coupled case `cc` on the scene `setup` and refuse a case outside
+/// them. `kn` is the particle–particle contact stiffness (None: a single particle).
+pub fn check(
+    setup: &DemSetup,
+    cc: &CoupledCase,
+    kn: Option<f64>,
+) -> Result<CoupledLimits, CaseError> {
+    let mesh = &cc.mesh;
+    let spacing = Vector3::from_fn(|a, _| mesh.lengths[a] / mesh.cells[a] as f64);
+    let grid = CellGrid::new(
+        Vector3::from_column_slice(&mesh.origin),
+        spacing,
+        [mesh.cells[0], mesh.cells[1], mesh.cells[2]],
+        "mesh",
+    )?;
+    let fluid = Fluid {
+        density: cc.fluid.density,
+        viscosity: cc.fluid.viscosity,
+    };
+    let coupling: &CouplingSection = &cc.coupling;
+    let cfg = coupling.config();
+    let positions: Vec<Vector3<f64>> = setup.particles.iter().map(|p| p.position).collect();
+    let radii: Vec<f64> = setup.particles.iter().map(|p| p.radius).collect();
+    let velocities = vec![Vector3::zeros(); positions.len()];
+    let view = ParticleView {
+        positions: &positions,
+        velocities: &velocities,
+        radii: &radii,
+    };
+    let mut fields = ExchangeFields::new(grid.n_cells());
+    cfg.porosity
+        .compute(&grid, &view, cfg.porosity_floor, &mut fields.cells)
+        .expect("buffers sized for the grid");
+    let cells = &fields.cells;
+    let min_porosity = (0..cells.n_cells())
+        .filter(|&c| cells.occupied(c))
+        .map(|c| cells.porosity[c])
+        .fold(1.0, f64::min);
+    let u_star = cc.inlet.as_ref().map_or(0.0, |i| i.superficial_velocity);
+    let dt_f = coupling.ndf as f64 * setup.dt;
+
+    // Drag response time, smallest over the free particles in the mesh.
+    let mut tau = f64::INFINITY;
+    let mut which = None;
+    let mut bos_sum = 0.0;
+    let mut vol_sum = 0.0;
+    for (i, p) in setup.particles.iter().enumerate() {
+        if p.fixed {
+            continue;
+        }
+        let Some(c) = grid.cell_of(&p.position) else {
+            continue;
+        };
+        let n = cells.porosity[c];
+        let d = if cells.mean_diameter[c] > 0.0 {
+            cells.mean_diameter[c]
+        } else {
+            2.0 * p.radius
+        };
+        let bos = cfg.drag.beta_over_solid_fraction(n, d, u_star / n, &fluid);
+        let rho_p = setup.materials[p.material].density;
+        let t = rho_p / bos;
+        let v = sphere_volume(p.radius);
+        bos_sum += bos * v;
+        vol_sum += v;
+        if t < tau {
+            tau = t;
+            which = Some((i, n, d));
+        }
+    }
+    if let Some((i, n, d)) = which {
+        if dt_f > tau {
+            let ndf_max = (tau / setup.dt).floor().max(0.0) as u64;
+            let key = if coupling.ndf > 1 {
+                "coupling.ndf"
+            } else {
+                "dem.dt"
+            };
+            let advice = if ndf_max >= 1 {
+                format!("use coupling.ndf <= {ndf_max}")
+            } else {
+                format!("use dem.dt <= {tau:.3e} s with coupling.ndf = 1")
+            };
+            return Err(CaseError::invalid(
+                key,
+                format!(
+                    "the fluid step NDF·dt = {dt_f:.3e} s (coupling.ndf = {}, dem.dt = {:e} s) \
+                     exceeds the drag response time of particle {i}, m/((β/(1−n)) V_p) = \
+                     {tau:.3e} s (n = {n:.3}, d = {d:.3e} m, fluid {} kg/m³, {} Pa·s): the drag \
+                     is held for NDF DEM steps and is unstable above twice that time; {advice}",
+                    coupling.ndf, setup.dt, fluid.density, fluid.viscosity
+                ),
+            ));
+        }
+    }
+
+    // Courant number of the inlet flow along the inlet axis.
+    let mut courant = 0.0;
+    if let Some(inlet) = &cc.inlet {
+        let face = crate::box_face::BoxFace::from_name(&inlet.patch).expect("validated patch");
+        let dx = spacing[face.axis()];
+        courant = u_star / min_porosity * dt_f / dx;
+        if courant > 1.0 {
+            return Err(CaseError::invalid(
+                "inlet.superficial_velocity",
+                format!(
+                    "the Courant number of the inlet flow in the packing, (u*/n_min)·NDF·dt/Δx = \
+                     ({u_star} m/s / {min_porosity:.3})·{dt_f:.3e} s / {dx:.3e} m = \
+                     {courant:.3}, exceeds 1 (PISO); lower the velocity, coupling.ndf or dem.dt, \
+                     or use coarser cells (mesh.cells)"
+                ),
+            ));
+        }
+    }
+
+    // Porosity jump of centre binning.
+    let porosity_jump = match cfg.porosity {
+        PorosityModel::Centre => {
+            let vmax = radii.iter().copied().fold(0.0, f64::max);
+            sphere_volume(vmax) / grid.cell_volume()
+        }
+        PorosityModel::Divided => 0.0,
+    };
+    if porosity_jump > coupling.porosity_jump_limit {
+        return Err(CaseError::invalid(
+            "coupling.porosity",
+            format!(
+                "\"centre\" binning changes a cell's porosity by V_p/V_cell = {porosity_jump:.3} \
+                 in one step when a particle centre crosses a face, above \
+                 coupling.porosity_jump_limit = {}: the step drives a pressure spike that can \
+                 make the run diverge (light liquids, gases); use coupling.porosity = \"divided\" \
+                 (the default), cells at least {:.3e} m³, or raise coupling.porosity_jump_limit \
+                 (at most 1) to reproduce the source's centre binning",
+                coupling.porosity_jump_limit,
+                sphere_volume(radii.iter().copied().fold(0.0, f64::max))
+                    / coupling.porosity_jump_limit
+            ),
+        ));
+    }
+
+    // Consolidation time of the bed along gravity.
+    let consolidation_time_s = match (kn, vol_sum > 0.0) {
+        (Some(kn), true) if kn > 0.0 => {
+            let g = setup.gravity;
+            let up = if g.norm() > 0.0 {
+                -g / g.norm()
+            } else {
+                Vector3::z()
+            };
+            let (lo, hi) = setup.particles.iter().filter(|p| !p.fixed).fold(
+                (f64::INFINITY, f64::NEG_INFINITY),
+                |(lo, hi), p| {
+                    let h = p.position.dot(&up);
+                    (lo.min(h - p.radius), hi.max(h + p.radius))
+                },
+            );
+            let free: Vec<f64> = setup
+                .particles
+                .iter()
+                .filter(|p| !p.fixed)
+                .map(|p| 2.0 * p.radius)
+                .collect();
+            let d_mean = free.iter().sum::<f64>() / free.len().max(1) as f64;
+            let layers = ((hi - lo) / d_mean).max(1.0);
+            // Mean per-particle drag coefficient (β/(1−n)) V_p.
+            let c = bos_sum / vol_sum * (vol_sum / free.len().max(1) as f64);
+            let mode = 2.0 * layers / std::f64::consts::PI;
+            c * mode * mode / (min_porosity * kn)
+        }
+        _ => 0.0,
+    };
+    Ok(CoupledLimits {
+        fluid_dt_s: dt_f,
+        drag_response_time_s: tau,
+        inlet_courant: courant,
+        porosity_jump,
+        min_porosity,
+        consolidation_time_s,
+    })
+}
