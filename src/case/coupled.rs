@@ -86,7 +86,7 @@ pub struct SettleSection {
     #[serde(default = "d_settle_min")]
     pub min_time: f64,
     /// Give up after this long [s] (error: not converged). Default: 1 s for a DEM-only
-    /// case; max(1 s, 40 τ_c) for a coupled one, τ_c the consolidation time of the bed
+    /// case; max(1 s, 40 τ_s) for a coupled one, τ_s the settling time of the bed
     /// (`case::limits`).
     #[serde(default)]
     pub max_time: Option<f64>,
@@ -113,12 +113,12 @@ pub struct Settling {
     pub max_time: f64,
     /// Whether `max_time` is the derived default (not set in the case).
     pub max_time_derived: bool,
-    /// Consolidation time τ_c of the bed [s] (0 for a DEM-only case).
-    pub consolidation_time_s: f64,
+    /// Settling time τ_s of the bed [s] (0 for a DEM-only case).
+    pub settling_time_s: f64,
 }
 
 impl SettleSection {
-    /// Resolve with the consolidation time `tau_c` of a coupled case (None: DEM-only).
+    /// Resolve with the limits of a coupled case (None: DEM-only).
     pub fn resolve(&self, limits: Option<&crate::case::limits::CoupledLimits>) -> Settling {
         let derived = limits.map_or(1.0, |l| l.default_settle_time());
         Settling {
@@ -131,7 +131,7 @@ impl SettleSection {
             min_time: self.min_time,
             max_time: self.max_time.unwrap_or(derived),
             max_time_derived: self.max_time.is_none(),
-            consolidation_time_s: limits.map_or(0.0, |l| l.consolidation_time_s),
+            settling_time_s: limits.map_or(0.0, |l| l.settling_time_s),
         }
     }
 }

@@ -13,12 +13,17 @@
 //! porosity jump        "centre": a whole particle enters a cell in one step,
 //!                      δn = V_p,max / V_cell ≤ coupling.porosity_jump_limit (default 0.1);
 //!                      "divided": continuous in the positions (no jump).
-//! consolidation time   τ_c = (β/(1−n)) V_p (2N/π)² / (n k_n)                (settling)
-//!     the slowest mode of a drag-damped chain of N = H/d̄ particles with contact
-//!     stiffness k_n; 1/n because the fluid a settling bed displaces flows up through it
-//!     (U = −(1−n) v/n over a closed base, slip v/n): the time the bed needs to settle
-//!     under a viscous fluid (measured: Φ < 1e-3 after 17 τ_c for the 1D column in
-//!     0.05–0.1 Pa·s oils); the default `settle.max_time` is max(1 s, 40 τ_c).
+//! settling time        τ_s = 1/σ, σ the decay rate of the bed's slowest mode      (settling)
+//!     a chain of N = H/d̄ particles of mass m̄ and contact stiffness k_n, damped by the
+//!     fluid, c_f = (β/(1−n)) V_p / n per particle (1/n: the fluid a settling bed displaces
+//!     flows up through it, U = −(1−n) v/n over a closed base), and by the contact dashpot
+//!     between neighbours, c_d = ratio · 2√(k_n m̄/2); with λ = (π/2N)² the mode obeys
+//!     m̄ σ² − (c_f + λ c_d) σ + λ k_n = 0, so σ = C/(2m̄) when underdamped
+//!     (C² < 4 m̄ λ k_n, C = c_f + λ c_d) and σ = (C − √(C² − 4 m̄ λ k_n))/(2m̄) ≈ λ k_n/C
+//!     when overdamped (consolidation under a viscous fluid). Measured on the 1D column:
+//!     Φ < 1e-3 and R < 1e-7 after 3–17 τ_s for air, water, a 790 kg/m³ liquid and a
+//!     0.1 Pa·s oil;
+//!     the default `settle.max_time` is max(1 s, 40 τ_s).
 //! ```
 //!
 //! The DEM step against the contact time (√(m/k), and the dashpot limit) is checked with the
@@ -50,17 +55,17 @@ pub struct CoupledLimits {
     pub porosity_jump: f64,
     /// Smallest initial cell porosity.
     pub min_porosity: f64,
-    /// Consolidation (settling) time τ_c of the bed [s].
-    pub consolidation_time_s: f64,
+    /// Settling time τ_s of the bed: the relaxation time of its slowest mode [s].
+    pub settling_time_s: f64,
 }
 
 /// Factor between τ_c and the default maximum settling time.
 pub const SETTLE_TIME_FACTOR: f64 = 40.0;
 
 impl CoupledLimits {
-    /// The default `settle.max_time`: max(1 s, 40 τ_c) [s].
+    /// The default `settle.max_time`: max(1 s, 40 τ_s) [s].
     pub fn default_settle_time(&self) -> f64 {
-        (SETTLE_TIME_FACTOR * self.consolidation_time_s).max(1.0)
+        (SETTLE_TIME_FACTOR * self.settling_time_s).max(1.0)
     }
 }
 
@@ -204,8 +209,8 @@ pub fn check(
         ));
     }
 
-    // Consolidation time of the bed along gravity.
-    let consolidation_time_s = match (kn, vol_sum > 0.0) {
+    // Settling time of the bed along gravity.
+    let settling_time_s = match (kn, vol_sum > 0.0) {
         (Some(kn), true) if kn > 0.0 => {
             let g = setup.gravity;
             let up = if g.norm() > 0.0 {
@@ -213,25 +218,35 @@ pub fn check(
             } else {
                 Vector3::z()
             };
-            let (lo, hi) = setup.particles.iter().filter(|p| !p.fixed).fold(
-                (f64::INFINITY, f64::NEG_INFINITY),
-                |(lo, hi), p| {
-                    let h = p.position.dot(&up);
-                    (lo.min(h - p.radius), hi.max(h + p.radius))
-                },
-            );
-            let free: Vec<f64> = setup
-                .particles
-                .iter()
-                .filter(|p| !p.fixed)
-                .map(|p| 2.0 * p.radius)
-                .collect();
-            let d_mean = free.iter().sum::<f64>() / free.len().max(1) as f64;
+            let (mut lo, mut hi, mut d_sum, mut m_sum, mut n_free) =
+                (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0.0, 0usize);
+            for (i, p) in setup.particles.iter().enumerate() {
+                if p.fixed {
+                    continue;
+                }
+                let h = p.position.dot(&up);
+                lo = lo.min(h - p.radius);
+                hi = hi.max(h + p.radius);
+                d_sum += 2.0 * p.radius;
+                m_sum += setup.mass(i);
+                n_free += 1;
+            }
+            let nf = n_free.max(1) as f64;
+            let (d_mean, m_mean) = (d_sum / nf, m_sum / nf);
             let layers = ((hi - lo) / d_mean).max(1.0);
-            // Mean per-particle drag coefficient (β/(1−n)) V_p.
-            let c = bos_sum / vol_sum * (vol_sum / free.len().max(1) as f64);
-            let mode = 2.0 * layers / std::f64::consts::PI;
-            c * mode * mode / (min_porosity * kn)
+            let lambda = (std::f64::consts::PI / (2.0 * layers)).powi(2);
+            // Per-particle drag coefficient (β/(1−n)) V_p over n (volume-weighted mean).
+            let c_f = bos_sum / vol_sum * (vol_sum / nf) / min_porosity;
+            let c_d = setup.damping.viscous_ratio * 2.0 * (kn * m_mean / 2.0).sqrt();
+            let c = c_f + lambda * c_d;
+            let disc = c * c - 4.0 * m_mean * lambda * kn;
+            let sigma = if disc < 0.0 {
+                c / (2.0 * m_mean)
+            } else {
+                // The smaller root, written without cancellation: 2λk/(C + √disc).
+                2.0 * lambda * kn / (c + disc.sqrt())
+            };
+            1.0 / sigma
         }
         _ => 0.0,
     };
@@ -241,6 +256,6 @@ pub fn check(
         inlet_courant: courant,
         porosity_jump,
         min_porosity,
-        consolidation_time_s,
+        settling_time_s,
     })
 }

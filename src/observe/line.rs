@@ -2,7 +2,9 @@
 //! two others; [`VerticalLine`], the cells stacked along the vertical axis through one
 //! point of the horizontal plane, with their centre heights measured from the bed base.
 //! Profiles are the cell values along it; a value at a height is interpolated linearly
-//! between cell centres (and held constant beyond the first and last centre).
+//! between cell centres, extrapolated linearly from the two end cells between the end
+//! centres and the mesh faces (so the value at a bed base on the inlet face is the face
+//! value of a linear profile, not the first centre's), and held constant beyond the faces.
 
 use crate::case::observe::LineSpec;
 use crate::coupling::CellGrid;
@@ -43,6 +45,8 @@ pub struct VerticalLine {
     pub cells: Vec<usize>,
     /// Centre heights above the bed base [m].
     pub heights: Vec<f64>,
+    /// Heights of the bottom and top mesh faces above the bed base [m].
+    pub faces: (f64, f64),
 }
 
 impl VerticalLine {
@@ -51,7 +55,13 @@ impl VerticalLine {
     pub fn new(grid: &CellGrid, vertical: usize, bed_base: f64, spec: &LineSpec) -> Self {
         let (cells, coords) = axis_line(grid, vertical, spec.at);
         let heights = coords.iter().map(|z| z - bed_base).collect();
-        VerticalLine { cells, heights }
+        let lo = grid.origin[vertical] - bed_base;
+        let hi = lo + grid.dims[vertical] as f64 * grid.spacing[vertical];
+        VerticalLine {
+            cells,
+            heights,
+            faces: (lo, hi),
+        }
     }
 
     /// Values of `field` along the line into `out`.
@@ -66,16 +76,28 @@ impl VerticalLine {
         if zc.is_empty() {
             return 0.0;
         }
+        let m = zc.len();
+        let lerp = |k: usize, h: f64| {
+            let w = (h - zc[k]) / (zc[k + 1] - zc[k]);
+            v[k] + w * (v[k + 1] - v[k])
+        };
         if h <= zc[0] {
-            return v[0];
+            return if m > 1 {
+                lerp(0, h.max(self.faces.0))
+            } else {
+                v[0]
+            };
         }
-        for k in 0..zc.len() - 1 {
+        for k in 0..m - 1 {
             if h <= zc[k + 1] {
-                let w = (h - zc[k]) / (zc[k + 1] - zc[k]);
-                return v[k] + w * (v[k + 1] - v[k]);
+                return lerp(k, h);
             }
         }
-        v[zc.len() - 1]
+        if m > 1 {
+            lerp(m - 2, h.min(self.faces.1))
+        } else {
+            v[m - 1]
+        }
     }
 }
 
@@ -102,9 +124,14 @@ mod tests {
         assert_eq!(l.cells, vec![2, 8, 14, 20]);
         assert_eq!(l.heights, vec![0.5, 1.5, 2.5, 3.5]);
         let v = [10.0, 20.0, 30.0, 40.0];
-        assert_eq!(l.value_at(0.0, &v), 10.0);
+        assert_eq!(l.faces, (0.0, 4.0));
+        // Linear extrapolation to the faces (a linear profile's face values), held beyond.
+        assert_eq!(l.value_at(0.0, &v), 5.0);
+        assert_eq!(l.value_at(0.25, &v), 7.5);
+        assert_eq!(l.value_at(-3.0, &v), 5.0);
         assert_eq!(l.value_at(1.0, &v), 15.0);
-        assert_eq!(l.value_at(9.0, &v), 40.0);
+        assert_eq!(l.value_at(4.0, &v), 45.0);
+        assert_eq!(l.value_at(9.0, &v), 45.0);
         // Default: the centre column (i = 1, j = 1).
         let c = VerticalLine::new(&grid, 2, 0.0, &LineSpec::default());
         assert_eq!(c.cells[0], 1 + 3);

@@ -21,8 +21,8 @@ pub enum RunError {
     Observe(#[from] ObserveError),
     /// The settling stage did not reach its criteria in time.
     #[error("settling did not converge after settle.max_time = {max_time} s{}: {}",
-        if *max_time_derived { " (the default: max(1 s, 40 τ_c))" } else { "" },
-        not_settled_reason(*ratio, *tolerance, *fluid_ratio, *fluid_tolerance, *consolidation_time_s, *kinetic_energy))]
+        if *max_time_derived { " (the default: max(1 s, 40 τ_s))" } else { "" },
+        not_settled_reason(*ratio, *tolerance, *fluid_ratio, *fluid_tolerance, *settling_time_s, *kinetic_energy))]
     NotSettled {
         /// The convergence ratio R reached.
         ratio: f64,
@@ -32,8 +32,8 @@ pub enum RunError {
         fluid_tolerance: f64,
         max_time: f64,
         max_time_derived: bool,
-        /// τ_c of the bed [s] (0 without fluid).
-        consolidation_time_s: f64,
+        /// τ_s of the bed [s] (0 without fluid).
+        settling_time_s: f64,
         /// Kinetic energy of the particles [J].
         kinetic_energy: f64,
     },
@@ -84,8 +84,8 @@ fn not_settled_reason(
         parts.push(format!(
             "the flow still carries Φ = {fluid_ratio:.3e} of the largest buoyant weight \
              (settle.fluid_force_tolerance = {fluid_tolerance:.1e}): the bed is still \
-             consolidating, its consolidation time is τ_c = {tau_c:.3e} s; raise \
-             settle.max_time or settle.fluid_force_tolerance"
+             consolidating, the relaxation time of its slowest mode is τ_s = {tau_c:.3e} s; \
+             raise settle.max_time or settle.fluid_force_tolerance"
         ));
     }
     if ratio >= tolerance {

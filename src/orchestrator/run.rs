@@ -162,7 +162,7 @@ impl Simulation<'_, '_> {
                     fluid_tolerance: settle.fluid_force_tolerance,
                     max_time: settle.max_time,
                     max_time_derived: settle.max_time_derived,
-                    consolidation_time_s: settle.consolidation_time_s,
+                    settling_time_s: settle.settling_time_s,
                     kinetic_energy: self.dem.stats().kinetic_energy,
                 });
             };
@@ -175,7 +175,7 @@ impl Simulation<'_, '_> {
                     "ratio": ratio,
                     "fluid_force_ratio": fluid_ratio,
                     "max_time_s": settle.max_time,
-                    "consolidation_time_s": settle.consolidation_time_s,
+                    "settling_time_s": settle.settling_time_s,
                     "top_z_m": top_z,
                     "settlement_from_initial_m":
                         self.case.dem.particles[top].position[self.info.vertical] - top_z,
