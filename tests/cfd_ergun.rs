@@ -26,10 +26,16 @@ fn ergun_dp(n: f64, us: f64) -> f64 {
             + 1.75 * RHO * (1.0 - n) * us * us / (n.powi(3) * D))
 }
 
-fn column_case(us: f64, rhie_chow: bool) -> (FluidSection, MeshSection, CfdSection) {
+/// `scheme`: `face_flux`, `cell_gradient` or `cell_gradient+rhie_chow`.
+fn column_case(us: f64, scheme: &str) -> (FluidSection, MeshSection, CfdSection) {
+    let (coupling, rhie_chow) = match scheme.split_once('+') {
+        Some((c, _)) => (c, true),
+        None => (scheme, false),
+    };
     let keys = format!(
         "n_correctors = 2\nmomentum_predictor = true\nconvection = \"upwind\"\n\
-         drag_treatment = \"implicit\"\nrhie_chow = {rhie_chow}"
+         drag_treatment = \"implicit\"\nrhie_chow = {rhie_chow}\n\
+         pressure_velocity_coupling = \"{coupling}\""
     );
     column_sections(us, &keys, "")
 }
@@ -53,8 +59,8 @@ struct Result1D {
     q_bottom: f64,
 }
 
-fn run_column(us: f64, rhie_chow: bool, dt: f64, steps: usize) -> Result1D {
-    let (fluid, mesh, cfd) = column_case(us, rhie_chow);
+fn run_column(us: f64, scheme: &str, dt: f64, steps: usize) -> Result1D {
+    let (fluid, mesh, cfd) = column_case(us, scheme);
     let mut solver = PisoSolver::from_case(&fluid, &mesh, &cfd).unwrap();
     let nc = solver.mesh().n_cells();
     assert_eq!(nc, 52);
@@ -142,14 +148,14 @@ fn steady_bottom_pressure_matches_ergun() {
     // last 200 steps are checked to be steady.
     let dt = 1.0e-5;
     let steps = 6000;
-    for rhie_chow in [false, true] {
+    for scheme in ["face_flux", "cell_gradient", "cell_gradient+rhie_chow"] {
         for us in [0.005, 0.010] {
-            let r = run_column(us, rhie_chow, dt, steps);
+            let r = run_column(us, scheme, dt, steps);
             let n = bed_porosity();
             let ergun = ergun_dp(n, us);
             let slope_ergun = -ergun / H_BED;
             eprintln!(
-                "rhie_chow = {rhie_chow}, u* = {us} m/s: Ergun {ergun:.2} Pa; bottom patch \
+                "{scheme}, u* = {us} m/s: Ergun {ergun:.2} Pa; bottom patch \
                  (= first cell) {:.2} Pa ({:+.3} %); extrapolated to z = -2 mm {:.2} Pa \
                  ({:+.3} %); bed slope {:.1} Pa/m vs Ergun {slope_ergun:.1} ({:+.3} %); \
                  top cell {:.3} Pa; last-200-step change {:.1e} Pa; max continuity {:.1e}",

@@ -178,7 +178,8 @@ fn scalar_list(values: &[f64]) -> String {
     )
 }
 
-/// Template values for the Ergun column with the given drag treatment and ddtCorr switch.
+/// Template values for the Ergun column with the given drag treatment and ddtCorr switch
+/// (ddtCorr on selects the cellGradient coupling, where it acts; off, the default faceFlux).
 fn column_values(drag: &str, ddt_corr: bool) -> BTreeMap<String, String> {
     let n: Vec<f64> = (0..NZ)
         .map(|k| if k == 0 || k == NZ - 1 { 1.0 } else { N_PACKED })
@@ -211,6 +212,11 @@ fn column_values(drag: &str, ddt_corr: bool) -> BTreeMap<String, String> {
     set("NU", format!("{:e}", MU / RHO));
     set("DRAG_TREATMENT", drag.into());
     set("DDT_CORR", if ddt_corr { "yes" } else { "no" }.into());
+    // ddtCorr acts in the cellGradient coupling only (pEqn.H).
+    set(
+        "PV_COUPLING",
+        if ddt_corr { "cellGradient" } else { "faceFlux" }.into(),
+    );
     set("ART_VISC_TYPE", "none".into());
     set("ART_VISC_C", "0".into());
     set("ART_VISC_SCALE", "constant".into());
@@ -451,6 +457,7 @@ fn box_column_values() -> BTreeMap<String, String> {
     let mut set = |k: &str, s: &str| {
         v.insert(k.to_string(), s.to_string());
     };
+    set("SUPERFICIAL_INLETS", &format!("zmin (0 0 {U_STAR:e});"));
     set("NX", "1");
     set("NY", "1");
     set("X0", "0");
@@ -474,16 +481,8 @@ fn box_column_values() -> BTreeMap<String, String> {
             "type zeroGradient;",
             "type fixedValue; value uniform 0;",
         ),
-        (
-            "N",
-            "type fixedValue; value uniform 1;",
-            "type zeroGradient;",
-        ),
-        (
-            "NOLD",
-            "type fixedValue; value uniform 1;",
-            "type zeroGradient;",
-        ),
+        ("N", "type zeroGradient;", "type zeroGradient;"),
+        ("NOLD", "type zeroGradient;", "type zeroGradient;"),
         ("KSL", "type zeroGradient;", "type zeroGradient;"),
         ("UP", "type zeroGradient;", "type zeroGradient;"),
     ] {

@@ -9,6 +9,14 @@
 //     ddtCorr          yes | no                 (default no)
 //         adds interpolate(n*rAU)*fvc::ddtCorr(n, U, phi) to the predicted flux
 //         (the Rhie-Chow-type ddtPhiCorr of SPEC section 2.3, off unless asked for)
+//     pressureVelocityCoupling  faceFlux | cellGradient   (default faceFlux, see pEqn.H)
+//         faceFlux: harmonic face conductance of n^2 rAU, flux from interpolate(HbyA/(n rAU)),
+//                   U = reconstruct(phi)/n (no odd-even mode where n varies between cells)
+//         cellGradient: the source's icoFoam form, U = HbyA - rAU n grad(p)
+//     superficialInlets { <patch> (ux uy uz); ... }   (default none)
+//         prescribed superficial velocity u* [m/s] on fixedValue U patches: every step
+//         U_b = u*/n_b with n_b the patch value of n (zeroGradient there: the cell's n), so
+//         the face flux n_b U_b . Sf is u* . Sf
 //     artificialViscosity                       (SPEC section 1.8)
 //     {
 //         type   none | implicitLaplacian | explicit;   (default none)
@@ -62,6 +70,18 @@ const bool implicitDrag = (dragTreatment == "implicit");
 
 const bool ddtCorrOn = transportProperties.getOrDefault<bool>("ddtCorr", false);
 
+const word pressureVelocityCoupling
+(
+    transportProperties.getOrDefault<word>("pressureVelocityCoupling", "faceFlux")
+);
+if (pressureVelocityCoupling != "faceFlux" && pressureVelocityCoupling != "cellGradient")
+{
+    FatalIOErrorInFunction(transportProperties)
+        << "pressureVelocityCoupling " << pressureVelocityCoupling
+        << " is not one of: faceFlux cellGradient" << exit(FatalIOError);
+}
+const bool faceFluxCoupling = (pressureVelocityCoupling == "faceFlux");
+
 word artViscType("none");
 word artViscScale("constant");
 scalar artViscC = 0;
@@ -108,6 +128,7 @@ const bool artViscExplicit = (artViscType == "explicit");
 
 Info<< "    nu = " << nu.value() << " m2/s, drag " << dragTreatment
     << ", ddtCorr " << (ddtCorrOn ? "on" : "off")
+    << ", pressure-velocity coupling " << pressureVelocityCoupling
     << ", artificial viscosity " << artViscType;
 if (artViscOn)
 {
@@ -157,6 +178,41 @@ if (Ksl.dimensions() != dimless/dimTime)
 if (Up.dimensions() != dimVelocity || U.dimensions() != dimVelocity)
 {
     FatalErrorInFunction << "U and Up must have dimensions of velocity" << exit(FatalError);
+}
+
+// Superficial inlets: patch ids and u* [m/s].
+labelList superficialInletPatches;
+List<vector> superficialInletValues;
+if (transportProperties.found("superficialInlets"))
+{
+    const dictionary& siDict = transportProperties.subDict("superficialInlets");
+    for (const word& name : siDict.toc())
+    {
+        const label patchi = mesh.boundaryMesh().findPatchID(name);
+        if (patchi < 0)
+        {
+            FatalIOErrorInFunction(siDict)
+                << "superficialInlets: no patch " << name << exit(FatalIOError);
+        }
+        if (!U.boundaryField()[patchi].fixesValue())
+        {
+            FatalIOErrorInFunction(siDict)
+                << "superficialInlets: U on patch " << name << " is not a fixed-value condition"
+                << exit(FatalIOError);
+        }
+        superficialInletPatches.append(patchi);
+        superficialInletValues.append(siDict.get<vector>(name));
+        Info<< "    superficial inlet " << name << ": u* = " << superficialInletValues.last()
+            << " m/s" << nl;
+    }
+}
+
+// The initial flux of a superficial inlet is u* . Sf as well.
+forAll(superficialInletPatches, i)
+{
+    const label patchi = superficialInletPatches[i];
+    const scalarField& nb = n.boundaryField()[patchi];
+    U.boundaryFieldRef()[patchi] == vectorField(nb.size(), superficialInletValues[i])/nb;
 }
 
 Info<< "Reading/calculating superficial face flux phi\n" << endl;

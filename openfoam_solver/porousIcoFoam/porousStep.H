@@ -5,6 +5,14 @@
     n.oldTime().primitiveFieldRef() = nOld.primitiveField();
     n.oldTime().correctBoundaryConditions();
 
+    // Superficial inlets: U_b = u*/n_b, so that the face flux n_b U_b . Sf is u* . Sf.
+    forAll(superficialInletPatches, i)
+    {
+        const label patchi = superficialInletPatches[i];
+        const scalarField& nb = n.boundaryField()[patchi];
+        U.boundaryFieldRef()[patchi] == vectorField(nb.size(), superficialInletValues[i])/nb;
+    }
+
     // Continuity source (n - nOld)/dt of the pressure equation (SPEC section 1.2).
     const volScalarField dndt("dndt", (n - nOld)/runTime.deltaT());
 

@@ -134,6 +134,9 @@ pub struct CfdSection {
     pub convection: Convection,
     /// How the drag −Ksl·(U − Ū_p) enters the momentum equation (SPEC §1.6).
     pub drag_treatment: DragTreatment,
+    /// Pressure–velocity coupling of the PISO correctors (SPEC §2.3): the face-consistent
+    /// scheme (default) or the source's cell-gradient form.
+    pub pressure_velocity_coupling: PressureVelocityCoupling,
     /// Add the ddtPhiCorr-like (Rhie–Chow type) flux correction to phiHbyA (SPEC §2.3 \[U\]).
     pub rhie_chow: bool,
     /// Velocity magnitude in m/s above which a step is declared diverged; > 0.
@@ -155,6 +158,7 @@ impl Default for CfdSection {
             momentum_predictor: true,
             convection: Convection::Upwind,
             drag_treatment: DragTreatment::Implicit,
+            pressure_velocity_coupling: PressureVelocityCoupling::FaceFlux,
             rhie_chow: false,
             max_velocity: 1.0e3,
             artificial_viscosity: ArtificialViscosity::default(),
@@ -173,6 +177,20 @@ pub enum Convection {
     Upwind,
     /// `Gauss linear` (central differencing).
     Linear,
+}
+
+/// Pressure–velocity coupling of the PISO correctors (SPEC §2.3; equations in
+/// `cfd::piso`'s module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureVelocityCoupling {
+    /// Face-consistent: predicted flux Ĉ_f·interpolate(HbyA/(n rAU))·S with the harmonic
+    /// face conductance Ĉ_f of n²rAU, and the cell velocity reconstructed from the face
+    /// fluxes, U = reconstruct(φ)/n. No odd–even mode where n varies between cells.
+    FaceFlux,
+    /// The source's icoFoam form: flux interpolate(n HbyA)·S, linear interpolate(n² rAU),
+    /// U = HbyA − rAU n ∇p with the cell-centred Gauss gradient.
+    CellGradient,
 }
 
 /// Treatment of the fluid–particle exchange term (SPEC §1.6).

@@ -10,11 +10,38 @@
 //! predictor: solve UEqn == −n ∇p̃                               (PBiCGStab per component)
 //! repeat n_correctors times:
 //!     rAU = 1/A,  HbyA = rAU H(U)                                (OpenFOAM A(), H())
-//!     φ_HbyA = interpolate(n HbyA)·S  [+ interpolate(n rAU)·ddtCorr]   (boundary: BC fluxes)
-//!     solve laplacian(interpolate(n² rAU), p̃) == div(φ_HbyA) + (n − nᵒ)/Δt      (PCG)
-//!     φ = φ_HbyA − interpolate(n² rAU) snGrad(p̃) |S|
-//!     U = HbyA − rAU n ∇p̃ ;  update U boundary values
+//!     face_flux (default, `cfd.pressure_velocity_coupling`):
+//!         C = n² rAU,  C_f = 1/interpolate(1/C)                  (harmonic face conductance)
+//!         φ_HbyA = C_f [interpolate(H/n − nᵒUᵒ/(n Δt))·S + interpolate(1/n) φᵒ/Δt]
+//!         (H = HbyA/rAU; the time-derivative part of H is taken from the old face flux)
+//!     cell_gradient (the source's icoFoam form):
+//!         C_f = interpolate(n² rAU)
+//!         φ_HbyA = interpolate(n HbyA)·S  [+ interpolate(n rAU)·ddtCorr]
+//!     (boundary: BC fluxes; n_b HbyA_b·S on zero-gradient sides in both)
+//!     solve laplacian(C_f, p̃) == div(φ_HbyA) + (n − nᵒ)/Δt      (PCG)
+//!     φ = φ_HbyA − C_f snGrad(p̃) |S|
+//!     face_flux:     U = reconstruct(φ)/n        (mean of the two a-face fluxes / (2|S_a| n))
+//!     cell_gradient: U = HbyA − rAU n ∇p̃         (cell-centred Gauss gradient)
+//!     update U boundary values
 //! ```
+//!
+//! Why two schemes. In the cell-gradient form the face flux sees the compact pressure
+//! difference across the face, while the cell velocity sees the Gauss gradient over 2Δ and
+//! enters the next flux through interpolate(n HbyA) (HbyA ≈ Uᵒ when Δt ≪ n/Ksl). Where n
+//! and Ksl jump between cells the two disagree: the cell superficial velocity
+//! n_P U_P = −(n²/Ksl)_P ∇p_P alternates about u* (continuity fixes only the face mean of
+//! interpolate(n HbyA)), and that alternation feeds an odd–even pressure mode that the
+//! rAU-weighted compact term damps only at the rate Ksl Δt/n per step. The ddtCorr option
+//! reduces this but its coupling coefficient switches itself off where the cell and face
+//! velocities disagree most. In the face-flux form the flux obeys a momentum balance of its
+//! own face, φ_f/C_f = interpolate(1/n) φᵒ_f/Δt + (interpolate(H/n − nᵒUᵒ/(nΔt)) − snGrad p̃)|S|
+//! (the ddtCorr idea with coefficient 1: the time derivative is carried by the face flux, not
+//! by interpolated cell velocities), and the cell velocity is the reconstruction of the face
+//! fluxes, so it cannot carry a mode the fluxes do not. With the harmonic C_f, whose inverse
+//! interpolate(1/(nΔt) + Ksl/n²) holds the Δt part, the steady drag-dominated 1D state is the
+//! exact series (Darcy) law
+//! −snGrad p̃ = u* (Ksl_P/n_P² + Ksl_N/n_N²)/2 at every face, independent of Δt, for any
+//! porosity field (the cell-gradient form gives it only for uniform n).
 //!
 //! Discretisation: Euler implicit in time; Gauss linear interpolation (weights ½ on the
 //! uniform mesh) except the convected U (upwind or linear, SPEC §1.7); cell gradients are
@@ -24,7 +51,8 @@
 //! component average of the boundary diagonal) and `H()` follow OpenFOAM's `fvMatrix`.
 //! Components along empty directions are not solved and are held at zero.
 //!
-//! The ddtCorr option (`rhie_chow`) is the porous analogue of OpenFOAM's
+//! The ddtCorr option (`rhie_chow`, cell-gradient scheme only: the face-flux scheme carries the
+//! time derivative on the face flux already) is the porous analogue of OpenFOAM's
 //! `fvc::interpolate(rAU)*fvc::ddtCorr(U, phi)` \[U\]: it adds
 //! `c_f · interpolate(n rAU)/Δt · (φᵒ − interpolate(nᵒ Uᵒ)·S)` with OpenFOAM's coupling
 //! coefficient `c_f = 1 − min(|φ_corr|/(|φᵒ| + 1e-15), 1)`, zero on fixed-velocity sides.
@@ -47,7 +75,7 @@ use super::mesh::{CellId, StructuredMesh};
 use super::{CfdError, FluidInput};
 use crate::cfd::config::{
     ArtificialViscosityKind, ArtificialViscosityScale, CfdSection, Convection, DragTreatment,
-    FluidSection, MeshSection,
+    FluidSection, MeshSection, PressureVelocityCoupling,
 };
 
 /// Added to |φ| in the ddtCorr coupling coefficient (OpenFOAM `SMALL`).
@@ -90,6 +118,7 @@ struct Settings {
     momentum_predictor: bool,
     convection: Convection,
     drag: DragTreatment,
+    coupling: PressureVelocityCoupling,
     rhie_chow: bool,
     max_velocity: f64,
     av_kind: ArtificialViscosityKind,
@@ -140,6 +169,9 @@ pub struct PisoSolver {
     comp_x: Vec<f64>,
     phi_hbya_face: Vec<f64>,
     phi_hbya_side: Vec<f64>,
+    /// Face coefficient of the pressure Laplacian per matrix face (s): interpolate(n² rAU),
+    /// linear or harmonic by the coupling scheme.
+    face_gamma: Vec<f64>,
     p_diag: Vec<f64>,
     p_off: Vec<f64>,
     p_rhs: Vec<f64>,
@@ -175,6 +207,7 @@ impl PisoSolver {
             momentum_predictor: cfd.momentum_predictor,
             convection: cfd.convection,
             drag: cfd.drag_treatment,
+            coupling: cfd.pressure_velocity_coupling,
             rhie_chow: cfd.rhie_chow,
             max_velocity: cfd.max_velocity,
             av_kind: av.kind,
@@ -230,6 +263,7 @@ impl PisoSolver {
             comp_x: vec![0.0; nc],
             phi_hbya_face: vec![0.0; nf],
             phi_hbya_side: vec![0.0; ns],
+            face_gamma: vec![0.0; nf],
             p_diag: vec![0.0; nc],
             p_off: vec![0.0; nf],
             p_rhs: vec![0.0; nc],
@@ -457,16 +491,54 @@ impl PisoSolver {
             let (local, global) = self.continuity_errors(&state.phi, input, dt);
             report.continuity_error = local;
             report.continuity_error_global = global;
-            self.pressure_gradient_kin(&state.p_kin);
-            for c in 0..state.u.len() {
-                let mut v = self.hbya[c] - self.grad[c] * (self.rau[c] * input.porosity[c]);
-                self.zero_empty(&mut v);
-                state.u[c] = v;
+            match self.settings.coupling {
+                PressureVelocityCoupling::FaceFlux => {
+                    self.reconstruct_velocity(state, input.porosity);
+                }
+                PressureVelocityCoupling::CellGradient => {
+                    self.pressure_gradient_kin(&state.p_kin);
+                    for c in 0..state.u.len() {
+                        let mut v = self.hbya[c] - self.grad[c] * (self.rau[c] * input.porosity[c]);
+                        self.zero_empty(&mut v);
+                        state.u[c] = v;
+                    }
+                }
             }
             self.check_velocity(&state.u, step)?;
             self.update_side_velocity(&state.u, input.porosity);
         }
         Ok(report)
+    }
+
+    /// U = reconstruct(φ)/n (OpenFOAM `fvc::reconstruct`): on the Cartesian mesh the
+    /// component along axis a is the mean of the fluxes through the cell's two a-faces
+    /// (in the +a direction) over 2|S_a| n_P; baffle sides carry φ = 0; zero along empty
+    /// directions. m/s.
+    fn reconstruct_velocity(&self, state: &mut FlowState, n: &[f64]) {
+        for v in state.u.iter_mut() {
+            *v = Vector3::zeros();
+        }
+        let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
+        for mf in 0..self.mface.len() {
+            let a = self.maxis[mf];
+            let f = state.phi[self.mface[mf]];
+            state.u[l[mf]][a] += f;
+            state.u[r[mf]][a] += f;
+        }
+        for side in self.boundary.sides() {
+            if side.owns_flux() {
+                state.u[side.cell][side.axis] += state.phi[side.face] * side.sign;
+            }
+        }
+        for c in 0..state.u.len() {
+            for a in 0..3 {
+                state.u[c][a] = if self.boundary.is_empty_axis(a) {
+                    0.0
+                } else {
+                    state.u[c][a] / (2.0 * self.area[a]) / n[c]
+                };
+            }
+        }
     }
 
     fn zero_empty(&self, v: &mut Vector3<f64>) {
@@ -672,16 +744,37 @@ impl PisoSolver {
         }
     }
 
+    /// φ_HbyA per matrix face and boundary side, and the face coefficient C_f of the
+    /// pressure Laplacian (module documentation; m³/s and s).
     fn compute_phi_hbya(&mut self, input: &FluidInput, dt: f64) {
         let n = input.porosity;
         let n0 = input.porosity_old;
+        let face_flux = self.settings.coupling == PressureVelocityCoupling::FaceFlux;
+        let rhie_chow = self.settings.rhie_chow && !face_flux;
+        // Face-flux form: H/n without its time-derivative part nᵒUᵒ/(n Δt) (m/s²); that part
+        // is carried by the old face flux instead.
+        let h_rest = |c: usize, a: usize| {
+            self.hbya[c][a] / (n[c] * self.rau[c]) - n0[c] * self.u_old[c][a] / (n[c] * dt)
+        };
         let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
         for mf in 0..self.mface.len() {
             let (o, nb) = (l[mf], r[mf]);
             let a = self.maxis[mf];
-            let mut phi = 0.5 * (n[o] * self.hbya[o][a] + n[nb] * self.hbya[nb][a]) * self.area[a];
-            if self.settings.rhie_chow {
-                let phi0 = self.phi_old[self.mface[mf]];
+            let f = self.mface[mf];
+            let (co, cn) = (n[o] * n[o] * self.rau[o], n[nb] * n[nb] * self.rau[nb]);
+            let mut phi = if face_flux {
+                // C_f = 1/interpolate(1/(n² rAU)) (s);
+                // φ_HbyA = C_f [interpolate(H/n − nᵒUᵒ/(n Δt))·S + interpolate(1/n) φᵒ/Δt].
+                let gamma = 1.0 / (0.5 * (1.0 / co + 1.0 / cn));
+                self.face_gamma[mf] = gamma;
+                let h = 0.5 * (h_rest(o, a) + h_rest(nb, a));
+                gamma * (h * self.area[a] + 0.5 * (1.0 / n[o] + 1.0 / n[nb]) * self.phi_old[f] / dt)
+            } else {
+                self.face_gamma[mf] = 0.5 * (co + cn);
+                0.5 * (n[o] * self.hbya[o][a] + n[nb] * self.hbya[nb][a]) * self.area[a]
+            };
+            if rhie_chow {
+                let phi0 = self.phi_old[f];
                 let corr = phi0
                     - 0.5 * (n0[o] * self.u_old[o][a] + n0[nb] * self.u_old[nb][a]) * self.area[a];
                 let coeff = 1.0 - (corr.abs() / (phi0.abs() + DDT_COUPLING_SMALL)).min(1.0);
@@ -696,9 +789,14 @@ impl PisoSolver {
             self.phi_hbya_side[s] = match side.u {
                 SideVelocity::Fixed(v) => n[c] * v[side.axis] * sa,
                 SideVelocity::Superficial(v) => v[side.axis] * sa,
+                SideVelocity::ZeroGradient if face_flux => {
+                    // The face values are the cell's (n, rAU, H and Uᵒ zero gradient).
+                    let gamma = n[c] * n[c] * self.rau[c];
+                    gamma * (h_rest(c, side.axis) * sa + self.phi_old[side.face] / (n[c] * dt))
+                }
                 SideVelocity::ZeroGradient => {
                     let mut phi = n[c] * self.hbya[c][side.axis] * sa;
-                    if self.settings.rhie_chow {
+                    if rhie_chow {
                         let phi0 = self.phi_old[side.face];
                         let corr = phi0 - n0[c] * self.u_old[c][side.axis] * sa;
                         let coeff = 1.0 - (corr.abs() / (phi0.abs() + DDT_COUPLING_SMALL)).min(1.0);
@@ -730,8 +828,7 @@ impl PisoSolver {
         for mf in 0..self.mface.len() {
             let (o, nb) = (l[mf], r[mf]);
             let a = self.maxis[mf];
-            let gamma = 0.5 * (n[o] * n[o] * self.rau[o] + n[nb] * n[nb] * self.rau[nb]);
-            let coef = gamma * self.area[a] * self.delta[a];
+            let coef = self.face_gamma[mf] * self.area[a] * self.delta[a];
             self.p_off[mf] = -coef;
             self.p_diag[o] += coef;
             self.p_diag[nb] += coef;

@@ -6,7 +6,9 @@ use nalgebra::Vector3;
 
 use crate::backends::CellLayout;
 use crate::case::fluid::Solvers;
-pub use crate::case::fluid::{ArtificialViscosityScale, Convection, DragTreatment};
+pub use crate::case::fluid::{
+    ArtificialViscosityScale, Convection, DragTreatment, PressureVelocityCoupling,
+};
 use crate::cfd::BoxFace;
 
 /// Artificial viscosity of the momentum equation (SPEC §1.8).
@@ -35,6 +37,8 @@ pub struct FoamNumerics {
     pub drag_treatment: DragTreatment,
     /// Rhie–Chow-type `ddtCorr(n, U, phi)` on the predicted flux.
     pub ddt_corr: bool,
+    /// Pressure–velocity coupling of the correctors (`pressureVelocityCoupling`).
+    pub coupling: PressureVelocityCoupling,
     pub artificial_viscosity: ArtificialViscosity,
     /// Linear solvers of p (PCG) and U (PBiCGStab).
     pub solvers: Solvers,
@@ -48,6 +52,7 @@ impl Default for FoamNumerics {
             convection: Convection::Upwind,
             drag_treatment: DragTreatment::Implicit,
             ddt_corr: false,
+            coupling: PressureVelocityCoupling::FaceFlux,
             artificial_viscosity: ArtificialViscosity::None,
             solvers: Solvers::default(),
         }

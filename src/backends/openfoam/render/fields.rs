@@ -74,10 +74,12 @@ pub(super) fn side_entries(
             format!("type fixedValue; value uniform {};", foam_vector(&v)),
             ZG.to_string(),
         ),
+        // u* is listed in transportProperties' superficialInlets, where the solver sets
+        // U_b = u*/n_b every step with n_b the cell's n (zero gradient): flux u*·S.
         VelocityBc::SuperficialInlet(v) => (
             "patch",
             format!("type fixedValue; value uniform {};", foam_vector(&v)),
-            "type fixedValue; value uniform 1;".to_string(),
+            ZG.to_string(),
         ),
         VelocityBc::ZeroGradient => ("patch", ZG.to_string(), ZG.to_string()),
         VelocityBc::Slip => ("patch", "type slip;".to_string(), ZG.to_string()),

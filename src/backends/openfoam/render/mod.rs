@@ -45,8 +45,8 @@ use thiserror::Error;
 
 pub use case::{
     ArtificialViscosity, ArtificialViscosityScale, CellValues, Convection, DragTreatment,
-    FoamBaffle, FoamCase, FoamInitial, FoamNumerics, FoamPart, FoamPatch, PressureBc, VelocityBc,
-    WriteControl,
+    FoamBaffle, FoamCase, FoamInitial, FoamNumerics, FoamPart, FoamPatch, PressureBc,
+    PressureVelocityCoupling, VelocityBc, WriteControl,
 };
 pub use fields::{foam_scalar, foam_vector, scalar_field, vector_field};
 pub use mesh_edit_dicts::mesh_edit_dicts;

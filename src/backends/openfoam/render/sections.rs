@@ -123,6 +123,7 @@ impl FoamCase {
                 convection: cfd.convection,
                 drag_treatment: cfd.drag_treatment,
                 ddt_corr: cfd.rhie_chow,
+                coupling: cfd.pressure_velocity_coupling,
                 artificial_viscosity,
                 solvers: cfd.solvers.clone(),
             },
@@ -179,6 +180,8 @@ mod tests {
         let v = box_values(&case).unwrap();
         assert_eq!(v["DIV_SCHEME"], "linear");
         assert_eq!(v["DDT_CORR"], "yes");
+        assert_eq!(v["PV_COUPLING"], "faceFlux");
+        assert_eq!(v["SUPERFICIAL_INLETS"], "zmin (0e0 0e0 5e-3);");
         assert_eq!(v["P_PRECONDITIONER"], "diagonal");
         assert_eq!(v["P_TOLERANCE"], "1e-9");
         assert_eq!(v["U_PRECONDITIONER"], "DILU");

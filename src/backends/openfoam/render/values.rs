@@ -4,11 +4,13 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use super::fields::{foam_scalar, scalar_field, scale_values, side_entries, vector_field};
+use super::fields::{
+    foam_scalar, foam_vector, scalar_field, scale_values, side_entries, vector_field,
+};
 use super::parts::baffle_patch;
 use super::{
     ArtificialViscosity, ArtificialViscosityScale, Convection, DragTreatment, FoamCase, FoamPatch,
-    RenderError, WriteControl,
+    PressureVelocityCoupling, RenderError, VelocityBc, WriteControl,
 };
 use crate::case::fluid::Preconditioner;
 use crate::cfd::BoxFace;
@@ -66,6 +68,14 @@ pub fn box_values(case: &FoamCase) -> Result<BTreeMap<String, String>, RenderErr
         .into(),
     );
     set("DDT_CORR", if num.ddt_corr { "yes" } else { "no" }.into());
+    set(
+        "PV_COUPLING",
+        match num.coupling {
+            PressureVelocityCoupling::FaceFlux => "faceFlux",
+            PressureVelocityCoupling::CellGradient => "cellGradient",
+        }
+        .into(),
+    );
     let (avt, avc, avs) = match num.artificial_viscosity {
         ArtificialViscosity::None => ("none", 0.0, "constant"),
         ArtificialViscosity::ImplicitLaplacian { c, scale } => (
@@ -133,5 +143,18 @@ pub fn box_values(case: &FoamCase) -> Result<BTreeMap<String, String>, RenderErr
     for (f, text) in ["U", "P", "N", "NOLD", "KSL", "UP"].iter().zip(extra) {
         set(&format!("{f}_EXTRA_PATCHES"), text);
     }
+    // Superficial inlets (sides, then parts with faces): `name (u*);` entries.
+    let mut inlets = Vec::new();
+    for (side, patch) in BoxFace::ALL.iter().zip(&case.patches) {
+        if let VelocityBc::SuperficialInlet(u) = patch.u {
+            inlets.push(format!("{} {};", side.name(), foam_vector(&u)));
+        }
+    }
+    for (part, faces) in case.parts.iter().zip(case.part_faces()) {
+        if let (VelocityBc::SuperficialInlet(u), true) = (part.bc.u, faces > 0) {
+            inlets.push(format!("{} {};", part.name, foam_vector(&u)));
+        }
+    }
+    set("SUPERFICIAL_INLETS", inlets.join("\n    "));
     Ok(v)
 }
