@@ -31,107 +31,15 @@
 //! The clear channel (n = 1, no particles, no-slip side walls) checks that the scheme keeps the
 //! smooth pressure of a viscous channel free of an odd–even component.
 
+mod checkerboard_fixture;
+
+use checkerboard_fixture::{
+    bed_measures, layer_ksl, layer_porosity, sections, series_reference, BED_DT, BED_MU, BED_STEPS,
+    BED_US, NZ, RHO, WIDTH,
+};
 use nalgebra::Vector3;
-use yadefoam::case::fluid::{CfdSection, FluidSection, MeshSection};
 use yadefoam::cfd::boundary::SideVelocity;
 use yadefoam::cfd::{FluidInput, PisoSolver};
-
-const RHO: f64 = 1000.0;
-const NZ: usize = 24;
-const DZ: f64 = 0.002;
-const WIDTH: f64 = 0.001;
-
-/// Sections of a box of `cells`, flow along z (superficial inlet `us` at zmin, p = 0 at zmax),
-/// velocity condition `side` (`slip`, or `wall` for no-slip walls) on the x and y faces of
-/// directions with more than one cell (empty otherwise).
-fn sections(
-    cells: [usize; 3],
-    us: f64,
-    mu: f64,
-    side: &str,
-    coupling: &str,
-) -> (FluidSection, MeshSection, CfdSection) {
-    let lateral = |a: usize, name: &str| {
-        let kind = if cells[a] == 1 {
-            r#"u = { type = "empty" }
-            p = { type = "empty" }"#
-                .to_string()
-        } else if side == "wall" {
-            // Faces not listed are no-slip walls.
-            return String::new();
-        } else {
-            format!(
-                r#"u = {{ type = "{side}" }}
-            p = {{ type = "zero_gradient" }}"#
-            )
-        };
-        format!("[cfd.patches.{name}]\n{kind}\n")
-    };
-    let text = format!(
-        r#"
-        [fluid]
-        density = {RHO}
-        viscosity = {mu}
-        [mesh]
-        cells = [{}, {}, {}]
-        lengths = [{}, {}, {}]
-        [cfd]
-        pressure_velocity_coupling = "{coupling}"
-        [cfd.solvers.p]
-        tolerance = 1e-14
-        [cfd.solvers.u]
-        tolerance = 1e-14
-        {}{}{}{}
-        [cfd.patches.zmin]
-        u = {{ type = "superficial_inlet", value = [0.0, 0.0, {us}] }}
-        p = {{ type = "zero_gradient" }}
-        [cfd.patches.zmax]
-        u = {{ type = "zero_gradient" }}
-        p = {{ type = "fixed_value", value = 0.0 }}
-        "#,
-        cells[0],
-        cells[1],
-        cells[2],
-        cells[0] as f64 * WIDTH,
-        cells[1] as f64 * WIDTH,
-        cells[2] as f64 * DZ,
-        lateral(0, "xmin"),
-        lateral(0, "xmax"),
-        lateral(1, "ymin"),
-        lateral(1, "ymax"),
-    );
-    #[derive(serde::Deserialize)]
-    struct Doc {
-        fluid: FluidSection,
-        mesh: MeshSection,
-        cfd: CfdSection,
-    }
-    let d: Doc = toml::from_str(&text).expect("sections parse");
-    (d.fluid, d.mesh, d.cfd)
-}
-
-/// Porosity of layer k of a bed (`alternating` or pseudo-random), 1 in the end layers.
-fn layer_porosity(k: usize, alternating: bool) -> f64 {
-    if k == 0 || k == NZ - 1 {
-        return 1.0;
-    }
-    if alternating {
-        if k % 2 == 0 {
-            0.40
-        } else {
-            0.58
-        }
-    } else {
-        // A fixed Weyl sequence: deterministic, no two neighbours alike.
-        let x = (k as f64 * 0.618_033_988_749_895).fract();
-        0.36 + 0.28 * x
-    }
-}
-
-/// Ksl of a layer [1/s]: K (1 − n)²/n³ with K = 1e5 1/s (0 for n = 1).
-fn layer_ksl(n: f64) -> f64 {
-    1.0e5 * (1.0 - n).powi(2) / n.powi(3)
-}
 
 struct BedResult {
     deviation: f64,
@@ -144,14 +52,13 @@ struct BedResult {
 /// Runs the layered bed on `cells` to steady state and measures it against the series
 /// reference.
 fn run_bed(cells: [usize; 3], alternating: bool, coupling: &str) -> BedResult {
-    let us = 1.0e-6;
-    let (fluid, mesh, cfd) = sections(cells, us, 1.0e-9, "slip", coupling);
+    let us = BED_US;
+    let (fluid, mesh, cfd) = sections(cells, us, BED_MU, "slip", coupling);
     let mut solver = PisoSolver::from_case(&fluid, &mesh, &cfd).unwrap();
     let m = solver.mesh().clone();
     let nc = m.n_cells();
-    let layer = |c: usize| m.cell_ijk(c)[2];
     let n: Vec<f64> = (0..nc)
-        .map(|c| layer_porosity(layer(c), alternating))
+        .map(|c| layer_porosity(m.cell_ijk(c)[2], alternating))
         .collect();
     let ksl: Vec<f64> = n.iter().map(|&x| layer_ksl(x)).collect();
     let up = vec![Vector3::zeros(); nc];
@@ -164,48 +71,23 @@ fn run_bed(cells: [usize; 3], alternating: bool, coupling: &str) -> BedResult {
     let mut state = solver
         .initial_state(vec![Vector3::zeros(); nc], &n)
         .unwrap();
-    // Δt = 1e-4 s; the velocity relaxes on n/Ksl ≈ 1e-4 s: 600 steps are ~ 600 relaxation
-    // times (the slowest odd–even mode of the cell-gradient scheme is far slower, which is
-    // what it is measured for).
-    for _ in 0..600 {
-        let r = solver.step(&mut state, &input, 1.0e-4).unwrap();
+    // The slowest odd–even mode of the cell-gradient scheme decays far more slowly than
+    // BED_STEPS allow, which is what it is measured for.
+    for _ in 0..BED_STEPS {
+        let r = solver.step(&mut state, &input, BED_DT).unwrap();
         assert!(r.p_converged && r.u_converged);
     }
-    // Series reference (module documentation), kinematic.
-    let r_of = |k: usize| {
-        let nk = layer_porosity(k, alternating);
-        layer_ksl(nk) / (nk * nk)
-    };
-    let mut p_ref = vec![0.0; NZ];
-    for k in (0..NZ - 1).rev() {
-        p_ref[k] = p_ref[k + 1] + DZ * us * 0.5 * (r_of(k) + r_of(k + 1));
-    }
-    let drop = p_ref[0];
-    let mut deviation: f64 = 0.0;
-    let mut odd_even: f64 = 0.0;
-    let (nx, ny) = (cells[0], cells[1]);
-    for j in 0..ny {
-        for i in 0..nx {
-            let e: Vec<f64> = (0..NZ)
-                .map(|k| state.p_kin[i + nx * (j + ny * k)] - p_ref[k])
-                .collect();
-            for k in 0..NZ {
-                deviation = deviation.max(e[k].abs());
-            }
-            for k in 1..NZ - 1 {
-                odd_even = odd_even.max((e[k - 1] - 2.0 * e[k] + e[k + 1]).abs() / 4.0);
-            }
-        }
-    }
+    let p_ref = series_reference(alternating, us);
+    let (deviation, odd_even) = bed_measures(&state.p_kin, cells, &p_ref);
     // Superficial velocity n U_z of the cells: u* everywhere in the exact solution.
     let superficial_spread = (0..nc)
         .map(|c| (n[c] * state.u[c].z / us - 1.0).abs())
         .fold(0.0, f64::max);
-    let area = (nx as f64 * WIDTH) * (ny as f64 * WIDTH);
+    let area = (cells[0] as f64 * WIDTH) * (cells[1] as f64 * WIDTH);
     BedResult {
-        deviation: deviation / drop,
-        odd_even: odd_even / drop,
-        drop_pa: RHO * drop,
+        deviation,
+        odd_even,
+        drop_pa: RHO * p_ref[0],
         inlet_flux: -solver.patch_flux(&state, "zmin").unwrap() / (us * area),
         superficial_spread,
     }

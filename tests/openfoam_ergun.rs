@@ -390,7 +390,9 @@ fn ergun_bottom_pressure_implicit_drag() {
     // Porous continuity (SPEC §1.2) with fixed porosity: every face carries the superficial
     // inlet flux u*·A. 1e-9 relative: the p and U solvers converge to 1e-12.
     let q = U_STAR * WIDTH * WIDTH;
-    assert_eq!(r.phi.len(), NZ - 1);
+    // OpenFOAM writes `uniform` when every face holds the same number (the face-flux
+    // coupling reproduces u*·A bit for bit), else one value per internal face.
+    assert!(r.phi.len() == NZ - 1 || r.phi.len() == 1, "{}", r.phi.len());
     for (f, phi) in r.phi.iter().enumerate() {
         assert!(
             ((phi - q) / q).abs() < 1e-9,

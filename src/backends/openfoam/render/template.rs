@@ -151,16 +151,19 @@ mod tests {
         assert!((z1 - 0.102).abs() < 1e-15, "{z1}");
         assert!(!bm.contains("@@"));
         let n = read("0/n");
-        // Superficial inlet: n = 1 on zmin so that the flux is u*·S.
+        // Superficial inlet: n zero gradient on zmin and u* listed for the solver, which sets
+        // U_b = u*/n_b (flux u*·S).
         let zmin = &n[n.find("zmin").unwrap()..];
-        assert!(zmin.starts_with("zmin\n    {\n        type fixedValue; value uniform 1;"));
+        assert!(zmin.starts_with("zmin\n    {\n        type zeroGradient;"));
+        let tp = read("constant/transportProperties");
+        assert!(tp.contains("zmin (0e0 0e0 5e-3);"), "{tp}");
+        assert!(tp.contains("pressureVelocityCoupling faceFlux;"), "{tp}");
         let p = read("0/p");
         // Pressure is rendered kinematic: 10 Pa / 1000 kg/m³.
         assert!(
             p.contains("nonuniform List<scalar> 52\n(\n0e0\n1e-2\n"),
             "{p}"
         );
-        let tp = read("constant/transportProperties");
         assert!(tp.contains("nu              9.84e-7;"), "{tp}");
         assert!(read("system/fvSchemes").contains("Gauss upwind"));
     }
