@@ -15,21 +15,27 @@
 //!     p_{k} = p_{k+1} + Δz u* (R_k + R_{k+1})/2,   p_{top cell} = Δz u* R_top/2 = 0,
 //! which has no odd–even component of its own (for the alternating bed it is linear inside
 //! the bed). The fluid is made drag-dominated by a small viscosity (ν = 1e-12 m²/s) and a
-//! small u* (1e-6 m/s) with Ksl of order 1e4 1/s: convection (ρu*² per cell, relative 1e-10)
+//! small u* (1e-6 m/s) with Ksl of order 1e5 1/s: convection (ρu*² per cell, relative 1e-10)
 //! and viscosity (relative 1e-12) are far below the 1e-6 tolerance.
 //!
-//! Measures, relative to the pressure drop Δp = p_ref(bottom cell):
+//! Measures, relative to the pressure drop Δp = p_ref(bottom cell) (`checkerboard_fixture`):
 //! * `deviation`: max |p − p_ref| over all cells;
 //! * `odd_even`: the odd–even amplitude max |e_{k−1} − 2e_k + e_{k+1}|/4 of the deviation
 //!   e = p − p_ref along every column of cells (a mode A·(−1)^k gives A).
 //!
 //! The face-consistent scheme (`pressure_velocity_coupling = "face_flux"`, the default) must
-//! keep both below 1e-6 (the linear solvers converge to 1e-12 relative; the margin covers the
-//! accumulation over 24 layers); the source's cell-gradient scheme is run too and its numbers
-//! printed (it does not meet this, which is the defect the default fixes).
+//! keep both below 1e-6 (the linear solvers converge to 1e-14 relative; the margin covers the
+//! accumulation over 24 layers), and give every cell the superficial velocity n·U = u*; the
+//! source's cell-gradient scheme is run too and its numbers printed (it does not meet this:
+//! that is the defect the default fixes).
 //!
-//! The clear channel (n = 1, no particles, no-slip side walls) checks that the scheme keeps the
-//! smooth pressure of a viscous channel free of an odd–even component.
+//! The clear channel (n = 1, no particles, no-slip side walls, 2D and 3D) checks that the
+//! scheme keeps the smooth pressure of a viscous channel free of an odd–even component,
+//! measured where the second differences of neighbouring cells change sign.
+//!
+//! The packed inlet cell checks the superficial inlet: flux u*·A and boundary velocity u*/n_0
+//! with particles in the inlet cell, in both schemes (`tests/openfoam_checkerboard.rs` runs
+//! these cases through porousIcoFoam against this solver).
 
 mod checkerboard_fixture;
 

@@ -144,9 +144,7 @@ pub fn bed_measures(p: &[f64], cells: [usize; 3], p_ref: &[f64]) -> (f64, f64) {
             let e: Vec<f64> = (0..NZ)
                 .map(|k| p[i + nx * (j + ny * k)] - p_ref[k])
                 .collect();
-            for k in 0..NZ {
-                deviation = deviation.max(e[k].abs());
-            }
+            deviation = e.iter().fold(deviation, |m, x| m.max(x.abs()));
             for k in 1..NZ - 1 {
                 odd_even = odd_even.max((e[k - 1] - 2.0 * e[k] + e[k + 1]).abs() / 4.0);
             }
