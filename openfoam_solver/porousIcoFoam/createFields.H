@@ -6,7 +6,7 @@
 //         implicit: fvm::Sp(Ksl, U) on the matrix diagonal and Ksl*Up on the right
 //                   (SPEC section 1.6 implementation option)
 //         explicit: Ksl*(Up - U_old) on the right, the dissertation's form (App. 3.A)
-//     ddtCorr          yes | no                 (default no)
+//     ddtCorr          yes | no                 (default no; cellGradient coupling only)
 //         adds interpolate(n*rAU)*fvc::ddtCorr(n, U, phi) to the predicted flux
 //         (the Rhie-Chow-type ddtPhiCorr of SPEC section 2.3, off unless asked for)
 //     pressureVelocityCoupling  faceFlux | cellGradient   (default faceFlux, see pEqn.H)

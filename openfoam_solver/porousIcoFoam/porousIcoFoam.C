@@ -16,8 +16,13 @@ Description
     Up  cell mean particle velocity [m/s]. phi is the superficial face flux (n U)_f . S_f.
     There is no gravity term: p is the excess pore pressure (SPEC 1.3).
 
-    Solved with PISO as in icoFoam (UEqn.H, pEqn.H): the pressure equation has the
-    coefficient interpolate(n^2 rAU) and the source (n - nOld)/dt. Options are read from
+    Solved with PISO as in icoFoam (UEqn.H, pEqn.H), the pressure equation with the source
+    (n - nOld)/dt, in one of two pressure-velocity couplings: faceFlux (default; harmonic face
+    conductance 1/interpolate(1/(n^2 rAU)), the time derivative carried by the old face flux,
+    U = reconstruct(phi)/n; no odd-even mode where n varies between cells) or cellGradient
+    (the source's form: interpolate(n^2 rAU), U = HbyA - rAU n grad(p)); the same
+    discretisation as the native solver src/cfd/piso.rs. Superficial inlets get
+    U_b = u* / n_b (flux u* . Sf). Options are read from
     constant/transportProperties (see createFields.H). The convection scheme is chosen in
     system/fvSchemes (div(phi,U): Gauss upwind as in the dissertation, or Gauss linear).
 
