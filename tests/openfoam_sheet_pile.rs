@@ -7,7 +7,9 @@
 //! mode with Ksl = β(n, |U|)/ρ_f of the previous step, exactly as the native loop does,
 //! until no cell pressure changes by more than 1e-11 p_kb in a step.
 //!
-//! Only `rhie_chow = false` is compared: with the Rhie–Chow-type flux term on, the native
+//! The default face-flux coupling is compared (`cfd.rhie_chow` acts only in the
+//! `cell_gradient` coupling). There, only `rhie_chow = false` agrees: with the Rhie–Chow-type
+//! flux term on, the native
 //! term and OpenFOAM's `ddtCorr(n, U, phi)` differ from the second step on in every 2D case
 //! with a fixed-pressure, zero-gradient-velocity side (a plain 12 × 6 box without parts or
 //! baffles shows it as well, while 1D columns agree), so that comparison is not a check of
