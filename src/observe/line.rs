@@ -101,6 +101,42 @@ impl VerticalLine {
     }
 }
 
+impl VerticalLine {
+    /// The pressure at height `h` from the cell pressures `p` along the line, with the
+    /// face value between two cells under the series (Darcy) law of the fluid solvers'
+    /// face fluxes: the flux through the face is the same from either side, so
+    /// p_f = (p_k r_{k+1} + p_{k+1} r_k)/(r_k + r_{k+1}) with the cell resistances
+    /// r = K_sl/n² (`ksl`, `porosity` along the line; both zero: the midpoint), and the
+    /// pressure is linear in each half-cell. Over a clear cell below a bed the face value
+    /// is the clear cell's (no drag between its centre and the face), which linear
+    /// interpolation between the centres would underestimate by a quarter of a bed cell's
+    /// drop. Beyond the end centres as [`VerticalLine::value_at`].
+    pub fn pressure_at(&self, h: f64, p: &[f64], ksl: &[f64], porosity: &[f64]) -> f64 {
+        let zc = &self.heights;
+        let m = zc.len();
+        if m < 2 || h <= zc[0] || h >= zc[m - 1] {
+            return self.value_at(h, p);
+        }
+        let k = (0..m - 1).find(|&k| h <= zc[k + 1]).unwrap_or(m - 2);
+        let r = |i: usize| {
+            let c = self.cells[i];
+            ksl[c] / (porosity[c] * porosity[c])
+        };
+        let (ra, rb) = (r(k), r(k + 1));
+        let zf = 0.5 * (zc[k] + zc[k + 1]);
+        let pf = if ra + rb > 0.0 {
+            (p[k] * rb + p[k + 1] * ra) / (ra + rb)
+        } else {
+            0.5 * (p[k] + p[k + 1])
+        };
+        if h <= zf {
+            p[k] + (pf - p[k]) * (h - zc[k]) / (zf - zc[k])
+        } else {
+            pf + (p[k + 1] - pf) * (h - zf) / (zc[k + 1] - zf)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -132,6 +168,22 @@ mod tests {
         assert_eq!(l.value_at(1.0, &v), 15.0);
         assert_eq!(l.value_at(4.0, &v), 45.0);
         assert_eq!(l.value_at(9.0, &v), 45.0);
+        // The series law at a face: a clear cell (K_sl = 0) below a bed cell keeps its
+        // own value at the face; equal resistances give the midpoint.
+        let (ksl, n) = (vec![0.0, 4.0, 4.0, 4.0], vec![1.0, 0.5, 0.5, 0.5]);
+        let (ksl_all, n_all) = (vec![1.0; 24], vec![1.0; 24]);
+        let mut k24 = ksl_all.clone();
+        let mut n24 = n_all.clone();
+        for (i, &c) in l.cells.iter().enumerate() {
+            k24[c] = ksl[i];
+            n24[c] = n[i];
+        }
+        assert_eq!(l.pressure_at(1.0, &v, &k24, &n24), 10.0);
+        assert_eq!(l.pressure_at(0.75, &v, &k24, &n24), 10.0);
+        assert_eq!(l.pressure_at(1.25, &v, &k24, &n24), 15.0);
+        assert_eq!(l.pressure_at(2.0, &v, &k24, &n24), 25.0);
+        assert_eq!(l.pressure_at(2.0, &v, &ksl_all, &n_all), 25.0);
+        assert_eq!(l.pressure_at(0.0, &v, &k24, &n24), 5.0);
         // Default: the centre column (i = 1, j = 1).
         let c = VerticalLine::new(&grid, 2, 0.0, &LineSpec::default());
         assert_eq!(c.cells[0], 1 + 3);

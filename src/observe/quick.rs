@@ -84,7 +84,7 @@ impl Observer for Quick {
         let p_bottom = match (&view.fluid, &self.line) {
             (Some(f), Some(line)) => {
                 line.sample(f.pressure, &mut self.p_line);
-                line.value_at(0.0, &self.p_line)
+                line.pressure_at(0.0, &self.p_line, f.ksl, f.porosity)
             }
             _ => f64::NAN,
         };

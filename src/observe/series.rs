@@ -107,7 +107,7 @@ impl Series {
             SeriesColumn::PBottom => match (&view.fluid, &self.line) {
                 (Some(f), Some(line)) => {
                     line.sample(f.pressure, &mut self.p_line);
-                    line.value_at(0.0, &self.p_line)
+                    line.pressure_at(0.0, &self.p_line, f.ksl, f.porosity)
                 }
                 _ => f64::NAN,
             },
