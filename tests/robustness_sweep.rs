@@ -24,10 +24,13 @@
 //! * u* = 1.5 u*_c: completed with the quick condition detected.
 //!
 //! The table of cases is printed (`cargo test --release --test robustness_sweep --
-//! --nocapture`).
+//! --nocapture`). A subset (air, a light liquid and an oil on the three meshes) runs on
+//! YADE/OpenFOAM with the same checks.
 
 use std::path::Path;
 use std::process::Command;
+
+mod common;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -284,7 +287,7 @@ enum Outcome {
     Failed(String),
 }
 
-fn run_one(p: &Params, dir: &Path) -> Outcome {
+fn run_one(p: &Params, dir: &Path, engines: (&str, &str)) -> Outcome {
     let file = dir.join("case.toml");
     // First load (a zero-length probe): the settling time τ_s sets the duration.
     std::fs::write(&file, p.case_text(1e-9)).unwrap();
@@ -299,6 +302,7 @@ fn run_one(p: &Params, dir: &Path) -> Outcome {
     let out = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
         .arg("run")
         .arg(&file)
+        .args(["--dem", engines.0, "--cfd", engines.1])
         .arg("--out")
         .arg(dir.join("run"))
         .output()
@@ -330,7 +334,22 @@ fn run_one(p: &Params, dir: &Path) -> Outcome {
 
 #[test]
 fn every_case_runs_or_is_refused_before_it_starts() {
-    let cases = cases();
+    sweep(&cases(), ("native", "native"));
+}
+
+#[test]
+fn a_subset_runs_the_same_on_yade_and_openfoam() {
+    if !(common::yade() && common::openfoam()) {
+        return;
+    }
+    let all = cases();
+    // Air on the column, a 790 kg/m³ liquid on the slab, water on the 3D box (NDF 10),
+    // and the quick column.
+    let subset: Vec<Params> = [0, 7, 8, 5].iter().map(|&i| all[i]).collect();
+    sweep(&subset, ("yade", "openfoam"));
+}
+
+fn sweep(cases: &[Params], engines: (&str, &str)) {
     // YADEFOAM_SWEEP_DIR keeps the case folders (case files, runs) for inspection.
     let tmp = tempfile::tempdir().unwrap();
     let keep = std::env::var_os("YADEFOAM_SWEEP_DIR").map(std::path::PathBuf::from);
@@ -354,9 +373,9 @@ fn every_case_runs_or_is_refused_before_it_starts() {
                     chunk
                         .into_iter()
                         .map(|(i, p)| {
-                            let dir = tmp.join(format!("case{i:02}"));
+                            let dir = tmp.join(format!("{}-{}-case{i:02}", engines.0, engines.1));
                             std::fs::create_dir_all(&dir).unwrap();
-                            (i, run_one(&p, &dir))
+                            (i, run_one(&p, &dir, engines))
                         })
                         .collect::<Vec<_>>()
                 })
@@ -422,7 +441,10 @@ fn every_case_runs_or_is_refused_before_it_starts() {
             verdict
         );
     }
-    println!("{ran} ran, {refused} refused");
+    println!(
+        "{ran} ran, {refused} refused on {}/{}",
+        engines.0, engines.1
+    );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     // The sweep must exercise runs, not only refusals.
     assert!(
