@@ -125,7 +125,14 @@ fn a_case_without_observers_gets_the_defaults_and_set_reaches_them() {
 fn settle_stage_profiles_are_written_at_the_end_of_settling() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("seep");
-    run("upward_seepage", &SHORT, &dir);
+    // Centre binning (the source's model; its porosity jump 0.262 allowed explicitly):
+    // every packed cell holds exactly two centres, whatever the settling did.
+    let mut sets = SHORT.to_vec();
+    sets.extend([
+        "coupling.porosity=centre",
+        "coupling.porosity_jump_limit=0.3",
+    ]);
+    run("upward_seepage", &sets, &dir);
     let (header, rows) = csv(&dir.join("porosity_profile.csv"));
     assert_eq!(header, ["z", "n"]);
     assert_eq!(rows.len(), 52, "one row per cell of the column");
@@ -200,6 +207,10 @@ fn discharge_through_planes_and_a_porosity_cross_section() {
         "observe.middle={ kind = \"discharge\", axis = \"z\", at = 0.0081, interval = 5 }",
         "observe.left={ kind = \"discharge\", axis = \"z\", at = 0.016, max = [0.01, 1.0, 1.0] }",
         "observe.across={ kind = \"cross_section\", field = \"porosity\", axis = \"x\", at = [0.0005, 0.007], at_stage_end = true }",
+        // Centre binning: each cell of the lattice holds exactly four centres (n = 1 − π/6)
+        // whatever the bed's compression (its jump 0.13 allowed explicitly).
+        "coupling.porosity=centre",
+        "coupling.porosity_jump_limit=0.2",
     ];
     let s = run("packed_bed_2d", &sets, &dir);
     let r = &s["results"];

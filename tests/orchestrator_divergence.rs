@@ -1,7 +1,9 @@
 //! A fluid that blows up is reported, not written: upward_seepage with the explicit drag
 //! treatment and a 10⁴ times larger viscosity (μ = 10 Pa s) makes Ksl·Δt ≈ 9 in the packed
 //! cells, far above the explicit stability limit 2 (SPEC §1.4 drag with Δt = 1e-5 s), so
-//! |U| grows by about an order of magnitude per fluid step during settling. For
+//! |U| grows by about an order of magnitude per fluid step during settling. Such a case is
+//! refused before it starts (`case::limits`; tests/bad_input/limit_explicit_drag.toml);
+//! here `coupling.check_limits = false` runs it to see the divergence reported. For
 //! `--cfd native` and `--cfd openfoam` (with the native DEM, and with YADE when it is
 //! installed) the run must
 //!
@@ -28,9 +30,10 @@ use orchestrator_common::*;
 /// Cells of the upward_seepage mesh (reference/upward_seepage/case.toml).
 const DIMS: [usize; 3] = [1, 1, 52];
 
-const SETS: [&str; 3] = [
+const SETS: [&str; 4] = [
     "cfd.drag_treatment=explicit",
     "fluid.viscosity=10",
+    "coupling.check_limits=false",
     "observe.settling.interval=1",
 ];
 

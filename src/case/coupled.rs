@@ -38,6 +38,15 @@ pub struct CouplingSection {
     /// Largest porosity jump V_p/V_cell of `porosity = "centre"` a run accepts (`case::limits`).
     #[serde(default = "d_jump")]
     pub porosity_jump_limit: f64,
+    /// Refuse a case outside the limits of `case::limits` (default true); false reports
+    /// them in `summary.json` and runs anyway (to reproduce a setting outside them, or to
+    /// study a divergence).
+    #[serde(default = "d_true")]
+    pub check_limits: bool,
+}
+
+fn d_true() -> bool {
+    true
 }
 
 fn d_jump() -> f64 {
@@ -52,6 +61,7 @@ impl Default for CouplingSection {
             drag: DragModel::default(),
             porosity_floor: 0.05,
             porosity_jump_limit: d_jump(),
+            check_limits: true,
         }
     }
 }

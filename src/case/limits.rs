@@ -1,7 +1,8 @@
 //! Limits of a coupled case, checked before a run starts, and the time scales they derive.
 //!
 //! A case outside a limit is refused with the limit, the value and the key to change
-//! (exit code 2), instead of diverging minutes into the run. From the initial scene binned
+//! (exit code 2), instead of diverging minutes into the run; `coupling.check_limits = false`
+//! runs it anyway with a warning. From the initial scene binned
 //! with the case's own porosity model (so n, d are the cell values the coupling uses):
 //!
 //! ```text
@@ -10,6 +11,7 @@
 //!     the drag is held for the NDF DEM steps of a fluid step: forward Euler on
 //!     dv/dt = (U − v)/τ_p is unstable for Δt_f = NDF·Δt > 2 τ_p; limit Δt_f ≤ τ_p.
 //! Courant number       Co = (u*/n_min) Δt_f / Δx_inlet-axis ≤ 1             (PISO, SPEC §2.3)
+//! explicit fluid drag  `cfd.drag_treatment = "explicit"`: K_sl Δt_f / n ≤ 2 (forward Euler)
 //! porosity jump        "centre": a whole particle enters a cell in one step,
 //!                      δn = V_p,max / V_cell ≤ coupling.porosity_jump_limit (default 0.1);
 //!                      "divided": continuous in the positions (no jump).
@@ -70,11 +72,30 @@ impl CoupledLimits {
 }
 
 /// Derive the limits of the coupled case `cc` on the scene `setup` and refuse a case outside
-/// them. `kn` is the particle–particle contact stiffness (None: a single particle).
+/// them (unless `coupling.check_limits = false`: then the first limit broken is printed as
+/// a warning). `kn` is the particle–particle contact stiffness (None: a single particle).
 pub fn check(
     setup: &DemSetup,
     cc: &CoupledCase,
     kn: Option<f64>,
+) -> Result<CoupledLimits, CaseError> {
+    let mut broken = None;
+    let limits = derive(setup, cc, kn, &mut broken)?;
+    match broken {
+        Some(e) if cc.coupling.check_limits => Err(e),
+        Some(e) => {
+            eprintln!("warning: coupling.check_limits = false, running outside a limit: {e}");
+            Ok(limits)
+        }
+        None => Ok(limits),
+    }
+}
+
+fn derive(
+    setup: &DemSetup,
+    cc: &CoupledCase,
+    kn: Option<f64>,
+    broken: &mut Option<CaseError>,
 ) -> Result<CoupledLimits, CaseError> {
     let mesh = &cc.mesh;
     let spacing = Vector3::from_fn(|a, _| mesh.lengths[a] / mesh.cells[a] as f64);
@@ -152,7 +173,7 @@ pub fn check(
             } else {
                 format!("use dem.dt <= {tau:.3e} s with coupling.ndf = 1")
             };
-            return Err(CaseError::invalid(
+            broken.get_or_insert(CaseError::invalid(
                 key,
                 format!(
                     "the fluid step NDF·dt = {dt_f:.3e} s (coupling.ndf = {}, dem.dt = {:e} s) \
@@ -165,6 +186,33 @@ pub fn check(
         }
     }
 
+    // The explicit drag of the fluid (Ksl (Ū_p − Uᵒ) in the source): forward Euler on
+    // n dU/dt = −Ksl U is unstable for Ksl Δt_f/n > 2.
+    if cc.cfd.drag_treatment == crate::cfd::config::DragTreatment::Explicit {
+        let worst = (0..cells.n_cells())
+            .filter(|&c| cells.occupied(c))
+            .map(|c| {
+                let n = cells.porosity[c];
+                let beta = cfg.drag.beta(n, cells.mean_diameter[c], u_star / n, &fluid);
+                (beta / fluid.density * dt_f / n, c)
+            })
+            .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a });
+        if worst.0 > 2.0 {
+            broken.get_or_insert(CaseError::invalid(
+                "cfd.drag_treatment",
+                format!(
+                    "the explicit fluid drag has K_sl·NDF·dt/n = {:.3} in cell {}, above the \
+                     stability limit 2 of its forward-Euler treatment; use \
+                     cfd.drag_treatment = \"implicit\" (the default) or a fluid step below \
+                     {:.3e} s",
+                    worst.0,
+                    worst.1,
+                    dt_f * 2.0 / worst.0
+                ),
+            ));
+        }
+    }
+
     // Courant number of the inlet flow along the inlet axis.
     let mut courant = 0.0;
     if let Some(inlet) = &cc.inlet {
@@ -172,7 +220,7 @@ pub fn check(
         let dx = spacing[face.axis()];
         courant = u_star / min_porosity * dt_f / dx;
         if courant > 1.0 {
-            return Err(CaseError::invalid(
+            broken.get_or_insert(CaseError::invalid(
                 "inlet.superficial_velocity",
                 format!(
                     "the Courant number of the inlet flow in the packing, (u*/n_min)·NDF·dt/Δx = \
@@ -193,7 +241,7 @@ pub fn check(
         PorosityModel::Divided => 0.0,
     };
     if porosity_jump > coupling.porosity_jump_limit {
-        return Err(CaseError::invalid(
+        broken.get_or_insert(CaseError::invalid(
             "coupling.porosity",
             format!(
                 "\"centre\" binning changes a cell's porosity by V_p/V_cell = {porosity_jump:.3} \
