@@ -8,6 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::cfd::inlet_schedule::InletSchedule;
 use crate::cfd::BoxFace;
 use crate::coupling::{CouplingConfig, DragModel, PorosityModel};
 use crate::error::{check, CaseError};
@@ -84,15 +85,36 @@ impl Default for SettleSection {
     }
 }
 
-/// `[inlet]`: a fixed superficial velocity switched on at t = 0 of the loading stage.
+/// `[inlet]`: a superficial velocity switched on at t = 0 of the loading stage, fixed, or
+/// following a ramp or a time table over the stage (`crate::cfd::inlet_schedule`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InletSection {
     /// Mesh side of the inlet: "zmin" etc.
     #[serde(default = "zmin")]
     pub patch: String,
-    /// Superficial (Darcy) velocity into the domain u* [m/s], >= 0.
+    /// Superficial (Darcy) velocity into the domain u* [m/s], >= 0 (the start of a ramp;
+    /// 0 and best left out with a `table`).
+    #[serde(default)]
     pub superficial_velocity: f64,
+    /// Linear ramp from `superficial_velocity` at t = 0 to `to` [m/s] at t = `duration`
+    /// [s], held after.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp: Option<InletRamp>,
+    /// u*(t): (t [s], u* [m/s]) points, t strictly increasing, piecewise linear, held
+    /// before the first and after the last point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<Vec<[f64; 2]>>,
+}
+
+/// `inlet.ramp`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InletRamp {
+    /// Final superficial velocity [m/s], >= 0.
+    pub to: f64,
+    /// Length of the ramp [s], > 0.
+    pub duration: f64,
 }
 
 fn zmin() -> String {
@@ -172,7 +194,44 @@ impl SettleSection {
 impl InletSection {
     pub fn validate(&self) -> Result<(), CaseError> {
         BoxFace::parse("inlet.patch", &self.patch)?;
-        check::non_negative("inlet.superficial_velocity", self.superficial_velocity)
+        check::non_negative("inlet.superficial_velocity", self.superficial_velocity)?;
+        if let Some(r) = &self.ramp {
+            check::non_negative("inlet.ramp.to", r.to)?;
+            check::positive("inlet.ramp.duration", r.duration)?;
+            if self.table.is_some() {
+                return Err(CaseError::invalid(
+                    "inlet.ramp",
+                    "give either `inlet.ramp` or `inlet.table`, not both",
+                ));
+            }
+        }
+        if self.table.is_some() && self.superficial_velocity != 0.0 {
+            return Err(CaseError::invalid(
+                "inlet.superficial_velocity",
+                "with `inlet.table` the table gives u* from t = 0: leave it out",
+            ));
+        }
+        if let Some(s) = self.schedule() {
+            s.validate("inlet.table")?;
+        }
+        Ok(())
+    }
+
+    /// The time table of u* of a ramp or a table (None for a fixed u*).
+    pub fn schedule(&self) -> Option<InletSchedule> {
+        let face = BoxFace::from_name(&self.patch)?;
+        let points = match (&self.ramp, &self.table) {
+            (Some(r), _) => vec![[0.0, self.superficial_velocity], [r.duration, r.to]],
+            (None, Some(t)) => t.clone(),
+            (None, None) => return None,
+        };
+        Some(InletSchedule { face, points })
+    }
+
+    /// u* at stage time `t` [m/s].
+    pub fn velocity_at(&self, t: f64) -> f64 {
+        self.schedule()
+            .map_or(self.superficial_velocity, |s| s.at(t))
     }
 }
 

@@ -114,8 +114,9 @@ impl CoupledCase {
             let face = fluid::BoxFace::from_name(&inlet.patch).expect("validated patch name");
             // Inflow: along the inward normal.
             let mut value = vec![0.0; 3];
-            value[face.axis()] = -face.sign() * inlet.superficial_velocity;
+            value[face.axis()] = -face.sign() * inlet.velocity_at(0.0);
             let u = if loading {
+                cfd.inlet_schedule = inlet.schedule();
                 fluid::VelocityBc::SuperficialInlet { value }
             } else {
                 fluid::VelocityBc::wall()
@@ -188,6 +189,20 @@ impl Case {
                 let defaults = toml::Value::try_from(observe::default_observers(coupled))
                     .expect("the default observers serialise");
                 root.insert("observe".into(), defaults);
+            }
+        }
+        // Every coupled case reports its bed (`observe::bed`): a `bed` observer unless the
+        // file declares one of that kind (or a table of that name).
+        if let Some(root) = value.as_table_mut() {
+            if root.contains_key("fluid") {
+                if let Some(obs) = root.get_mut("observe").and_then(|o| o.as_table_mut()) {
+                    let declared = obs.iter().any(|(name, t)| {
+                        name == "bed" || t.get("kind").and_then(|k| k.as_str()) == Some("bed")
+                    });
+                    if !declared {
+                        obs.insert("bed".into(), toml::Value::Table(Default::default()));
+                    }
+                }
             }
         }
         for s in sets {

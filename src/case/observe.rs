@@ -338,6 +338,30 @@ pub struct CrossSectionSpec {
     pub at_stage_end: bool,
 }
 
+/// `kind = "bed"`: the particle bed seen by the fluid, every `interval` steps
+/// (`t,superficial_velocity,pressure_drop,bed_height,porosity,top_height`;
+/// `crate::observe::bed`). Every coupled case has one (named `bed`) unless it declares an
+/// observer of this kind.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BedSpec {
+    #[serde(default = "d_run")]
+    pub stage: StageName,
+    pub file: Option<String>,
+    #[serde(default = "d_one")]
+    pub interval: u64,
+}
+
+impl Default for BedSpec {
+    fn default() -> Self {
+        BedSpec {
+            stage: StageName::Run,
+            file: None,
+            interval: 1,
+        }
+    }
+}
+
 /// One observer of a case (`[observe.<name>]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -351,6 +375,7 @@ pub enum ObserverSpec {
     Vtk(VtkSpec),
     Discharge(DischargeSpec),
     CrossSection(CrossSectionSpec),
+    Bed(BedSpec),
 }
 
 /// The observer kinds, for messages and for naming a table after its kind.
@@ -364,6 +389,7 @@ pub const OBSERVER_KINDS: &[&str] = &[
     "vtk",
     "discharge",
     "cross_section",
+    "bed",
 ];
 
 impl ObserverSpec {
@@ -377,6 +403,7 @@ impl ObserverSpec {
             ObserverSpec::Vtk(s) => s.stage,
             ObserverSpec::Discharge(s) => s.stage,
             ObserverSpec::CrossSection(s) => s.stage,
+            ObserverSpec::Bed(s) => s.stage,
             ObserverSpec::Quick(_) | ObserverSpec::Bounce(_) => StageName::Run,
         }
     }
@@ -391,7 +418,8 @@ impl ObserverSpec {
             ObserverSpec::Profile(_)
             | ObserverSpec::Quick(_)
             | ObserverSpec::Discharge(_)
-            | ObserverSpec::CrossSection(_) => true,
+            | ObserverSpec::CrossSection(_)
+            | ObserverSpec::Bed(_) => true,
             _ => false,
         }
     }
@@ -516,6 +544,17 @@ impl ObserverSpec {
                     return Err(CaseError::invalid(
                         format!("{key}.times"),
                         "give either `times` or `at_stage_end = true` (one of them)",
+                    ));
+                }
+                Ok(())
+            }
+            ObserverSpec::Bed(s) => {
+                file(&s.file)?;
+                if s.interval == 0 {
+                    return Err(CaseError::out_of_range(
+                        format!("{key}.interval"),
+                        0.0,
+                        ">= 1",
                     ));
                 }
                 Ok(())

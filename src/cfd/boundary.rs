@@ -267,6 +267,17 @@ impl Boundary {
         })
     }
 
+    /// Set the superficial velocity of every `superficial_inlet` side of box face `face`
+    /// (not its parts) to `v` [m/s] (an inlet following a time table,
+    /// [`crate::cfd::inlet_schedule`]).
+    pub fn set_superficial(&mut self, face: BoxFace, v: Vector3<f64>) {
+        for side in self.sides.iter_mut().filter(|s| s.patch == face.index()) {
+            if let SideVelocity::Superficial(u) = &mut side.u {
+                *u = v;
+            }
+        }
+    }
+
     /// All sides: non-empty boundary faces in mesh order, then baffle sides.
     pub fn sides(&self) -> &[Side] {
         &self.sides

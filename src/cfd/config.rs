@@ -146,6 +146,11 @@ pub struct CfdSection {
     pub patches: Patches,
     /// Internal no-flow baffles (SPEC §2.6, §4.4).
     pub baffles: Vec<Baffle>,
+    /// A superficial inlet following a time table in this stage (set from `[inlet]` by the
+    /// case for the run stage, never read from `[cfd]`): its face must carry a
+    /// `superficial_inlet` condition, whose value the table replaces.
+    #[serde(skip)]
+    pub inlet_schedule: Option<crate::cfd::inlet_schedule::InletSchedule>,
 }
 
 impl Default for CfdSection {
@@ -161,6 +166,7 @@ impl Default for CfdSection {
             solvers: Solvers::default(),
             patches: Patches::default(),
             baffles: Vec::new(),
+            inlet_schedule: None,
         }
     }
 }
@@ -673,6 +679,19 @@ impl CfdSection {
         self.validate_patches(mesh)?;
         for (b, baffle) in self.baffles.iter().enumerate() {
             validate_baffle(&format!("cfd.baffles[{b}]"), baffle, mesh)?;
+        }
+        if let Some(s) = &self.inlet_schedule {
+            let key = format!("cfd.patches.{}", s.face);
+            match self.patches.get(s.face) {
+                Some(p) if matches!(p.u, VelocityBc::SuperficialInlet { .. }) => {}
+                _ => {
+                    return Err(CaseError::invalid(
+                        key,
+                        "an inlet time table needs a `superficial_inlet` velocity on its face",
+                    ))
+                }
+            }
+            s.validate("inlet.table")?;
         }
         Ok(())
     }

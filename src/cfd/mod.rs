@@ -7,6 +7,7 @@
 //! * [`faces`]: which faces a patch part or a baffle selects (shared with the OpenFOAM
 //!   backend);
 //! * [`boundary`]: boundary conditions and baffles resolved per face;
+//! * [`inlet_schedule`]: a superficial inlet following a time table u*(t) (a ramp);
 //! * [`linear_solver`]: LDU matrices, PCG and PBiCGStab with OpenFOAM's residual;
 //! * [`piso`]: [`PisoSolver::step`], one fluid step of SPEC §2.3.
 //!
@@ -23,6 +24,7 @@ pub mod faces;
 pub mod fields;
 #[cfg(test)]
 pub(crate) mod fixtures;
+pub mod inlet_schedule;
 pub mod linear_solver;
 pub mod mesh;
 pub mod piso;

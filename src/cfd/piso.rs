@@ -105,6 +105,8 @@ struct Settings {
 pub struct PisoSolver {
     mesh: StructuredMesh,
     boundary: Boundary,
+    /// A superficial inlet following a time table (`cfd.inlet_schedule`).
+    inlet: Option<crate::cfd::inlet_schedule::InletSchedule>,
     settings: Settings,
     /// Matrix faces = non-baffle internal faces.
     addr: LduAddressing,
@@ -166,7 +168,11 @@ impl PisoSolver {
         cfd: &CfdSection,
     ) -> Result<Self, CfdError> {
         fluid.validate()?;
-        let boundary = Boundary::new(&mesh, cfd, fluid.density)?;
+        let mut boundary = Boundary::new(&mesh, cfd, fluid.density)?;
+        let inlet = cfd.inlet_schedule.clone();
+        if let Some(s) = &inlet {
+            boundary.set_superficial(s.face, Vector3::from(s.vector_at(0.0)));
+        }
         let av = &cfd.artificial_viscosity;
         let settings = Settings {
             nu: fluid.kinematic_viscosity(),
@@ -238,6 +244,7 @@ impl PisoSolver {
             bicg: PBiCgStab::new(&addr, settings.u_controls.preconditioner),
             mesh,
             boundary,
+            inlet,
             settings,
             addr,
             mface,
@@ -317,6 +324,11 @@ impl PisoSolver {
             return Err(CfdError::InvalidTimeStep { dt });
         }
         self.check_input(input)?;
+        if let Some(s) = &self.inlet {
+            // u* at the new time of the step (as OpenFOAM's uniformFixedValue).
+            let v = Vector3::from(s.vector_at(state.time + dt));
+            self.boundary.set_superficial(s.face, v);
+        }
         self.u_old.copy_from_slice(&state.u);
         self.p_old.copy_from_slice(&state.p_kin);
         self.phi_old.copy_from_slice(&state.phi);

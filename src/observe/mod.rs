@@ -17,11 +17,14 @@
 //! * [`bounce`]: the events of a sphere bouncing on a wall (SPEC §4.1);
 //! * [`discharge`]: the discharge through a plane of cell faces (a patch, a layer);
 //! * [`cross_section`]: a fluid field along a line of cells parallel to any axis;
+//! * [`bed`]: the bed of a coupled case: pressure drop, superficial velocity, height,
+//!   porosity (the fluidization curve);
 //! * [`vtk`]: ParaView files of the particles, the fluid cells and the walls.
 //!
 //! To add an observer: its spec in `crate::case::observe`, a file here implementing
 //! [`Observer`], and its arm in [`build`].
 
+pub mod bed;
 pub mod bounce;
 pub mod contact_forces;
 pub mod cross_section;
@@ -200,6 +203,7 @@ pub fn build(name: &str, spec: &ObserverSpec, run: &RunInfo, out: &RunDir) -> Bo
         ObserverSpec::Vtk(s) => Box::new(vtk::VtkObserver::new(name, s, run, out)),
         ObserverSpec::Discharge(s) => Box::new(discharge::Discharge::new(name, s, out)),
         ObserverSpec::CrossSection(s) => Box::new(cross_section::CrossSection::new(name, s, out)),
+        ObserverSpec::Bed(s) => Box::new(bed::Bed::new(name, s, out)),
     }
 }
 

@@ -48,6 +48,7 @@ pub const CASES: &[(&str, CaseFn)] = &[
     ("two_particle", two_particle),
     ("upward_seepage", upward_seepage),
     ("consolidation", consolidation),
+    ("fluidized_bed", fluidized_bed),
 ];
 
 /// Entry point of `yadefoam verify`.
@@ -463,5 +464,18 @@ fn consolidation(ctx: &Ctx) -> Result<Vec<Report>> {
     let case = run_reference_native("consolidation", &ctx.with(sets), &dir)?;
     let report = column::verify_consolidation(&dir, &case)?;
     column::plot_consolidation(&dir, &case, &ctx.out, "consolidation_")?;
+    Ok(vec![report])
+}
+
+/// The fluidized bed (`reference/fluidized_bed/`): a native coupled run over the inlet ramp,
+/// its fluidization curve against Ergun and the bed weight, and its plot. The CI version is
+/// [`super::fluidized_bed::ci_sets`]; `--full` runs the case file as it is.
+fn fluidized_bed(ctx: &Ctx) -> Result<Vec<Report>> {
+    use super::fluidized_bed as fb;
+    let dir = ctx.out.join("run");
+    let sets = if ctx.full { Vec::new() } else { fb::ci_sets() };
+    let case = run_reference_native(fb::CASE, &ctx.with(sets), &dir)?;
+    let report = fb::verify_fluidization(&dir, &case, "native/native")?;
+    fb::plot_fluidization(&dir, &case, &ctx.out, "fluidized_bed_")?;
     Ok(vec![report])
 }

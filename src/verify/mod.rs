@@ -12,6 +12,7 @@
 //!   transient of the 1D column (SPEC §4.3), plus a Crank–Nicolson solver of the same PDE.
 //! * [`column`]: the 1D column runs (upward seepage, consolidation) against [`soil`], read from
 //!   the files of a coupled run folder.
+//! * [`fluidized_bed`]: the fluidization curve of a bed (Ergun, the bed weight, U_mf).
 //! * [`report`]: the verification table printed and saved by every check.
 //! * [`plot_lines`]: the PNG plots of computed against reference curves.
 //! * [`reference_files`]: the reference data and acceptance criteria of each case, read
@@ -24,6 +25,7 @@
 pub mod cases;
 pub mod column;
 pub mod cross;
+pub mod fluidized_bed;
 pub mod free_fall;
 pub mod ode;
 pub mod plot_lines;

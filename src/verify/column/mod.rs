@@ -42,6 +42,7 @@ pub use consolidation::{
 };
 pub use model::ColumnModel;
 pub use plots::{plot_consolidation, plot_seepage};
+pub(crate) use run_files::read_columns;
 pub use run_files::{interpolate, Profile, RunFiles, TimeSeries};
 pub use seepage::{
     steady_time_factor, verify_seepage, SeepageAnalysis, SeepageReference, TableEntry,

@@ -41,7 +41,7 @@ pub struct RunFiles {
 }
 
 /// Read named columns of a CSV file with a header row.
-fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
+pub(crate) fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
     let mut rdr =
         csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
     let headers = rdr.headers()?.clone();

@@ -212,6 +212,10 @@ pub struct FoamCase {
     pub spin_wait: f64,
     /// Velocity magnitude [m/s] above which the backend reports a diverged step.
     pub max_velocity: f64,
+    /// A superficial inlet following a time table (rendered as `uniformFixedValue` with a
+    /// `table` of the inlet velocity over the stage time; the face's conditions are
+    /// otherwise those of its `SuperficialInlet`).
+    pub inlet_schedule: Option<crate::cfd::inlet_schedule::InletSchedule>,
 }
 
 impl FoamCase {

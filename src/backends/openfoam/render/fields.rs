@@ -54,6 +54,25 @@ pub(super) fn scale_values(v: &CellValues<f64>, k: f64) -> CellValues<f64> {
     }
 }
 
+/// The `U` entry of a superficial inlet following `schedule`: OpenFOAM's
+/// `uniformFixedValue` with a `table` of (t, U_b) over the stage time (linear between the
+/// points, clamped outside: the table's default `outOfBounds clamp`), n = 1 on the side as
+/// for a fixed superficial inlet, so the flux is u*(t)·S.
+pub(super) fn schedule_entry(schedule: &crate::cfd::inlet_schedule::InletSchedule) -> String {
+    let mut s = String::from("type uniformFixedValue; uniformValue table (");
+    for &[t, _] in &schedule.points {
+        let v = schedule.vector_at(t);
+        let _ = write!(
+            s,
+            " ({} {})",
+            foam_scalar(t),
+            foam_vector(&Vector3::new(v[0], v[1], v[2]))
+        );
+    }
+    s.push_str(" );");
+    s
+}
+
 /// Boundary-condition bodies of one side for (U, p, n and nOld, Ksl and Up) and the
 /// blockMesh patch type.
 pub(super) fn side_entries(

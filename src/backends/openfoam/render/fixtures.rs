@@ -40,6 +40,7 @@ pub(super) fn column() -> FoamCase {
         log_interval: 1,
         spin_wait: 0.0,
         max_velocity: 1e3,
+        inlet_schedule: None,
     }
 }
 

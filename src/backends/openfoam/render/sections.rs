@@ -136,6 +136,7 @@ impl FoamCase {
             log_interval: 1,
             spin_wait: 0.0,
             max_velocity: cfd.max_velocity,
+            inlet_schedule: cfd.inlet_schedule.clone(),
         };
         case.validate()?;
         Ok(case)

@@ -118,6 +118,23 @@ impl FoamCase {
                 return bad(format!("{side} and {other} must both be empty or both not"));
             }
         }
+        if let Some(s) = &self.inlet_schedule {
+            if !matches!(
+                self.patches[s.face.index()].u,
+                VelocityBc::SuperficialInlet(_)
+            ) {
+                return bad(format!(
+                    "{}: an inlet time table needs a superficial inlet on its side",
+                    s.face
+                ));
+            }
+            if s.points.is_empty() || s.points.iter().flatten().any(|v| !v.is_finite()) {
+                return bad(format!(
+                    "{}: the inlet time table is empty or not finite",
+                    s.face
+                ));
+            }
+        }
         self.validate_parts_and_baffles()?;
         let n = self.n_cells();
         let init = &self.initial;

@@ -4,7 +4,9 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use super::fields::{foam_scalar, scalar_field, scale_values, side_entries, vector_field};
+use super::fields::{
+    foam_scalar, scalar_field, scale_values, schedule_entry, side_entries, vector_field,
+};
 use super::parts::baffle_patch;
 use super::{
     ArtificialViscosity, ArtificialViscosityScale, Convection, DragTreatment, FoamCase, FoamPatch,
@@ -106,6 +108,10 @@ pub fn box_values(case: &FoamCase) -> Result<BTreeMap<String, String>, RenderErr
         let s = side.name().to_uppercase();
         let (kind, u, p, n, other) = side_entries(patch, case.density);
         set(&format!("{s}_TYPE"), kind.into());
+        let u = match &case.inlet_schedule {
+            Some(sch) if sch.face == *side => schedule_entry(sch),
+            _ => u,
+        };
         set(&format!("U_{s}"), u);
         set(&format!("P_{s}"), p);
         set(&format!("N_{s}"), n.clone());
