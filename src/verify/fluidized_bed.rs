@@ -421,24 +421,6 @@ pub fn plot_fluidization(dir: &Path, case: &LoadedCase, out: &Path, prefix: &str
     )
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn fit_recovers_a_quadratic_and_its_intersection() {
-        let u: Vec<f64> = (1..10).map(|k| k as f64 * 1e-3).collect();
-        let dp: Vec<f64> = u.iter().map(|u| 1.2e4 * u + 2.0e5 * u * u).collect();
-        let (a, b) = fit_ergun_form(&u, &dp).unwrap();
-        assert!(
-            (a - 1.2e4).abs() < 1e-6 && (b - 2.0e5).abs() < 1e-3,
-            "{a} {b}"
-        );
-        let x = intersect(a, b, 178.0);
-        assert!((a * x + b * x * x - 178.0).abs() < 1e-9);
-    }
-}
-
 /// The CI version of the case (`--set` overrides of `reference/fluidized_bed/case.toml`): a
 /// third of the particles in a 8 mm × 8 mm box (about the same bed height, 1000 spheres)
 /// on 2 × 2 columns of 4 mm cells (each holds a wall layer on two sides, so the porosity
@@ -460,19 +442,38 @@ pub fn ci_sets() -> Vec<String> {
 }
 
 /// The short version for the external engines (YADE/OpenFOAM; YADE's cost per step grows
-/// with the particles): 400 spheres in a 6 mm × 6 mm box on 2 × 2 columns of 3 mm cells,
-/// 40 mm of mesh, the ramp to 0.02 m/s over 0.3 s and held 0.05 s.
+/// with the particles): 300 spheres in a 6 mm × 6 mm box on 2 × 2 columns of 3 mm cells,
+/// 40 mm of mesh, 0.05 s of settling, the ramp to 0.02 m/s over 0.2 s and held 0.04 s.
 pub fn external_sets() -> Vec<String> {
     [
-        "dem.particles.random.0.count=400",
+        "dem.particles.random.0.count=300",
         "dem.particles.random.0.region.max=[0.006, 0.006, 0.035]",
         "dem.walls.0.max=[0.006, 0.006, 0.039]",
         "mesh.lengths=[0.006, 0.006, 0.040]",
         "mesh.cells=[2, 2, 40]",
-        "inlet.ramp.duration=0.3",
-        "run.duration=0.35",
+        "settle.min_time=0.05",
+        "inlet.ramp.duration=0.2",
+        "run.duration=0.24",
     ]
     .iter()
     .map(|s| s.to_string())
     .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fit_recovers_a_quadratic_and_its_intersection() {
+        let u: Vec<f64> = (1..10).map(|k| k as f64 * 1e-3).collect();
+        let dp: Vec<f64> = u.iter().map(|u| 1.2e4 * u + 2.0e5 * u * u).collect();
+        let (a, b) = fit_ergun_form(&u, &dp).unwrap();
+        assert!(
+            (a - 1.2e4).abs() < 1e-6 && (b - 2.0e5).abs() < 1e-3,
+            "{a} {b}"
+        );
+        let x = intersect(a, b, 178.0);
+        assert!((a * x + b * x * x - 178.0).abs() < 1e-9);
+    }
 }
