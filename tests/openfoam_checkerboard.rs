@@ -3,7 +3,8 @@
 //! couplings (`face_flux`, the default, and the source's `cell_gradient`):
 //!
 //! * the OpenFOAM fields equal the native ones to round-off (the two solvers implement the
-//!   same discretisation, `src/cfd/piso.rs` and `porousIcoFoam/pEqn.H`);
+//!   same discretisation, `src/cfd/piso.rs` and `porousIcoFoam/pEqn.H`), and so does the
+//!   pressure gradient handed to the coupling (`porousIcoFoam/couplingGradient.H`);
 //! * with `face_flux` the pressure has no odd–even component (below 1e-6 of the drop, against
 //!   the series reference of `checkerboard_fixture`), and every cell's superficial velocity
 //!   n·U is u*, which with the inlet cell holding particles also shows that the inlet face
@@ -33,6 +34,8 @@ struct Fields {
     p: Vec<f64>,
     /// m/s
     u: Vec<Vector3<f64>>,
+    /// Coupling pressure gradient [Pa/m]
+    grad: Vec<Vector3<f64>>,
 }
 
 /// Runs `steps` steps of `dt` of the case on both solvers with fixed porosity `n` and Ksl.
@@ -67,9 +70,12 @@ fn run_both(
     }
     let mut p = Vec::new();
     state.pressure_pa(RHO, &mut p);
+    let mut grad = Vec::new();
+    solver.pressure_gradient_pa(&state, &mut grad);
     let native = Fields {
         p,
         u: state.u.clone(),
+        grad,
     };
     // OpenFOAM.
     let foam = FoamCase::from_sections(
@@ -104,6 +110,7 @@ fn run_both(
             last = Some(Fields {
                 p: out.pressure.clone(),
                 u: out.velocity.clone(),
+                grad: out.pressure_gradient.clone(),
             });
         }
     }
@@ -111,8 +118,8 @@ fn run_both(
     (last.unwrap(), native)
 }
 
-/// Largest |Δp| [Pa] and |ΔU| [m/s] between the two solvers.
-fn differences(a: &Fields, b: &Fields) -> (f64, f64) {
+/// Largest |Δp| [Pa], |ΔU| [m/s] and |Δ∇p| [Pa/m] between the two solvers.
+fn differences(a: &Fields, b: &Fields) -> (f64, f64, f64) {
     let dp =
         a.p.iter()
             .zip(&b.p)
@@ -123,7 +130,13 @@ fn differences(a: &Fields, b: &Fields) -> (f64, f64) {
             .zip(&b.u)
             .map(|(x, y)| (x - y).amax())
             .fold(0.0, f64::max);
-    (dp, du)
+    let dg = a
+        .grad
+        .iter()
+        .zip(&b.grad)
+        .map(|(x, y)| (x - y).amax())
+        .fold(0.0, f64::max);
+    (dp, du, dg)
 }
 
 #[test]
@@ -155,11 +168,13 @@ fn layered_beds_match_native_without_odd_even_pressure() {
                 let spread = (0..nc)
                     .map(|c| (n[c] * foam.u[c].z / BED_US - 1.0).abs())
                     .fold(0.0, f64::max);
-                let (dp, du) = differences(&foam, &native);
+                let (dp, du, dg) = differences(&foam, &native);
+                // Gradient scale: the mean gradient of the bed, drop/height [Pa/m].
+                let g_scale = p_ref[0] / (NZ as f64 * checkerboard_fixture::DZ);
                 eprintln!(
                     "{dim} {} bed, {coupling}: OpenFOAM deviation {deviation:.1e}, odd-even \
                      {odd_even:.1e}, |nU/u* - 1| {spread:.1e}; vs native max |dp| {:.1e} of \
-                     the drop, max |dU| {:.1e} of u*",
+                     the drop, max |dU| {:.1e} of u*, max |d grad p| {:.1e} of drop/height",
                     if alternating {
                         "alternating"
                     } else {
@@ -167,6 +182,7 @@ fn layered_beds_match_native_without_odd_even_pressure() {
                     },
                     dp / p_ref[0],
                     du / BED_US,
+                    dg / g_scale,
                 );
                 // Same discrete equations and inputs: only round-off and what the linear
                 // solvers leave differ; 1e-10 of the drop for p. The velocity is compared to
@@ -176,6 +192,14 @@ fn layered_beds_match_native_without_odd_even_pressure() {
                 // (measured), 1e-13 in 1D.
                 assert!(dp < 1e-10 * p_ref[0], "{dim} {coupling}: |dp| {dp:e} Pa");
                 assert!(du < 1e-8 * BED_US, "{dim} {coupling}: |dU| {du:e} m/s");
+                // The coupling gradient (face pressures of flux continuity under face_flux,
+                // linear under cell_gradient) from the same fields and the same formula, so
+                // rounding only: 1e-11 of drop/height (measured up to 2e-12, 3D
+                // cell_gradient; the cell gradients are up to ~6x the mean).
+                assert!(
+                    dg < 1e-11 * g_scale,
+                    "{dim} {coupling}: |d grad p| {dg:e} Pa/m"
+                );
                 if coupling == "face_flux" {
                     // Tolerances of tests/cfd_checkerboard.rs (see there); n·U/u* to 1e-8 for
                     // the solver stopping point as above.
@@ -216,19 +240,25 @@ fn superficial_inlet_into_a_packed_cell_matches_native() {
             1.0e-4,
             50,
         );
-        let (dp, du) = differences(&foam, &native);
+        let (dp, du, dg) = differences(&foam, &native);
         let drop = native.p[0];
+        let g_scale = drop / (NZ as f64 * checkerboard_fixture::DZ);
         eprintln!(
             "packed inlet cell, {coupling}: OpenFOAM n0 U0/u* = {:.12}, native {:.12}; \
-             max |dp| {:.1e} of p(0), max |dU| {:.1e} of u*",
+             max |dp| {:.1e} of p(0), max |dU| {:.1e} of u*, max |d grad p| {:.1e} of \
+             p(0)/height",
             n[0] * foam.u[0].z / us,
             n[0] * native.u[0].z / us,
             dp / drop,
-            du / us
+            du / us,
+            dg / g_scale
         );
         // Round-off and solver tolerances only (1e-14): 1e-10 of p(0) and of u*.
         assert!(dp < 1e-10 * drop, "{coupling}: |dp| {dp:e} Pa");
         assert!(du < 1e-10 * us, "{coupling}: |dU| {du:e} m/s");
+        // Coupling gradient: rounding, 1e-11 of p(0)/height (as in the layered beds;
+        // measured 2e-14).
+        assert!(dg < 1e-11 * g_scale, "{coupling}: |d grad p| {dg:e} Pa/m");
         if coupling == "face_flux" {
             // n_0 U_0 = (φ_inlet + φ_1)/(2A) = u*: the inlet face carries u*·A (1e-9: solver
             // tolerances).

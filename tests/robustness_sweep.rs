@@ -389,7 +389,7 @@ fn every_case_runs_or_is_refused_before_it_starts() {
             Outcome::Steady { p: pb, ergun } => {
                 ran += 1;
                 let rel = (pb - ergun).abs() / ergun;
-                if !(rel < 0.03) {
+                if rel.is_nan() || rel >= 0.03 {
                     failures.push(format!(
                         "case {i} {p:?}: p_bottom = {pb:.4e} Pa vs Ergun {ergun:.4e} Pa (rel {rel:.2e} >= 3 %)"
                     ));

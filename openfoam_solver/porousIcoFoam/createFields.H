@@ -38,7 +38,9 @@
 //     Ksl   [1/s]     momentum exchange coefficient per unit fluid mass, beta/rho_f
 //     Up    [m/s]     cell mean particle velocity
 //     phi   [m3/s]    superficial face flux (n U)_f . S_f (computed when absent)
-//     gradp [m/s2]    cell-centred fvc::grad(p), written for post-processing and coupling
+//     gradp [m/s2]    cell-centred pressure gradient of the coupling (couplingGradient.H:
+//                     Gauss, face pressures of flux continuity in faceFlux), written for
+//                     post-processing and coupling
 
 Info<< "Reading transportProperties\n" << endl;
 

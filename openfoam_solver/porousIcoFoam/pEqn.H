@@ -19,6 +19,9 @@
 //
 // On prescribed-velocity patches constrainHbyA sets HbyA = U_b, so their flux is n_b U_b . Sf
 // in both schemes.
+//
+// Each corrector ends with the cell pressure gradient of the coupling (couplingGradient.H):
+// Gauss linear in cellGradient, face pressures of flux continuity in faceFlux.
 
 while (piso.correct())
 {
@@ -81,4 +84,6 @@ while (piso.correct())
         U = HbyA - rAU*n*fvc::grad(p);
     }
     U.correctBoundaryConditions();
+
+    #include "couplingGradient.H"
 }

@@ -1,4 +1,5 @@
-// End-of-step diagnostics: porous continuity error, interstitial Courant number, grad(p).
+// End-of-step diagnostics: porous continuity error, interstitial Courant number (gradp, the
+// coupling gradient, is set by the last PISO corrector: couplingGradient.H).
 {
     // Residual of dn/dt + div(phi) = 0 (SPEC section 1.2), scaled by dt as in continuityErrs.H.
     const volScalarField contErr(fvc::div(phi) + dndt);
@@ -16,6 +17,4 @@
     Info<< "porous continuity errors : sum local = " << sumLocalContErr
         << ", global = " << globalContErr
         << "; interstitial Courant max = " << maxCourant << endl;
-
-    gradp = fvc::grad(p);
 }

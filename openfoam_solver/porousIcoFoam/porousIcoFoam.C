@@ -22,7 +22,9 @@ Description
     U = reconstruct(phi)/n; no odd-even mode where n varies between cells) or cellGradient
     (the source's form: interpolate(n^2 rAU), U = HbyA - rAU n grad(p)); the same
     discretisation as the native solver src/cfd/piso.rs. Superficial inlets get
-    U_b = u* / n_b (flux u* . Sf). Options are read from
+    U_b = u* / n_b (flux u* . Sf). The cell pressure gradient sent to the coupling is a Gauss
+    gradient whose face pressures are those of flux continuity in faceFlux (couplingGradient.H).
+    Options are read from
     constant/transportProperties (see createFields.H). The convection scheme is chosen in
     system/fvSchemes (div(phi,U): Gauss upwind as in the dissertation, or Gauss linear).
 

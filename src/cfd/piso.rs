@@ -47,6 +47,31 @@
 //! uniform mesh) except the convected U (upwind or linear, SPEC §1.7); cell gradients are
 //! Gauss gradients with the boundary values of the conditions (`Side::pressure_value`);
 //! orthogonal mesh, so snGrad = (x_N − x_P)·δ with δ = 1/Δ (1/(Δ/2) at boundaries).
+//!
+//! Coupling gradient (`pressure_gradient_pa`, the ∇p of the particle force −V_p ∇p, SPEC §1.5
+//! Eq. 3.9): a Gauss gradient ∇p_P = (1/V) Σ_f p_f S_f with the boundary values of the
+//! conditions on boundary faces (as the predictor's gradient). Internal face values:
+//!
+//! ```text
+//! cell_gradient: p_f = (p_P + p_N)/2                           (Gauss linear, as the source)
+//! face_flux:     p_f = [C_P (p_P + d x_P) + C_N (p_N − d x_N)] / (C_P + C_N)
+//!                C = n² rAU,  d = Δ/2 (centre-to-face distance),
+//!                x = (H/n − nᵒUᵒ/(n Δt))·ŝ + φᵒ_f/(n Δt |S|)  (cell values, ŝ = S/|S|)
+//! ```
+//!
+//! The face_flux value is the face pressure of flux continuity: the face-flux equation above
+//! is the series sum of the two half-cell balances φ_f/|S| = C_P [x_P − (p_f − p_P)/d] =
+//! C_N [x_N − (p_N − p_f)/d] (adding their inverses gives φ_f/(C_f |S|) = interpolate(x) −
+//! snGrad p̃ with the harmonic C_f), and p_f is the pressure for which both hold with the
+//! same φ_f. x holds the explicit, Δt-part of the balance; without it (the plain
+//! C-weighted mean) the value is right only where Ksl Δt/n ≫ 1. In the steady
+//! drag-dominated bed the half-cell balance is p_P − p_f = d u* Ksl_P/n_P², so −∇p_P is the
+//! Darcy gradient Ksl_P u*/n_P of the cell's own drag, also in a bed cell next to clear fluid
+//! (whose face value is the clear cell's pressure) where the linear value, halfway to the
+//! clear cell, misses part of the drop: Σ_P [−∇p_P (1 − n_P) + β_P U_P] V (the force on the
+//! particles, SPEC §1.5) equals A Δp of the fluid across the bed. Before the first step the
+//! linear value is used.
+//!
 //! Matrix coefficients, boundary `internalCoeffs`/`boundaryCoeffs`, `A()` (with the
 //! component average of the boundary diagonal) and `H()` follow OpenFOAM's `fvMatrix`.
 //! Components along empty directions are not solved and are held at zero.
@@ -172,6 +197,12 @@ pub struct PisoSolver {
     /// Face coefficient of the pressure Laplacian per matrix face (s): interpolate(n² rAU),
     /// linear or harmonic by the coupling scheme.
     face_gamma: Vec<f64>,
+    /// Face pressure of the coupling gradient per matrix face, p_f = w p_P + (1 − w) p_N + o
+    /// (module documentation, "Coupling gradient"): the weight w of the lower cell and the
+    /// offset o (m²/s²) of the last completed `face_flux` step; w = ½, o = 0 (linear)
+    /// before the first step and under `cell_gradient`.
+    face_p_weight: Vec<f64>,
+    face_p_offset: Vec<f64>,
     p_diag: Vec<f64>,
     p_off: Vec<f64>,
     p_rhs: Vec<f64>,
@@ -264,6 +295,8 @@ impl PisoSolver {
             phi_hbya_face: vec![0.0; nf],
             phi_hbya_side: vec![0.0; ns],
             face_gamma: vec![0.0; nf],
+            face_p_weight: vec![0.5; nf],
+            face_p_offset: vec![0.0; nf],
             p_diag: vec![0.0; nc],
             p_off: vec![0.0; nf],
             p_rhs: vec![0.0; nc],
@@ -358,6 +391,9 @@ impl PisoSolver {
             Ok(report) => {
                 state.time += dt;
                 state.step += 1;
+                if self.settings.coupling == PressureVelocityCoupling::FaceFlux {
+                    self.update_face_pressure(input, dt);
+                }
                 Ok(report)
             }
             Err(e) => {
@@ -902,14 +938,46 @@ impl PisoSolver {
         (dt * local / total, dt * global / total)
     }
 
-    /// Gauss gradient of the kinematic pressure into `self.grad`.
+    /// Gauss gradient of the kinematic pressure (linear face values) into `self.grad`.
     fn pressure_gradient_kin(&mut self, p: &[f64]) {
         let mut grad = std::mem::take(&mut self.grad);
-        self.gauss_pressure_gradient(p, 1.0, &mut grad);
+        self.gauss_pressure_gradient(p, false, 1.0, &mut grad);
         self.grad = grad;
     }
 
-    fn gauss_pressure_gradient(&self, p: &[f64], scale: f64, out: &mut [Vector3<f64>]) {
+    /// Weights and offsets of the face pressures of the coupling gradient from the last
+    /// corrector of a `face_flux` step (module documentation, "Coupling gradient"):
+    /// w = C_P/(C_P + C_N), o = (Δ/2)(C_P x_P − C_N x_N)/(C_P + C_N), with C = n² rAU (s) and
+    /// x = (H/n − nᵒUᵒ/(n Δt))·ŝ + φᵒ/(n Δt |S|) (m/s², ŝ the face normal) of each cell.
+    fn update_face_pressure(&mut self, input: &FluidInput, dt: f64) {
+        let n = input.porosity;
+        let n0 = input.porosity_old;
+        let (l, r) = (self.addr.lower_addr(), self.addr.upper_addr());
+        for mf in 0..self.mface.len() {
+            let (o, nb) = (l[mf], r[mf]);
+            let a = self.maxis[mf];
+            let phi0 = self.phi_old[self.mface[mf]] / (dt * self.area[a]);
+            let x = |c: usize| {
+                self.hbya[c][a] / (n[c] * self.rau[c]) - n0[c] * self.u_old[c][a] / (n[c] * dt)
+                    + phi0 / n[c]
+            };
+            let (co, cn) = (n[o] * n[o] * self.rau[o], n[nb] * n[nb] * self.rau[nb]);
+            let half = 0.5 / self.delta[a];
+            self.face_p_weight[mf] = co / (co + cn);
+            self.face_p_offset[mf] = half * (co * x(o) - cn * x(nb)) / (co + cn);
+        }
+    }
+
+    /// Gauss gradient (1/V) Σ_f p_f S_f of `p` times `scale`. Internal face values: linear,
+    /// (p_P + p_N)/2, if not `coupling`, else the coupling face pressure
+    /// w p_P + (1 − w) p_N + o of the last step. Boundary faces: the condition's value.
+    fn gauss_pressure_gradient(
+        &self,
+        p: &[f64],
+        coupling: bool,
+        scale: f64,
+        out: &mut [Vector3<f64>],
+    ) {
         for g in out.iter_mut() {
             *g = Vector3::zeros();
         }
@@ -917,7 +985,12 @@ impl PisoSolver {
         for mf in 0..self.mface.len() {
             let (o, nb) = (l[mf], r[mf]);
             let a = self.maxis[mf];
-            let pf = 0.5 * (p[o] + p[nb]) * self.area[a];
+            let pf = if coupling {
+                let w = self.face_p_weight[mf];
+                w * p[o] + (1.0 - w) * p[nb] + self.face_p_offset[mf]
+            } else {
+                0.5 * (p[o] + p[nb])
+            } * self.area[a];
             out[o][a] += pf;
             out[nb][a] -= pf;
         }
@@ -931,12 +1004,16 @@ impl PisoSolver {
         }
     }
 
-    /// Cell-centred Gauss gradient of the excess pressure in Pa/m, using the boundary
-    /// values of the pressure conditions (fixed value, or the cell value on zero-gradient
-    /// and baffle sides); zero along empty directions. `out` is resized to the cell count.
+    /// Cell-centred Gauss gradient of the excess pressure in Pa/m handed to the coupling,
+    /// using the boundary values of the pressure conditions (fixed value, or the cell value
+    /// on zero-gradient and baffle sides); zero along empty directions. Internal face
+    /// pressures (module documentation, "Coupling gradient"): under `face_flux` the face
+    /// pressure of flux continuity of the last step (`state` is the state that step left);
+    /// linear (p_P + p_N)/2 under `cell_gradient` and before the first step. `out` is
+    /// resized to the cell count.
     pub fn pressure_gradient_pa(&self, state: &FlowState, out: &mut Vec<Vector3<f64>>) {
         out.resize(self.mesh.n_cells(), Vector3::zeros());
-        self.gauss_pressure_gradient(&state.p_kin, self.settings.density, out);
+        self.gauss_pressure_gradient(&state.p_kin, true, self.settings.density, out);
     }
 
     /// Net outward volumetric flux (m³/s) through patch `name` (box face, part or baffle).

@@ -1,0 +1,50 @@
+// Cell pressure gradient handed to the coupling (gradp, the grad p of the particle force
+// -V_p grad p, SPEC section 1.5 Eq. 3.9), at the end of each PISO corrector (the last one is
+// sent). A Gauss gradient (1/V) sum_f p_f Sf with the boundary values of p on boundary faces;
+// internal face values (equations and reasoning in the module documentation of the native
+// src/cfd/piso.rs, "Coupling gradient", which implements the same):
+//
+//   cellGradient: p_f = interpolate(p)                          (fvc::grad(p), Gauss linear)
+//   faceFlux:     p_f = [C_P (p_P + d x_P) + C_N (p_N - d x_N)] / (C_P + C_N)
+//                 C = n^2 rAU,  d = |C_N - C_P|/2 (centre-to-face distance),
+//                 x = (H/n - nOld U_old/(n dt)) . Sf/|Sf| + phi_old/(n dt |Sf|)   (cell values)
+//
+// The faceFlux value is the face pressure of flux continuity: the pressure for which the two
+// half-cell momentum balances phi/|Sf| = C_P [x_P - (p_f - p_P)/d] = C_N [x_N - (p_N - p_f)/d]
+// (whose series sum is the face-flux equation of pEqn.H) hold with the same flux.
+if (faceFluxCoupling)
+{
+    const scalar dtv = runTime.deltaTValue();
+    const volVectorField hRest
+    (
+        HbyA/(n*rAU) - n.oldTime()*U.oldTime()/(n*runTime.deltaT())
+    );
+    const scalarField& phi0 = phi.oldTime().primitiveField();
+    const labelUList& own = mesh.owner();
+    const labelUList& nei = mesh.neighbour();
+    const vectorField& Sf = mesh.Sf().primitiveField();
+    const scalarField& magSf = mesh.magSf().primitiveField();
+    const vectorField& centres = mesh.C().primitiveField();
+
+    // Boundary faces keep the boundary values of p (interpolate(p) there).
+    surfaceScalarField pf("pf", fvc::interpolate(p));
+    scalarField& pfi = pf.primitiveFieldRef();
+    forAll(own, facei)
+    {
+        const label o = own[facei];
+        const label nb = nei[facei];
+        const vector nf = Sf[facei]/magSf[facei];
+        const scalar d = 0.5*mag(centres[nb] - centres[o]);
+        const scalar q = phi0[facei]/(dtv*magSf[facei]);
+        const scalar co = n2rAU[o];
+        const scalar cn = n2rAU[nb];
+        const scalar xo = (hRest[o] & nf) + q/n[o];
+        const scalar xn = (hRest[nb] & nf) + q/n[nb];
+        pfi[facei] = (co*(p[o] + d*xo) + cn*(p[nb] - d*xn))/(co + cn);
+    }
+    gradp = fvc::grad(pf);
+}
+else
+{
+    gradp = fvc::grad(p);
+}
