@@ -6,7 +6,10 @@
 //!   β = 0 (pure fluid).
 //! * Per particle: the fluid force
 //!   f_D = [β/(1−n)] (U − u_p) V_p − V_p ∇p        (Eq. 3.9 / 6.9, ∇p of the excess pressure, Pa/m)
-//!   with β, n, U, ∇p of the cell containing the centre, and the explicit buoyancy
+//!   with β, n, U, ∇p of the cell containing the centre (`centre` porosity), or, with the
+//!   `divided` porosity, the sum over the cells the sphere overlaps of the same force on
+//!   the volume V_p,c the cell holds (so that the particles receive exactly the momentum
+//!   the cells' source takes from the fluid), and the explicit buoyancy
 //!   f_B = −ρ_f V_p g (g the gravity vector). A particle whose centre is outside the mesh gets
 //!   f_D = 0 and keeps f_B (SPEC §1.5 [U]).
 //! * Momentum source on the fluid (SPEC §1.6): S = (β/ρ_f)(Ū_p − U) [m/s²], returned as the
@@ -19,7 +22,7 @@ use nalgebra::Vector3;
 
 use super::drag::DragLaw;
 use super::grid::CellGrid;
-use super::porosity::{sphere_volume, CellFields, ParticleView};
+use super::porosity::{sphere_box_volume, sphere_volume, CellFields, ParticleView, PorosityModel};
 use super::{check_len, CouplingConfig, CouplingError, Fluid};
 
 /// Per-cell exchange fields (one entry per cell).
@@ -110,15 +113,40 @@ impl CouplingConfig {
         check_len("exchange fields", fields.n_cells(), nc)?;
         check_len("drag_out", drag_out.len(), np)?;
         check_len("buoyancy_out", buoyancy_out.len(), np)?;
+        let cell_force = |c: usize, v: f64, u_p: &Vector3<f64>| {
+            fields.beta_over_solid[c] * v * (fluid_velocity[c] - u_p) - v * grad_p[c]
+        };
         for p in 0..np {
-            let vp = sphere_volume(particles.radii[p]);
+            let (x, u_p, r) = (
+                particles.positions[p],
+                particles.velocities[p],
+                particles.radii[p],
+            );
+            let vp = sphere_volume(r);
             buoyancy_out[p] = -fluid.density * vp * gravity;
-            drag_out[p] = match grid.cell_of(&particles.positions[p]) {
-                Some(c) => {
-                    fields.beta_over_solid[c] * vp * (fluid_velocity[c] - particles.velocities[p])
-                        - vp * grad_p[c]
+            drag_out[p] = match self.porosity {
+                PorosityModel::Centre => match grid.cell_of(&x) {
+                    Some(c) => cell_force(c, vp, &u_p),
+                    None => Vector3::zeros(),
+                },
+                // The force of each cell on the part of the sphere it holds, with the
+                // volumes of the porosity: the particles receive exactly what the cells'
+                // momentum source takes from the fluid.
+                PorosityModel::Divided => {
+                    let mut f = Vector3::zeros();
+                    for k in grid.axis_range(2, x.z - r, x.z + r) {
+                        for j in grid.axis_range(1, x.y - r, x.y + r) {
+                            for i in grid.axis_range(0, x.x - r, x.x + r) {
+                                let (lo, hi) = grid.bounds_ijk([i, j, k]);
+                                let vc = sphere_box_volume(&x, r, &lo, &hi);
+                                if vc > 0.0 {
+                                    f += cell_force(grid.index(i, j, k), vc, &u_p);
+                                }
+                            }
+                        }
+                    }
+                    f
                 }
-                None => Vector3::zeros(),
             };
         }
         Ok(())
