@@ -11,7 +11,10 @@
 //!   carries u*·A (the cell value is the mean of its two z-face fluxes, and the face above
 //!   carries u*·A by continuity);
 //! * a superficial inlet into a packed cell gives the same fields in both solvers in both
-//!   couplings, so the inlet flux of porousIcoFoam is the native u*·A there too.
+//!   couplings, so the inlet flux of porousIcoFoam is the native u*·A there too;
+//! * with the explicit drag split (`cfd.drag_treatment = "explicit"`, the drag source
+//!   Ksl (Ū_p − Uᵒ) in H and not in A) and moving particles, the fields after a few steps
+//!   equal the native ones to round-off in both couplings.
 //!
 //! Needs `.externals/bin/porousIcoFoam` (scripts/install-externals.sh) and Debian's OpenFOAM
 //! utilities: without them the test fails when CI=true and otherwise prints SKIPPED.
@@ -27,6 +30,7 @@ use nalgebra::Vector3;
 use yadefoam::backends::openfoam::render::{CellValues, FoamCase, FoamInitial, WriteControl};
 use yadefoam::backends::openfoam::{OpenFoamBackend, OpenFoamPrograms};
 use yadefoam::backends::{CfdBackend, FluidInput as BackendInput};
+use yadefoam::case::fluid::DragTreatment;
 use yadefoam::cfd::{FluidInput, PisoSolver};
 
 struct Fields {
@@ -38,7 +42,8 @@ struct Fields {
     grad: Vec<Vector3<f64>>,
 }
 
-/// Runs `steps` steps of `dt` of the case on both solvers with fixed porosity `n` and Ksl.
+/// Runs `steps` steps of `dt` of the case on both solvers with fixed porosity `n`, Ksl and
+/// particle velocity `up` (zero if `None`), drag split `drag` (`cfd.drag_treatment`).
 #[allow(clippy::too_many_arguments)]
 fn run_both(
     programs: &OpenFoamPrograms,
@@ -47,14 +52,17 @@ fn run_both(
     us: f64,
     mu: f64,
     coupling: &str,
+    drag: DragTreatment,
     n: &[f64],
     ksl: &[f64],
+    up: Option<&[Vector3<f64>]>,
     dt: f64,
     steps: usize,
 ) -> (Fields, Fields) {
-    let (fluid, mesh, cfd) = sections(cells, us, mu, "slip", coupling);
+    let (fluid, mesh, mut cfd) = sections(cells, us, mu, "slip", coupling);
+    cfd.drag_treatment = drag;
     let nc = n.len();
-    let up = vec![Vector3::zeros(); nc];
+    let up = up.map_or_else(|| vec![Vector3::zeros(); nc], <[_]>::to_vec);
     // Native.
     let mut solver = PisoSolver::from_case(&fluid, &mesh, &cfd).unwrap();
     let mut state = solver.initial_state(vec![Vector3::zeros(); nc], n).unwrap();
@@ -158,7 +166,18 @@ fn layered_beds_match_native_without_odd_even_pressure() {
                 let ksl: Vec<f64> = n.iter().map(|&x| layer_ksl(x)).collect();
                 let dir = tmp.path().join(format!("{dim}-{alternating}-{coupling}"));
                 let (foam, native) = run_both(
-                    &programs, &dir, cells, BED_US, BED_MU, coupling, &n, &ksl, BED_DT, BED_STEPS,
+                    &programs,
+                    &dir,
+                    cells,
+                    BED_US,
+                    BED_MU,
+                    coupling,
+                    DragTreatment::Implicit,
+                    &n,
+                    &ksl,
+                    None,
+                    BED_DT,
+                    BED_STEPS,
                 );
                 let p_ref: Vec<f64> = series_reference(alternating, BED_US)
                     .iter()
@@ -235,8 +254,10 @@ fn superficial_inlet_into_a_packed_cell_matches_native() {
             us,
             1.0e-3,
             coupling,
+            DragTreatment::Implicit,
             &n,
             &ksl,
+            None,
             1.0e-4,
             50,
         );
@@ -263,6 +284,67 @@ fn superficial_inlet_into_a_packed_cell_matches_native() {
             // n_0 U_0 = (φ_inlet + φ_1)/(2A) = u*: the inlet face carries u*·A (1e-9: solver
             // tolerances).
             assert!((n[0] * foam.u[0].z / us - 1.0).abs() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn explicit_drag_matches_native() {
+    let Some(programs) = common::openfoam_programs("explicit_drag_matches_native") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    // Explicit drag Ksl (Ū_p − Uᵒ) (`cfd.drag_treatment = "explicit"`): the drag is in the
+    // source of the momentum matrix, not in A, so it reaches the face-flux scheme through H
+    // (φ_HbyA and the x term of the coupling gradient) only. A few steps from rest of the
+    // alternating bed with moving particles (Ū_p varying per cell, so the drag source differs
+    // from cell to cell), Ksl scaled so Ksl Δt/n ≤ 0.6 (the explicit split is stable).
+    let us = 1.0e-3;
+    let dt = 1.0e-4;
+    for (dim, cells) in [("1D", [1, 1, NZ]), ("3D", [3, 3, NZ])] {
+        let nc = cells.iter().product::<usize>();
+        let layers = cells[0] * cells[1];
+        let n: Vec<f64> = (0..nc).map(|c| layer_porosity(c / layers, true)).collect();
+        let ksl: Vec<f64> = n.iter().map(|&x| 2e-3 * layer_ksl(x)).collect();
+        let up: Vec<Vector3<f64>> = (0..nc)
+            .map(|c| Vector3::new(0.1, -0.2, 0.5 + 0.3 * (c % 3) as f64) * us)
+            .collect();
+        for coupling in ["face_flux", "cell_gradient"] {
+            let dir = tmp.path().join(format!("explicit-{dim}-{coupling}"));
+            let (foam, native) = run_both(
+                &programs,
+                &dir,
+                cells,
+                us,
+                1.0e-3,
+                coupling,
+                DragTreatment::Explicit,
+                &n,
+                &ksl,
+                Some(&up),
+                dt,
+                5,
+            );
+            let (dp, du, dg) = differences(&foam, &native);
+            let p_scale = native.p.iter().map(|x| x.abs()).fold(0.0, f64::max);
+            let g_scale = native.grad.iter().map(|g| g.amax()).fold(0.0, f64::max);
+            eprintln!(
+                "explicit drag {dim} {coupling}: max |dp| {:.1e} of max |p|, max |dU| {:.1e} of \
+                 u*, max |d grad p| {:.1e} of max |grad p|",
+                dp / p_scale,
+                du / us,
+                dg / g_scale
+            );
+            // The same discrete equations and inputs: round-off and the linear solvers'
+            // stopping points (1e-14) only, 1e-10 of the scales (a different treatment of the
+            // drag source, e.g. through H in one solver and not the other, differs in the first
+            // digits).
+            assert!(dp < 1e-10 * p_scale, "{dim} {coupling}: |dp| {dp:e} Pa");
+            assert!(du < 1e-10 * us, "{dim} {coupling}: |dU| {du:e} m/s");
+            assert!(
+                dg < 1e-10 * g_scale,
+                "{dim} {coupling}: |d grad p| {dg:e} Pa/m"
+            );
         }
     }
 }

@@ -139,7 +139,8 @@ pub struct CfdSection {
     pub pressure_velocity_coupling: PressureVelocityCoupling,
     /// Add the ddtPhiCorr-like (Rhie–Chow type) flux correction to phiHbyA (SPEC §2.3 \[U\]).
     pub rhie_chow: bool,
-    /// Velocity magnitude in m/s above which a step is declared diverged; > 0.
+    /// Velocity magnitude in m/s above which a step is declared diverged (checked on the
+    /// end-of-step velocity, in both fluid engines); > 0.
     pub max_velocity: f64,
     /// Artificial viscosity (SPEC §1.8); off by default.
     pub artificial_viscosity: ArtificialViscosity,

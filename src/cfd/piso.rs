@@ -498,7 +498,6 @@ impl PisoSolver {
                     state.u[cell][c] = self.comp_x[cell];
                 }
             }
-            self.check_velocity(&state.u, step)?;
             self.update_side_velocity(&state.u, input.porosity);
         }
 
@@ -522,7 +521,6 @@ impl PisoSolver {
             }
             report.p_final_residual = perf.final_residual;
             report.p_converged &= perf.converged;
-            self.check_pressure(&state.p_kin, step)?;
             self.correct_flux(state);
             let (local, global) = self.continuity_errors(&state.phi, input, dt);
             report.continuity_error = local;
@@ -540,9 +538,11 @@ impl PisoSolver {
                     }
                 }
             }
-            self.check_velocity(&state.u, step)?;
             self.update_side_velocity(&state.u, input.porosity);
         }
+        // Divergence: the end-of-step fields only (see `check_velocity`).
+        self.check_velocity(&state.u, step)?;
+        self.check_pressure(&state.p_kin, step)?;
         Ok(report)
     }
 
@@ -1050,6 +1050,13 @@ impl PisoSolver {
             .filter(move |s| Some(s.patch) == id)
     }
 
+    /// Divergence of the end-of-step velocity: the first cell (by index) with |U| NaN or
+    /// above `cfd.max_velocity`, then (`check_pressure`) the first with a non-finite p. Only
+    /// the fields the step hands back are checked, in this order, as the OpenFOAM backend
+    /// checks the fields of porousIcoFoam's OUTPUT frame, so that both solvers name the same
+    /// step and cell. The predictor's velocity is an intermediate field (under `face_flux` it
+    /// enters the step only through H, and with explicit drag it can exceed the limit a step
+    /// before the corrected velocity does), and so are the fields of the earlier correctors.
     fn check_velocity(&self, u: &[Vector3<f64>], step: u64) -> Result<(), CfdError> {
         let lim = self.settings.max_velocity;
         for (c, v) in u.iter().enumerate() {
