@@ -1,7 +1,8 @@
 //! The short external version of the fluidized bed (`fluidized_bed::external_sets`: 400
 //! spheres, a 0.3 s ramp) on YADE/OpenFOAM against its checks and against native/native:
 //! the inlet ramp reaches OpenFOAM as a `uniformFixedValue` table counted from the stage's
-//! t = 0, YADE carries the bed. Runs for real when CI=true (a failure if YADE or OpenFOAM
+//! t = 0, YADE carries the bed. YADE/native and native/OpenFOAM too: the four
+//! combinations agree on U_mf within 3 % (`acceptance.cross_combination_umf`). Runs for real when CI=true (a failure if YADE or OpenFOAM
 //! is missing); skips loudly without them otherwise.
 
 mod common;
@@ -55,6 +56,37 @@ fn yade_openfoam_short_version_fluidizes_as_native() {
         ("fluidized mean drop", a.plateau, b.plateau),
     ] {
         let check = crit.check(what, r, c, "Pa");
+        assert!(check.passed(), "{check:?}");
+    }
+    let umf = values.criterion("cross_combination_umf").unwrap();
+    let mut analyses = vec![("YADE/OpenFOAM", b)];
+    for (dem, cfd, label) in [
+        ("yade", "native", "YADE/native"),
+        ("native", "openfoam", "native/OpenFOAM"),
+    ] {
+        let run = common::run(
+            fb::CASE,
+            dem,
+            cfd,
+            &set_args,
+            &dir.path().join(format!("{dem}-{cfd}")),
+        );
+        analyses.push((
+            label,
+            FluidizationAnalysis::new(&run, &case, &values).unwrap(),
+        ));
+    }
+    for (label, x) in &analyses {
+        println!(
+            "U_mf {label}: {:.4e} m/s (native/native {:.4e} m/s)",
+            x.umf_measured, a.umf_measured
+        );
+        let check = umf.check(
+            format!("U_mf {label} vs native/native"),
+            a.umf_measured,
+            x.umf_measured,
+            "m/s",
+        );
         assert!(check.passed(), "{check:?}");
     }
 }
