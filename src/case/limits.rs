@@ -12,6 +12,7 @@
 //!     dv/dt = (U − v)/τ_p is unstable for Δt_f = NDF·Δt > 2 τ_p; limit Δt_f ≤ τ_p.
 //! Courant number       Co = (u*/n_min) Δt_f / Δx_inlet-axis ≤ 1             (PISO, SPEC §2.3)
 //! explicit fluid drag  `cfd.drag_treatment = "explicit"`: K_sl Δt_f / n ≤ 2 (forward Euler)
+//! buoyancy             every free particle denser than the fluid (a lighter bed floats)
 //! porosity jump        "centre": a whole particle enters a cell in one step,
 //!                      δn = V_p,max / V_cell ≤ coupling.porosity_jump_limit (default 0.1);
 //!                      "divided": continuous in the positions (no jump).
@@ -130,6 +131,27 @@ fn derive(
         .fold(1.0, f64::min);
     let u_star = cc.inlet.as_ref().map_or(0.0, |i| i.superficial_velocity);
     let dt_f = coupling.ndf as f64 * setup.dt;
+
+    // A bed lighter than its fluid floats: settling has no hydrostatic state to reach.
+    if setup.gravity.norm() > 0.0 {
+        if let Some(p) = setup
+            .particles
+            .iter()
+            .find(|p| !p.fixed && setup.materials[p.material].density <= fluid.density)
+        {
+            let m = &setup.materials[p.material];
+            broken.get_or_insert(CaseError::invalid(
+                "fluid.density",
+                format!(
+                    "{} kg/m³ is not below the density of the particles of material `{}` \
+                     ({} kg/m³): they float and the settling stage has no hydrostatic state \
+                     to reach; use a fluid lighter than every material (allowed: \
+                     fluid.density < {} kg/m³)",
+                    fluid.density, m.name, m.density, m.density
+                ),
+            ));
+        }
+    }
 
     // Drag response time, smallest over the free particles in the mesh.
     let mut tau = f64::INFINITY;
