@@ -30,6 +30,7 @@ fn rows() -> Vec<(Vec<String>, String)> {
         "settle.",
         "inlet.",
         "surcharge.",
+        "head.",
     ];
     let mut out = Vec::new();
     for line in text.lines() {

@@ -13,6 +13,7 @@
 
 pub mod coupled;
 pub mod dem;
+pub mod head;
 pub mod limits;
 pub mod observe;
 pub mod overrides;
@@ -78,6 +79,8 @@ pub struct Case {
     pub inlet: Option<coupled::InletSection>,
     /// Surcharge loading: a force on the top particle during the run stage.
     pub surcharge: Option<coupled::SurchargeSection>,
+    /// A schedule of heads on a boundary part, held level by level in the run stage.
+    pub head: Option<head::HeadSection>,
     /// The main stage.
     pub run: coupled::RunSection,
     /// What the run measures and writes ([`observe`]); [`observe::default_observers`] when
@@ -95,6 +98,7 @@ pub struct CoupledCase {
     pub coupling: coupled::CouplingSection,
     pub inlet: Option<coupled::InletSection>,
     pub surcharge: Option<coupled::SurchargeSection>,
+    pub head: Option<head::HeadSection>,
 }
 
 impl CoupledCase {
@@ -128,6 +132,28 @@ impl CoupledCase {
                 parts: Vec::new(),
             };
             *cfd.patches.get_mut(face) = Some(patch);
+        }
+        cfd
+    }
+
+    /// The fluid numerics of `stage`, at `level` of the head schedule if given.
+    pub fn cfd_for(
+        &self,
+        stage: observe::StageName,
+        level: Option<head::HeadLevel>,
+    ) -> fluid::CfdSection {
+        match (stage, level) {
+            (observe::StageName::Run, Some(l)) => self.cfd_for_level(l),
+            (s, _) => self.cfd_for_stage(s == observe::StageName::Run),
+        }
+    }
+
+    /// The fluid numerics of a level of the head schedule (the run stage's, with the
+    /// level's pressure on the head part).
+    pub fn cfd_for_level(&self, level: head::HeadLevel) -> fluid::CfdSection {
+        let mut cfd = self.cfd_for_stage(true);
+        if let Some(h) = &self.head {
+            h.apply(&mut cfd, level);
         }
         cfd
     }
@@ -281,6 +307,29 @@ impl Case {
                     .in_file(path));
                 }
             }
+            if let (observe::ObserverSpec::ExitGradient(x), Some(c)) = (o, &coupled) {
+                if c.cfd.patches.part(&x.outflow).is_none() {
+                    return Err(CaseError::invalid(
+                        format!("observe.{name}.outflow"),
+                        format!(
+                            "`{}` is not a part of cfd.patches (parts: {})",
+                            x.outflow,
+                            c.cfd.patches.part_names().join(", ")
+                        ),
+                    )
+                    .in_file(path));
+                }
+                let m = &c.mesh;
+                let inside = (0..3)
+                    .all(|k| x.cell[k] >= m.origin[k] && x.cell[k] <= m.origin[k] + m.lengths[k]);
+                if !inside {
+                    return Err(CaseError::invalid(
+                        format!("observe.{name}.cell"),
+                        format!("{:?} lies outside the mesh", x.cell),
+                    )
+                    .in_file(path));
+                }
+            }
             if o.stage() == observe::StageName::Settle && settle.is_none() {
                 return Err(CaseError::invalid(
                     format!("observe.{name}.stage"),
@@ -316,6 +365,7 @@ fn resolve_coupled(case: &Case) -> Result<Option<CoupledCase>, CaseError> {
             (case.coupling.is_some(), "coupling"),
             (case.inlet.is_some(), "inlet"),
             (case.surcharge.is_some(), "surcharge"),
+            (case.head.is_some(), "head"),
         ] {
             if present {
                 return Err(CaseError::invalid(
@@ -341,6 +391,9 @@ fn resolve_coupled(case: &Case) -> Result<Option<CoupledCase>, CaseError> {
     if let Some(s) = &case.surcharge {
         s.validate()?;
     }
+    if let Some(h) = &case.head {
+        h.validate(&cfd)?;
+    }
     let cc = CoupledCase {
         fluid,
         mesh,
@@ -348,6 +401,7 @@ fn resolve_coupled(case: &Case) -> Result<Option<CoupledCase>, CaseError> {
         coupling,
         inlet: case.inlet.clone(),
         surcharge: case.surcharge.clone(),
+        head: case.head.clone(),
     };
     // Both stage variants must be valid meshes/BCs.
     cc.cfd_for_stage(true).validate(&cc.mesh)?;

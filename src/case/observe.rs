@@ -366,6 +366,57 @@ impl Default for BedSpec {
     }
 }
 
+/// `kind = "exit_gradient"`: seepage under a structure (SPEC §4.4): at the end of every
+/// level of the head schedule (`[head]`) the discharge through the `outflow` part, the
+/// exit gradient of the `cell` beside the structure, the porosities and the lift of the
+/// grains `beside` it; the run stage stops when those grains are lifted by more than
+/// `lift` (the quick condition beside the pile). Writes `flow_vs_exit_gradient.csv` and,
+/// per level k, `head_field_<k>.csv`, `head_contacts_<k>.csv`, `head_particles_<k>.csv`
+/// (`crate::observe::exit_gradient`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExitGradientSpec {
+    /// The curve's file (default `flow_vs_exit_gradient.csv`).
+    pub file: Option<String>,
+    /// A point [m] inside the exit cell: the top cell on the downstream side of the
+    /// structure (cell 66 of SPEC §4.4's 12 × 6 mesh).
+    pub cell: [f64; 3],
+    /// The boundary part (`cfd.patches.<face>.parts`) the discharge leaves through.
+    pub outflow: String,
+    /// The particles watched for lift: those whose centre lies in this box at the start of
+    /// the run stage.
+    pub beside: BoxSpec,
+    /// Rise [m] of any watched particle above its height at the start of the run stage that
+    /// counts as lifted (quick); default one largest particle diameter.
+    pub lift: Option<f64>,
+    /// End the run stage when lifted (default true).
+    #[serde(default = "d_true")]
+    pub stop: bool,
+    /// n_f/n_d of the flow net for the Darcy discharges k·h_L·n_f/n_d (SPEC §4.4 Eq. 7.1;
+    /// 4/9 after the erratum).
+    #[serde(default = "d_flow_net_ratio")]
+    pub flow_net_ratio: f64,
+}
+
+/// An axis-aligned box `{ from = [x, y, z], to = [x, y, z] }` [m].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    pub from: [f64; 3],
+    pub to: [f64; 3],
+}
+
+impl BoxSpec {
+    /// Whether `p` lies in the box (bounds included).
+    pub fn contains(&self, p: &nalgebra::Vector3<f64>) -> bool {
+        (0..3).all(|a| p[a] >= self.from[a] && p[a] <= self.to[a])
+    }
+}
+
+fn d_flow_net_ratio() -> f64 {
+    4.0 / 9.0
+}
+
 /// One observer of a case (`[observe.<name>]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -380,6 +431,7 @@ pub enum ObserverSpec {
     Discharge(DischargeSpec),
     CrossSection(CrossSectionSpec),
     Bed(BedSpec),
+    ExitGradient(ExitGradientSpec),
 }
 
 /// The observer kinds, for messages and for naming a table after its kind.
@@ -394,6 +446,7 @@ pub const OBSERVER_KINDS: &[&str] = &[
     "discharge",
     "cross_section",
     "bed",
+    "exit_gradient",
 ];
 
 impl ObserverSpec {
@@ -408,6 +461,7 @@ impl ObserverSpec {
             ObserverSpec::Discharge(s) => s.stage,
             ObserverSpec::CrossSection(s) => s.stage,
             ObserverSpec::Bed(s) => s.stage,
+            ObserverSpec::ExitGradient(_) => StageName::Run,
             ObserverSpec::Quick(_) | ObserverSpec::Bounce(_) => StageName::Run,
         }
     }
@@ -423,7 +477,8 @@ impl ObserverSpec {
             | ObserverSpec::Quick(_)
             | ObserverSpec::Discharge(_)
             | ObserverSpec::CrossSection(_)
-            | ObserverSpec::Bed(_) => true,
+            | ObserverSpec::Bed(_)
+            | ObserverSpec::ExitGradient(_) => true,
             _ => false,
         }
     }
@@ -550,6 +605,27 @@ impl ObserverSpec {
                         "give either `times` or `at_stage_end = true` (one of them)",
                     ));
                 }
+                Ok(())
+            }
+            ObserverSpec::ExitGradient(s) => {
+                file(&s.file)?;
+                for a in 0..3 {
+                    if !(s.beside.from[a] <= s.beside.to[a]) {
+                        return Err(CaseError::invalid(
+                            format!("{key}.beside.to[{a}]"),
+                            format!("must be >= beside.from[{a}] = {}", s.beside.from[a]),
+                        ));
+                    }
+                }
+                if let Some(l) = s.lift {
+                    check::positive(&format!("{key}.lift"), l)?;
+                }
+                check::within(
+                    &format!("{key}.flow_net_ratio"),
+                    s.flow_net_ratio,
+                    1e-3,
+                    10.0,
+                )?;
                 Ok(())
             }
             ObserverSpec::Bed(s) => {

@@ -387,6 +387,40 @@ impl Patches {
             BoxFace::Zmax => &mut self.zmax,
         }
     }
+
+    /// The part named `name` and the box face it belongs to.
+    pub fn part(&self, name: &str) -> Option<(BoxFace, &PatchPart)> {
+        BoxFace::ALL.into_iter().find_map(|f| {
+            self.get(f)
+                .and_then(|p| p.parts.iter().find(|q| q.name == name))
+                .map(|q| (f, q))
+        })
+    }
+
+    /// The part named `name`, to change its conditions.
+    pub fn part_mut(&mut self, name: &str) -> Option<&mut PatchPart> {
+        [
+            &mut self.xmin,
+            &mut self.xmax,
+            &mut self.ymin,
+            &mut self.ymax,
+            &mut self.zmin,
+            &mut self.zmax,
+        ]
+        .into_iter()
+        .flatten()
+        .flat_map(|p| p.parts.iter_mut())
+        .find(|q| q.name == name)
+    }
+
+    /// The names of all parts, in face order.
+    pub fn part_names(&self) -> Vec<String> {
+        BoxFace::ALL
+            .into_iter()
+            .filter_map(|f| self.get(f))
+            .flat_map(|p| p.parts.iter().map(|q| q.name.clone()))
+            .collect()
+    }
 }
 
 /// Boundary conditions of one box face, optionally split into named parts.

@@ -19,6 +19,8 @@
 //! * [`cross_section`]: a fluid field along a line of cells parallel to any axis;
 //! * [`bed`]: the bed of a coupled case: pressure drop, superficial velocity, height,
 //!   porosity (the fluidization curve);
+//! * [`exit_gradient`]: seepage under a structure, level by level of a head schedule:
+//!   discharge, exit gradient, lift of the grains beside it (`flow_vs_exit_gradient.csv`);
 //! * [`vtk`]: ParaView files of the particles, the fluid cells and the walls.
 //!
 //! To add an observer: its spec in `crate::case::observe`, a file here implementing
@@ -29,6 +31,7 @@ pub mod bounce;
 pub mod contact_forces;
 pub mod cross_section;
 pub mod discharge;
+pub mod exit_gradient;
 pub mod line;
 pub mod profile;
 pub mod quick;
@@ -41,6 +44,7 @@ use serde_json::{Map, Value};
 use thiserror::Error;
 
 use crate::backends::DemBackend;
+use crate::case::head::HeadLevel;
 use crate::case::observe::{ObserverSpec, StageName};
 use crate::case::LoadedCase;
 use crate::coupling::CellGrid;
@@ -125,6 +129,10 @@ pub struct StageInfo {
     pub t0: f64,
     /// Simulated time of one step of the stage (a fluid step, or a DEM chunk) [s].
     pub step_dt: f64,
+    /// The level of the head schedule being held (`[head]`, run stage only).
+    pub level: Option<HeadLevel>,
+    /// Stage time at which that level started [s] (0 without a schedule).
+    pub level_t0: f64,
 }
 
 /// The fluid side of a step.
@@ -176,6 +184,16 @@ pub trait Observer {
     fn start(&mut self, view: &StepView) -> Result<(), ObserveError>;
     /// After each step of the stage.
     fn observe(&mut self, view: &StepView) -> Result<Verdict, ObserveError>;
+    /// A level of the head schedule ended (`steady`: by the steadiness test, else at its
+    /// maximum time), before the next one starts or the stage finishes.
+    fn level_end(
+        &mut self,
+        _view: &StepView,
+        _level: HeadLevel,
+        _steady: bool,
+    ) -> Result<(), ObserveError> {
+        Ok(())
+    }
     /// The stage ended (normally or stopped by an observer): close files, add results.
     fn finish(
         &mut self,
@@ -204,6 +222,9 @@ pub fn build(name: &str, spec: &ObserverSpec, run: &RunInfo, out: &RunDir) -> Bo
         ObserverSpec::Discharge(s) => Box::new(discharge::Discharge::new(name, s, out)),
         ObserverSpec::CrossSection(s) => Box::new(cross_section::CrossSection::new(name, s, out)),
         ObserverSpec::Bed(s) => Box::new(bed::Bed::new(name, s, out)),
+        ObserverSpec::ExitGradient(s) => {
+            Box::new(exit_gradient::ExitGradient::new(name, s, run, out))
+        }
     }
 }
 

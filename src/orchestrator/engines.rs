@@ -4,13 +4,20 @@
 use super::error::RunError;
 use crate::backends::placement::Plan;
 use crate::backends::{BackendError, CfdBackend};
+use crate::case::head::HeadLevel;
 use crate::case::observe::StageName;
 use crate::case::CoupledCase;
 
 /// Builds the fluid engine of a stage.
 pub trait CfdFactory {
-    /// The engine for `stage`, which lasts at most `end` [s] of simulated time.
-    fn start(&mut self, stage: StageName, end: f64) -> Result<Box<dyn CfdBackend>, BackendError>;
+    /// The engine for `stage` (at `level` of the head schedule, if the case has one),
+    /// which lasts at most `end` [s] of simulated time.
+    fn start(
+        &mut self,
+        stage: StageName,
+        level: Option<HeadLevel>,
+        end: f64,
+    ) -> Result<Box<dyn CfdBackend>, BackendError>;
     /// The engine's name for reports ("native", "openfoam").
     fn name(&self) -> &'static str;
 }
@@ -21,8 +28,13 @@ pub struct NativeCfdFactory<'a> {
 }
 
 impl CfdFactory for NativeCfdFactory<'_> {
-    fn start(&mut self, stage: StageName, _end: f64) -> Result<Box<dyn CfdBackend>, BackendError> {
-        let cfd = self.case.cfd_for_stage(stage == StageName::Run);
+    fn start(
+        &mut self,
+        stage: StageName,
+        level: Option<HeadLevel>,
+        _end: f64,
+    ) -> Result<Box<dyn CfdBackend>, BackendError> {
+        let cfd = self.case.cfd_for(stage, level);
         let engine =
             crate::backends::native_cfd::NativeCfd::new(&self.case.fluid, &self.case.mesh, &cfd)
                 .map_err(|e| BackendError::Other(format!("native fluid solver: {e}")))?;
@@ -35,7 +47,8 @@ impl CfdFactory for NativeCfdFactory<'_> {
 
 /// Fluid engines of the project's porousIcoFoam (OpenFOAM v1912), one solver process per
 /// stage, each in its own case folder under the run folder (`openfoam-settle/`,
-/// `openfoam-load/`), so every stage can be opened in ParaView.
+/// `openfoam-load/`, or `openfoam-load-<k>/` per level k of a head schedule), so every
+/// stage can be opened in ParaView.
 pub struct OpenFoamCfdFactory<'a> {
     pub case: &'a CoupledCase,
     pub dt_fluid: f64,
@@ -65,9 +78,14 @@ impl<'a> OpenFoamCfdFactory<'a> {
 }
 
 impl CfdFactory for OpenFoamCfdFactory<'_> {
-    fn start(&mut self, stage: StageName, end: f64) -> Result<Box<dyn CfdBackend>, BackendError> {
+    fn start(
+        &mut self,
+        stage: StageName,
+        level: Option<HeadLevel>,
+        end: f64,
+    ) -> Result<Box<dyn CfdBackend>, BackendError> {
         use crate::backends::openfoam::render::{FoamCase, FoamInitial, WriteControl};
-        let cfd = self.case.cfd_for_stage(stage == StageName::Run);
+        let cfd = self.case.cfd_for(stage, level);
         // Time folders at the profile cadence (at most ~20 per stage).
         let every = ((end / self.dt_fluid) / 20.0).ceil().max(1.0) as u64;
         let foam = FoamCase::from_sections(
@@ -84,9 +102,10 @@ impl CfdFactory for OpenFoamCfdFactory<'_> {
             spin_wait: self.plan.cfd.as_secs_f64(),
             ..foam
         };
-        let dir = self.run_dir.join(match stage {
-            StageName::Settle => "openfoam-settle",
-            StageName::Run => "openfoam-load",
+        let dir = self.run_dir.join(match (stage, level) {
+            (StageName::Settle, _) => "openfoam-settle".to_string(),
+            (StageName::Run, None) => "openfoam-load".to_string(),
+            (StageName::Run, Some(l)) => format!("openfoam-load-{}", l.index),
         });
         let mut engine =
             crate::backends::openfoam::OpenFoamBackend::start(&self.programs, &foam, &dir)?;

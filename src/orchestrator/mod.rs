@@ -16,6 +16,7 @@
 pub mod engines;
 pub mod error;
 pub mod exchange;
+pub mod head;
 pub mod loads;
 pub mod progress;
 pub mod run;

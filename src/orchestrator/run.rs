@@ -9,7 +9,10 @@
 //!    `settle.tolerance` after `settle.min_time`, or an error at `settle.max_time`;
 //! 2. `run`: a fresh fluid at rest with p = 0, the loads of the case (inlet, surcharge)
 //!    switched on, time counted from here, for `run.duration` or until an observer stops
-//!    it (a quick condition).
+//!    it (a quick condition). With a head schedule (`[head]`) the stage holds its levels
+//!    in turn instead, each with a fresh fluid engine at the level's pressure, until each
+//!    is steady or at its maximum time ([`super::head`]); the observers see one stage and
+//!    are told when each level ends ([`Observer::level_end`]).
 //!
 //! A step of a coupled stage is one [`CoupledStep`]; a DEM-only step is `output.interval`
 //! DEM steps ([`DryStep`]). The loop knows nothing of what the case measures: that is the
@@ -21,6 +24,7 @@ use serde_json::{json, Map, Value};
 
 use super::engines::CfdFactory;
 use super::error::RunError;
+use super::head::{HeadSchedule, LevelState};
 use super::loads::StageLoads;
 use super::progress::Progress;
 use super::step::{CoupledStep, DryStep};
@@ -95,7 +99,14 @@ pub fn run_case(
         placed: None,
         schedule: None,
         progress: Progress::new(
-            case.settle.as_ref().map_or(0.0, |s| s.max_time) + case.case.run.duration,
+            case.settle.as_ref().map_or(0.0, |s| s.max_time)
+                + case
+                    .coupled
+                    .as_ref()
+                    .and_then(|c| c.head.as_ref())
+                    .map_or(case.case.run.duration, |h| {
+                        h.max_time * h.pressures.len() as f64
+                    }),
             &case.case.name,
         ),
     };
@@ -212,8 +223,16 @@ impl Simulation<'_, '_> {
 
     /// Run one stage of at most `end` simulated seconds.
     fn stage(&mut self, stage: StageName, end: f64) -> Result<StageEnd, RunError> {
+        let mut schedule = match (stage, &self.case.coupled) {
+            (StageName::Run, Some(cc)) if self.cfds.is_some() => {
+                cc.head.as_ref().map(HeadSchedule::new)
+            }
+            _ => None,
+        };
+        let end = schedule.as_ref().map_or(end, |s| s.max_duration());
+        let engine_end = schedule.as_ref().map_or(end, |s| s.level_max_time());
         let mut cfd = match self.cfds.as_mut() {
-            Some(f) => Some(f.start(stage, end)?),
+            Some(f) => Some(f.start(stage, schedule.as_ref().map(|s| s.level()), engine_end)?),
             None => None,
         };
         if let Some(c) = &cfd {
@@ -230,7 +249,7 @@ impl Simulation<'_, '_> {
         let vertical = self.info.vertical;
         let top = top_particle(self.dem, vertical);
         let chunk = self.case.case.output.interval;
-        let info = StageInfo {
+        let mut info = StageInfo {
             stage,
             top_particle: top,
             top_z0: self.dem.positions()[top][vertical],
@@ -239,7 +258,10 @@ impl Simulation<'_, '_> {
                 Some(s) if cfd.is_some() => s.dt(),
                 _ => chunk as f64 * self.case.dem.dt,
             },
+            level: schedule.as_ref().map(|s| s.level()),
+            level_t0: 0.0,
         };
+        let mut levels: Vec<Value> = Vec::new();
         let loads = self.loads(stage, top);
         let mut dry = DryStep::new(self.case.dem.particles.len(), chunk);
         let watching: Vec<usize> = (0..self.observers.len())
@@ -280,7 +302,7 @@ impl Simulation<'_, '_> {
         let mut n = 0u64;
         let end_state = loop {
             let t = self.dem.time() - info.t0;
-            if settle.is_none() {
+            if settle.is_none() && schedule.is_none() {
                 let done = match &cfd {
                     Some(_) => t >= end - 1e-12 * end,
                     None => dem_steps_done >= total_dem_steps,
@@ -291,7 +313,9 @@ impl Simulation<'_, '_> {
             }
             match (cfd.as_mut(), self.step.as_mut()) {
                 (Some(c), Some(step)) => {
-                    step.step(self.dem, c.as_mut(), t, &loads)
+                    // A fluid engine counts time from its start (the level's, with a head
+                    // schedule).
+                    step.step(self.dem, c.as_mut(), t - info.level_t0, &loads)
                         .map_err(|e| e.in_stage(stage, t + step.dt()))?;
                     self.fluid_steps += 1;
                 }
@@ -339,7 +363,61 @@ impl Simulation<'_, '_> {
             if stop.is_some() {
                 break StageEnd::Stopped;
             }
+            let (Some(sched), Some(cc)) = (schedule.as_mut(), self.case.coupled.as_ref()) else {
+                continue;
+            };
+            let Some(fv) = self.step.as_ref().map(|s| fluid_view(s)) else {
+                continue;
+            };
+            let LevelState::Ended { steady } =
+                sched.observe(cc, &fv, self.dem.velocities(), self.dem.radii(), t)
+            else {
+                continue;
+            };
+            let level = sched.level();
+            {
+                let view = make_view(self.info, &info, &*self.dem, self.step.as_ref(), n, t);
+                for &i in &watching {
+                    self.observers[i].level_end(&view, level, steady)?;
+                }
+            }
+            levels.push(json!({
+                "level": level.index,
+                "p_upstream_pa": level.pressure,
+                "time_s": t - info.level_t0,
+                "steady": steady,
+            }));
+            let Some(next) = sched.advance(t) else {
+                break StageEnd::Done(t);
+            };
+            if let Some(mut c) = cfd.take() {
+                c.finish()?;
+            }
+            let f = self.cfds.as_mut().expect("a schedule has a fluid engine");
+            let c = f.start(stage, Some(next), sched.level_max_time())?;
+            self.place(c.as_ref());
+            if let Some(step) = self.step.as_mut() {
+                step.begin_stage(self.dem);
+            }
+            cfd = Some(c);
+            info.level = Some(next);
+            info.level_t0 = t;
         };
+        if let (StageEnd::Stopped, Some(s)) = (&end_state, schedule.as_ref()) {
+            // The level an observer stopped (the sand lifted): listed, not steady.
+            let level = s.level();
+            levels.push(json!({
+                "level": level.index,
+                "p_upstream_pa": level.pressure,
+                "time_s": self.dem.time() - info.t0 - info.level_t0,
+                "steady": false,
+                "stopped": true,
+            }));
+        }
+        if !levels.is_empty() {
+            self.results
+                .insert("head_schedule".into(), Value::Array(levels));
+        }
         if !matches!(end_state, StageEnd::NotSettled) {
             let t = self.dem.time() - info.t0;
             let view = make_view(
@@ -413,27 +491,29 @@ fn make_view<'v>(
     n: u64,
     t: f64,
 ) -> StepView<'v> {
-    let fluid = step.map(|s| {
-        let ex = s.exchange();
-        let info = s.info();
-        FluidView {
-            grid: ex.grid(),
-            porosity: ex.porosity(),
-            velocity: ex.velocity(),
-            pressure: ex.pressure(),
-            ksl: ex.ksl(),
-            particle_forces: s.forces(),
-            continuity_error: info.continuity_error,
-            max_courant: info.max_courant,
-        }
-    });
     StepView {
         run,
         stage,
         step: n,
         t,
         dem,
-        fluid,
+        fluid: step.map(fluid_view),
+    }
+}
+
+/// The fluid fields of the coupled step `s`.
+fn fluid_view(s: &CoupledStep) -> FluidView<'_> {
+    let ex = s.exchange();
+    let info = s.info();
+    FluidView {
+        grid: ex.grid(),
+        porosity: ex.porosity(),
+        velocity: ex.velocity(),
+        pressure: ex.pressure(),
+        ksl: ex.ksl(),
+        particle_forces: s.forces(),
+        continuity_error: info.continuity_error,
+        max_courant: info.max_courant,
     }
 }
 

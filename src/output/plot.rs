@@ -59,9 +59,11 @@ pub struct Series<'a> {
 /// Image size of [`line_plot`] [px].
 pub const PLOT_SIZE: (u32, u32) = (960, 640);
 
-const FONT: &str = "sans-serif";
+/// The family name the embedded font is registered under.
+pub(crate) const FONT: &str = "sans-serif";
 
-fn register_font() -> Result<(), PlotError> {
+/// Register the embedded font with plotters (once; every plot calls it first).
+pub(crate) fn register_font() -> Result<(), PlotError> {
     static DONE: OnceLock<bool> = OnceLock::new();
     let ok = *DONE.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()
@@ -73,7 +75,8 @@ fn register_font() -> Result<(), PlotError> {
     }
 }
 
-fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
+/// A plotters drawing error as a [`PlotError`].
+pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
     PlotError::Draw(e.to_string())
 }
 
@@ -164,7 +167,8 @@ pub fn line_plot(
     write_png(path, &buf, w, h)
 }
 
-fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), PlotError> {
+/// Encode the RGB buffer `rgb` of `w` × `h` pixels as the PNG at `path`.
+pub(crate) fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), PlotError> {
     let io = |source| PlotError::Io {
         path: path.display().to_string(),
         source,

@@ -49,6 +49,7 @@ pub const CASES: &[(&str, CaseFn)] = &[
     ("upward_seepage", upward_seepage),
     ("consolidation", consolidation),
     ("fluidized_bed", fluidized_bed),
+    ("sheet_pile", sheet_pile),
 ];
 
 /// Entry point of `yadefoam verify`.
@@ -477,5 +478,19 @@ fn fluidized_bed(ctx: &Ctx) -> Result<Vec<Report>> {
     let case = run_reference_native(fb::CASE, &ctx.with(sets), &dir)?;
     let report = fb::verify_fluidization(&dir, &case, "native/native")?;
     fb::plot_fluidization(&dir, &case, &ctx.out, "fluidized_bed_")?;
+    Ok(vec![report])
+}
+
+/// Seepage under a sheet pile (`reference/sheet_pile/`, SPEC §4.4): a native coupled run
+/// over the head levels, its exit gradient and discharge against the flow net, and its
+/// plots. The CI version is [`super::sheet_pile::ci_sets`]; `--full` runs the case file as
+/// it is.
+fn sheet_pile(ctx: &Ctx) -> Result<Vec<Report>> {
+    use super::sheet_pile as sp;
+    let dir = ctx.out.join("run");
+    let sets = if ctx.full { Vec::new() } else { sp::ci_sets() };
+    run_reference_native(sp::CASE, &ctx.with(sets), &dir)?;
+    let report = sp::verify_sheet_pile(&dir)?;
+    sp::plot_sheet_pile(&dir, &ctx.out, "sheet_pile_")?;
     Ok(vec![report])
 }

@@ -13,6 +13,8 @@
 //! * [`column`]: the 1D column runs (upward seepage, consolidation) against [`soil`], read from
 //!   the files of a coupled run folder.
 //! * [`fluidized_bed`]: the fluidization curve of a bed (Ergun, the bed weight, U_mf).
+//! * [`sheet_pile`]: seepage under a sheet pile (SPEC §4.4): exit gradient and discharge
+//!   against the flow net, Kozeny–Carman and the critical gradient, and the field plots.
 //! * [`report`]: the verification table printed and saved by every check.
 //! * [`plot_lines`]: the PNG plots of computed against reference curves.
 //! * [`reference_files`]: the reference data and acceptance criteria of each case, read
@@ -31,6 +33,7 @@ pub mod ode;
 pub mod plot_lines;
 pub mod reference_files;
 pub mod report;
+pub mod sheet_pile;
 pub mod soil;
 pub mod two_particle;
 

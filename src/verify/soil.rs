@@ -137,9 +137,18 @@ pub fn permeability_ergun(u_star: f64, n: f64, d: f64, mu: f64, rho: f64, g: f64
     rho * g * d * d * n.powi(3) / (150.0 * mu * s * s + 1.75 * rho * d * s * u_star.abs())
 }
 
-/// Kozeny–Carman permeability k_p = ρ g d² n³/(150 μ (1−n)²) [m/s] (Eq. 6.14 = 7.11).
+/// Kozeny–Carman permeability k_p = ρ g d² n³/(150 μ (1−n)²) [m/s] (Eq. 6.14 = 7.11):
+/// the viscous limit of Ergun. SPEC §4.4: 0.01715 m/s at n = 0.437 and 0.00734 m/s at
+/// n = 0.359 (d = 1 mm, μ = 1.004e-3 Pa s, water, g = 9.81).
 pub fn permeability_kozeny_carman(n: f64, d: f64, mu: f64, rho: f64, g: f64) -> f64 {
     permeability_ergun(0.0, n, d, mu, rho, g)
+}
+
+/// Flow-net discharge per metre of width q = k_p h_L n_f/n_d [m³/s/m] (Eq. 7.1): k_p the
+/// permeability [m/s], h_L the head loss [m], n_f flow channels and n_d equipotential drops
+/// (SPEC §4.4: 4/9 under the sheet pile, erratum SPEC §6 item 2).
+pub fn flow_net_discharge(k_p: f64, h_l: f64, n_f: f64, n_d: f64) -> f64 {
+    k_p * h_l * n_f / n_d
 }
 
 /// Buoyant weight of the solids per unit area Δp_c = (ρ_s − ρ_w) g N V_p / A [Pa]
@@ -173,7 +182,8 @@ pub fn column_height(n_particles: usize, v_p: f64, area: f64, n: f64) -> f64 {
     n_particles as f64 * v_p / ((1.0 - n) * area)
 }
 
-/// Critical hydraulic gradient i_c = (ρ_s/ρ_w − 1)(1 − n) [-] (SPEC §4.3(a)).
+/// Critical hydraulic gradient i_c = (ρ_s/ρ_w − 1)(1 − n) [-] (SPEC §4.3(a), Eq. 7.13;
+/// SPEC §4.4: 0.93 at n = 0.437 and 1.06 at n = 0.359 for ρ_s = 2650 kg/m³).
 pub fn critical_gradient(rho_s: f64, rho_w: f64, n: f64) -> f64 {
     (rho_s / rho_w - 1.0) * (1.0 - n)
 }
@@ -401,4 +411,38 @@ pub fn trapezoid_mean(values: &[f64]) -> f64 {
     }
     let inner: f64 = values[1..n - 1].iter().sum();
     (inner + 0.5 * (values[0] + values[n - 1])) / (n - 1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// SPEC §4.4 evidence: Kozeny–Carman with d = 1 mm, μ = 1.004e-3 Pa s, ρ_w = 1000, g = 9.81.
+    #[test]
+    fn kozeny_carman_reproduces_the_sheet_pile_permeabilities() {
+        let k = |n| permeability_kozeny_carman(n, 1.0e-3, 1.004e-3, 1000.0, 9.81);
+        assert!((k(0.437) - 0.01715).abs() < 0.5e-5, "{}", k(0.437));
+        assert!((k(0.359) - 0.00734).abs() < 0.5e-5, "{}", k(0.359));
+        // The printed 0.00738 corresponds to n = 0.3595, the printed 0.0159 to n = 0.430.
+        assert!((k(0.3595) - 0.00738).abs() < 0.5e-5, "{}", k(0.3595));
+        assert!((k(0.430) - 0.0159).abs() < 0.5e-4, "{}", k(0.430));
+    }
+
+    /// SPEC §4.4, Eq. 7.13: i_c = 0.93 at n = 0.437 and 1.06 at n = 0.359.
+    #[test]
+    fn critical_gradient_of_the_sheet_pile_porosities() {
+        let ic = |n| critical_gradient(2650.0, 1000.0, n);
+        assert!((ic(0.437) - 0.93).abs() < 0.005, "{}", ic(0.437));
+        assert!((ic(0.359) - 1.06).abs() < 0.005, "{}", ic(0.359));
+    }
+
+    /// SPEC §4.4 erratum: 0.0159 · 0.0204 · 4/9 = 1.44e-4 m³/s/m (the printed 1.43e-4 to
+    /// rounding), 4/8 gives 1.62e-4.
+    #[test]
+    fn flow_net_discharge_of_the_erratum() {
+        assert!((flow_net_discharge(0.0159, 0.0204, 4.0, 9.0) - 1.44e-4).abs() < 0.005e-4);
+        assert!((flow_net_discharge(0.0159, 0.0204, 4.0, 8.0) - 1.62e-4).abs() < 0.005e-4);
+        let h_l = 200.0 / (1000.0 * 9.81);
+        assert!((flow_net_discharge(0.0159, h_l, 4.0, 9.0) - 1.441e-4).abs() < 0.0005e-4);
+    }
 }

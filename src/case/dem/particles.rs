@@ -95,6 +95,15 @@ impl Axis {
     pub fn index(self) -> usize {
         self as usize
     }
+
+    /// The axis of index 0, 1 or 2 (anything else: z).
+    pub fn from_index(i: usize) -> Self {
+        match i {
+            0 => Axis::X,
+            1 => Axis::Y,
+            _ => Axis::Z,
+        }
+    }
 }
 
 /// A coordinate plane of a polygon region; its vertices are given in these two
