@@ -42,6 +42,20 @@ use crate::case::head::HeadLevel;
 use crate::case::observe::{Axis, DischargeSpec, ExitGradientSpec, LineSpec, StageName};
 use crate::output::{RunDir, SeriesWriter};
 
+/// The columns of `flow_vs_exit_gradient.csv`, in file order.
+pub const CURVE_COLUMNS: [&str; 10] = [
+    "level",
+    "p_upstream",
+    "exit_gradient",
+    "flow_rate",
+    "max_particle_rise",
+    "steady",
+    "quick",
+    "time_s",
+    "mean_porosity",
+    "min_porosity",
+];
+
 /// The record of one level.
 #[derive(Debug, Clone, Copy)]
 struct LevelRecord {
@@ -371,22 +385,8 @@ impl Observer for ExitGradient {
             .map(|i| (i, pos[i][v]))
             .collect();
         self.writer = Some(
-            SeriesWriter::create(
-                &self.out.file(&self.file),
-                &[
-                    "level",
-                    "p_upstream",
-                    "exit_gradient",
-                    "flow_rate",
-                    "max_particle_rise",
-                    "steady",
-                    "quick",
-                    "time_s",
-                    "mean_porosity",
-                    "min_porosity",
-                ],
-            )
-            .map_err(|e| self.err(&self.file, e))?,
+            SeriesWriter::create(&self.out.file(&self.file), &CURVE_COLUMNS)
+                .map_err(|e| self.err(&self.file, e))?,
         );
         Ok(())
     }

@@ -20,19 +20,8 @@ use crate::verify::column::read_columns;
 /// `flow_vs_exit_gradient.csv`.
 pub const CURVE_FILE: &str = "flow_vs_exit_gradient.csv";
 
-/// The columns of [`CURVE_FILE`], in file order.
-pub const CURVE_COLUMNS: [&str; 10] = [
-    "level",
-    "p_upstream",
-    "exit_gradient",
-    "flow_rate",
-    "max_particle_rise",
-    "steady",
-    "quick",
-    "time_s",
-    "mean_porosity",
-    "min_porosity",
-];
+/// The columns of [`CURVE_FILE`], in file order (as the observer writes them).
+pub use crate::observe::exit_gradient::CURVE_COLUMNS;
 
 /// `head_field_<k>.csv`.
 pub fn field_file(level: usize) -> String {
