@@ -7,13 +7,13 @@
 //! mode with Ksl = β(n, |U|)/ρ_f of the previous step, exactly as the native loop does,
 //! until no cell pressure changes by more than 1e-11 p_kb in a step.
 //!
-//! The default face-flux coupling is compared (`cfd.rhie_chow` acts only in the
-//! `cell_gradient` coupling). There, only `rhie_chow = false` agrees: with the Rhie–Chow-type
-//! flux term on, the native
-//! term and OpenFOAM's `ddtCorr(n, U, phi)` differ from the second step on in every 2D case
-//! with a fixed-pressure, zero-gradient-velocity side (a plain 12 × 6 box without parts or
-//! baffles shows it as well, while 1D columns agree), so that comparison is not a check of
-//! the parts and baffles.
+//! Compared: the default face-flux coupling, and the source's cell-gradient coupling with
+//! the Rhie–Chow-type ddtCorr term on (`cfd.rhie_chow` acts only there). OpenFOAM's
+//! `ddtCorr(n, U, phi)` has no correction on any boundary patch (its coupling coefficient
+//! is computed on the product n⁰U⁰, whose patches are all `calculated`, which "fix" their
+//! value); the native term does the same, so the zero-gradient kb and hl sides carry none
+//! (`src/cfd/piso.rs`). Before, the native applied it there and the two differed by
+//! 9e-4 p_kb from the second step on.
 //!
 //! Needs `.externals/bin/porousIcoFoam` (scripts/install-externals.sh) and Debian's OpenFOAM
 //! utilities: without them the test fails when CI=true and otherwise prints SKIPPED.
@@ -59,8 +59,24 @@ fn to_steady(
     panic!("not steady after {MAX_STEPS} steps");
 }
 
+/// The fixture case; with `rhie_chow`, in the cell-gradient coupling with ddtCorr on.
+fn case(
+    rhie_chow: bool,
+) -> (
+    yadefoam::case::fluid::FluidSection,
+    yadefoam::case::fluid::MeshSection,
+    yadefoam::case::fluid::CfdSection,
+) {
+    let (fluid, mesh, mut cfd) = sheet_pile_fixture::case(rhie_chow, P_KB);
+    if rhie_chow {
+        cfd.pressure_velocity_coupling =
+            yadefoam::cfd::config::PressureVelocityCoupling::CellGradient;
+    }
+    (fluid, mesh, cfd)
+}
+
 fn native(rhie_chow: bool) -> (usize, Vec<f64>, Vec<Vector3<f64>>) {
-    let (fluid, mesh, cfd) = sheet_pile_fixture::case(rhie_chow, P_KB);
+    let (fluid, mesh, cfd) = case(rhie_chow);
     let mut solver = PisoSolver::from_case(&fluid, &mesh, &cfd).unwrap();
     let n = vec![N; NC];
     let up = vec![Vector3::zeros(); NC];
@@ -93,9 +109,20 @@ fn sheet_pile_parts_and_baffle_match_the_native_solver() {
     compare(&programs, tmp.path(), false);
 }
 
+#[test]
+fn cell_gradient_with_ddt_corr_matches_the_native_solver() {
+    let Some(programs) =
+        common::openfoam_programs("cell_gradient_with_ddt_corr_matches_the_native_solver")
+    else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    compare(&programs, tmp.path(), true);
+}
+
 /// Runs the OpenFOAM and the native sheet pile to steady state and compares them.
 fn compare(programs: &OpenFoamPrograms, tmp: &std::path::Path, rhie_chow: bool) {
-    let (fluid, mesh, cfd) = sheet_pile_fixture::case(rhie_chow, P_KB);
+    let (fluid, mesh, cfd) = case(rhie_chow);
     let foam = FoamCase::from_sections(
         &fluid,
         &mesh,

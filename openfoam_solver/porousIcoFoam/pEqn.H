@@ -13,6 +13,8 @@
 //
 // cellGradient: the source's icoFoam form
 //   phiHbyA = interpolate(n HbyA) . Sf [+ interpolate(n rAU) ddtCorr(n, U, phi)]
+//             (ddtCorr(n, U, phi) is zero on every boundary patch: its coupling
+//             coefficient is taken on nOld*U_old, whose patches are all calculated)
 //   laplacian(interpolate(n^2 rAU), p) = div(phiHbyA) + (n - nOld)/dt
 //   phi     = phiHbyA - interpolate(n^2 rAU) snGrad(p) |Sf|
 //   U       = HbyA - rAU n grad(p)

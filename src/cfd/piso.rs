@@ -80,7 +80,12 @@
 //! time derivative on the face flux already) is the porous analogue of OpenFOAM's
 //! `fvc::interpolate(rAU)*fvc::ddtCorr(U, phi)` \[U\]: it adds
 //! `c_f · interpolate(n rAU)/Δt · (φᵒ − interpolate(nᵒ Uᵒ)·S)` with OpenFOAM's coupling
-//! coefficient `c_f = 1 − min(|φ_corr|/(|φᵒ| + 1e-15), 1)`, zero on fixed-velocity sides.
+//! coefficient `c_f = 1 − min(|φ_corr|/(|φᵒ| + 1e-15), 1)` on interior faces and zero on
+//! every boundary side. That is OpenFOAM v1912's `ddtCorr(rho, U, phi)`: it hands the
+//! product `rho.oldTime()*U.oldTime()` to `fvcDdtPhiCoeff`, whose patches are all
+//! `calculated`, and `calculatedFvPatchField::fixesValue()` is true, so the coefficient is
+//! zeroed on every patch — a zero-gradient outlet too (the plain `ddtCorr(U, phi)` keeps it
+//! there; in a 1D column the two agree, the outlet's φ_corr being zero).
 //!
 //! [`PisoSolver`] holds the mesh, the resolved boundary, the matrix pattern and scratch
 //! buffers only: the physical state lives in [`FlowState`], so a step allocates nothing.
@@ -842,16 +847,8 @@ impl PisoSolver {
                     let gamma = n[c] * n[c] * self.rau[c];
                     gamma * (h_rest(c, side.axis) * sa + self.phi_old[side.face] / (n[c] * dt))
                 }
-                SideVelocity::ZeroGradient => {
-                    let mut phi = n[c] * self.hbya[c][side.axis] * sa;
-                    if rhie_chow {
-                        let phi0 = self.phi_old[side.face];
-                        let corr = phi0 - n0[c] * self.u_old[c][side.axis] * sa;
-                        let coeff = 1.0 - (corr.abs() / (phi0.abs() + DDT_COUPLING_SMALL)).min(1.0);
-                        phi += coeff * n[c] * self.rau[c] / dt * corr;
-                    }
-                    phi
-                }
+                // No ddtCorr on a boundary side (module documentation).
+                SideVelocity::ZeroGradient => n[c] * self.hbya[c][side.axis] * sa,
                 SideVelocity::Slip | SideVelocity::Baffle => 0.0,
             };
         }
