@@ -157,11 +157,6 @@ fn head_schedule_exit_gradient_and_quick_beside_the_pile() {
 fn discharge_on_coarser_and_finer_meshes() {
     for cells in ["[8, 1, 4]", "[24, 1, 12]"] {
         let tmp = tempfile::tempdir().unwrap();
-        let exit_z = if cells.starts_with("[8") {
-            0.0245
-        } else {
-            0.0268
-        };
         let dir = common::run(
             "reference/sheet_pile/case.toml",
             "native",
@@ -169,7 +164,6 @@ fn discharge_on_coarser_and_finer_meshes() {
             &[
                 "head.pressures=[200.0]",
                 &format!("mesh.cells={cells}"),
-                &format!("observe.exit.cell=[0.0310, 0.0005, {exit_z}]"),
                 "observe.vtk.interval=100000",
             ],
             &tmp.path().join("run"),
@@ -180,6 +174,23 @@ fn discharge_on_coarser_and_finer_meshes() {
         let res = &summary["results"];
         let q = res["flow_rate_per_width_m2_s"].as_f64().unwrap();
         let q_fn = res["darcy_flow_rate_mean_porosity_m2_s"].as_f64().unwrap();
+        // The default exit cell is the one beside the pile on every mesh: its centre half a
+        // cell right of x = 30 mm and half a cell below the surface.
+        let p = res["exit_cell_point_m"].as_array().unwrap();
+        let (nx, nz) = if cells.starts_with("[8") {
+            (8.0, 4.0)
+        } else {
+            (24.0, 12.0)
+        };
+        let (x, z) = (p[0].as_f64().unwrap(), p[2].as_f64().unwrap());
+        assert!(
+            (x - (0.030 + 0.5 * 0.060 / nx)).abs() < 1e-12,
+            "exit cell x = {x}"
+        );
+        assert!(
+            (z - (0.028 - 0.5 * 0.028 / nz)).abs() < 1e-12,
+            "exit cell z = {z}"
+        );
         let ratio = q / q_fn;
         eprintln!("mesh {cells}: q = {q:e} m2/s, q/q_flownet = {ratio:.3}");
         assert!(

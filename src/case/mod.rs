@@ -320,14 +320,28 @@ impl Case {
                     .in_file(path));
                 }
                 let m = &c.mesh;
-                let inside = (0..3)
-                    .all(|k| x.cell[k] >= m.origin[k] && x.cell[k] <= m.origin[k] + m.lengths[k]);
-                if !inside {
-                    return Err(CaseError::invalid(
-                        format!("observe.{name}.cell"),
-                        format!("{:?} lies outside the mesh", x.cell),
-                    )
-                    .in_file(path));
+                match x.cell {
+                    Some(cell) => {
+                        let inside = (0..3).all(|k| {
+                            cell[k] >= m.origin[k] && cell[k] <= m.origin[k] + m.lengths[k]
+                        });
+                        if !inside {
+                            return Err(CaseError::invalid(
+                                format!("observe.{name}.cell"),
+                                format!("{cell:?} lies outside the mesh"),
+                            )
+                            .in_file(path));
+                        }
+                    }
+                    None if c.cfd.baffles.is_empty() => {
+                        return Err(CaseError::invalid(
+                            format!("observe.{name}.cell"),
+                            "is needed when cfd.baffles is empty (the default exit cell is the \
+                             one next to a baffle)",
+                        )
+                        .in_file(path));
+                    }
+                    None => {}
                 }
             }
             if o.stage() == observe::StageName::Settle && settle.is_none() {

@@ -379,8 +379,10 @@ pub struct ExitGradientSpec {
     /// The curve's file (default `flow_vs_exit_gradient.csv`).
     pub file: Option<String>,
     /// A point [m] inside the exit cell: the top cell on the downstream side of the
-    /// structure (cell 66 of SPEC §4.4's 12 × 6 mesh).
-    pub cell: [f64; 3],
+    /// structure (cell 66 of SPEC §4.4's 12 × 6 mesh). Default: the cell behind the
+    /// `outflow` part next to the nearest `cfd.baffles` plane, on any mesh.
+    #[serde(default)]
+    pub cell: Option<[f64; 3]>,
     /// The boundary part (`cfd.patches.<face>.parts`) the discharge leaves through.
     pub outflow: String,
     /// The particles watched for lift: those whose centre lies in this box at the start of

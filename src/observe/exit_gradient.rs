@@ -40,6 +40,7 @@ use super::{FluidView, ObserveError, Observer, RunInfo, StepView, Verdict};
 use crate::case::fluid::PressureBc;
 use crate::case::head::HeadLevel;
 use crate::case::observe::{Axis, DischargeSpec, ExitGradientSpec, LineSpec, StageName};
+use crate::coupling::CellGrid;
 use crate::output::{RunDir, SeriesWriter};
 
 /// The columns of `flow_vs_exit_gradient.csv`, in file order.
@@ -88,6 +89,10 @@ pub struct ExitGradient {
     out_sign: f64,
     out_box: ([f64; 3], [f64; 3]),
     lift: f64,
+    /// The `cfd.baffles` planes: (normal axis, position [m]).
+    baffles: Vec<(usize, f64)>,
+    /// The point of the exit cell used (`cell`, or the default) [m].
+    exit_point: [f64; 3],
     plane: Option<FacePlane>,
     line: Option<VerticalLine>,
     /// Height (from the bed base) of the exit cell's bottom face and its top face [m].
@@ -151,6 +156,14 @@ impl ExitGradient {
             out_sign: face.map_or(1.0, |f| f.sign()),
             out_box,
             lift: spec.lift.unwrap_or(d_max),
+            baffles: cc.map_or(Vec::new(), |c| {
+                c.cfd
+                    .baffles
+                    .iter()
+                    .map(|b| (b.axis.index(), b.position))
+                    .collect()
+            }),
+            exit_point: [f64::NAN; 3],
             plane: None,
             line: None,
             exit_faces: (f64::NAN, f64::NAN),
@@ -307,6 +320,42 @@ impl ExitGradient {
         w.finish().map_err(|e| self.err(&name, e))
     }
 
+    /// The centre of the cell behind the outflow part next to the nearest baffle plane
+    /// across it (the top cell beside the pile): along the baffle's normal half a cell
+    /// into the part from the plane, along the outflow normal half a cell inside the
+    /// boundary, along the third axis the part's middle.
+    fn default_cell(&self, grid: &CellGrid) -> [f64; 3] {
+        let a = self.out_axis;
+        let (lo, hi) = self.out_box;
+        let mut c = [0.0; 3];
+        for k in 0..3 {
+            let end = grid.origin[k] + grid.dims[k] as f64 * grid.spacing[k];
+            c[k] = 0.5 * (lo[k].max(grid.origin[k]) + hi[k].min(end));
+        }
+        let boundary = if self.out_sign > 0.0 {
+            grid.origin[a] + grid.dims[a] as f64 * grid.spacing[a]
+        } else {
+            grid.origin[a]
+        };
+        c[a] = boundary - self.out_sign * 0.5 * grid.spacing[a];
+        let nearest = self
+            .baffles
+            .iter()
+            .filter(|(b, _)| *b != a)
+            .map(|&(b, p)| ((p - lo[b]).abs().min((p - hi[b]).abs()), b, p))
+            .min_by(|x, y| x.0.total_cmp(&y.0));
+        if let Some((_, b, p)) = nearest {
+            // Into the part: towards its middle from the plane.
+            let into = if 0.5 * (lo[b] + hi[b]) >= p {
+                1.0
+            } else {
+                -1.0
+            };
+            c[b] = p + into * 0.5 * grid.spacing[b];
+        }
+        c
+    }
+
     fn level_json(&self, r: &LevelRecord) -> Value {
         json!({
             "level": r.index,
@@ -358,7 +407,8 @@ impl Observer for ExitGradient {
             };
             self.plane = Some(FacePlane::new(grid, &spec));
             let others: Vec<usize> = (0..3).filter(|&b| b != v).collect();
-            let c = self.spec.cell;
+            let c = self.spec.cell.unwrap_or_else(|| self.default_cell(grid));
+            self.exit_point = c;
             let line = VerticalLine::new(
                 grid,
                 v,
@@ -460,6 +510,7 @@ impl Observer for ExitGradient {
             "exit_cell_height_m".into(),
             json!(self.exit_faces.1 - self.exit_faces.0),
         );
+        results.insert("exit_cell_point_m".into(), json!(self.exit_point));
         results.insert("lift_threshold_m".into(), json!(self.lift));
         results.insert("watched_particles".into(), json!(self.watched.len()));
         Ok(())

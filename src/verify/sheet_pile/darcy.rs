@@ -621,18 +621,25 @@ impl RunModel {
             _ => 0.0,
         };
 
-        // The exit cell: the observer's point, else the top cell right of the pile.
+        // The exit cell: the point the observer used (`results.exit_cell_point_m`), else
+        // its `cell`, else the top cell right of the pile.
         let observers = summary
             .get("parameters.observe")
             .and_then(|v| v.as_object());
-        let cell = observers.and_then(|m| {
-            m.get("exit")
-                .into_iter()
-                .chain(m.values())
-                .find(|o| o.get("kind").and_then(|k| k.as_str()) == Some("exit_gradient"))
-                .and_then(|o| o.get("cell"))
-                .and_then(|c| c.as_array())
-                .map(|c| c.iter().filter_map(|v| v.as_f64()).collect::<Vec<f64>>())
+        let used = summary
+            .get("results.exit_cell_point_m")
+            .and_then(|c| c.as_array())
+            .map(|c| c.iter().filter_map(|v| v.as_f64()).collect::<Vec<f64>>());
+        let cell = used.or_else(|| {
+            observers.and_then(|m| {
+                m.get("exit")
+                    .into_iter()
+                    .chain(m.values())
+                    .find(|o| o.get("kind").and_then(|k| k.as_str()) == Some("exit_gradient"))
+                    .and_then(|o| o.get("cell"))
+                    .and_then(|c| c.as_array())
+                    .map(|c| c.iter().filter_map(|v| v.as_f64()).collect::<Vec<f64>>())
+            })
         });
         let exit_cell = match cell {
             Some(c) if c.len() == 3 => {
