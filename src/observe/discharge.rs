@@ -15,7 +15,7 @@
 use serde_json::{json, Map, Value};
 
 use super::{file_name, FluidView, ObserveError, Observer, StepView, Verdict};
-use crate::case::observe::{DischargeSpec, StageName};
+use crate::case::observe::{Axis, DischargeSpec, StageName};
 use crate::coupling::CellGrid;
 use crate::output::{RunDir, SeriesWriter};
 
@@ -33,6 +33,37 @@ pub(crate) struct FacePlane {
 }
 
 impl FacePlane {
+    /// The boundary faces of the box side normal to `axis` (its upper end for a positive
+    /// `sign`, else its lower end) whose centres lie in [`from`, `to`] (a `cfd.patches`
+    /// part), with the discharge per metre along `width_axis` if given.
+    pub fn of_side(
+        grid: &CellGrid,
+        axis: usize,
+        sign: f64,
+        from: [f64; 3],
+        to: [f64; 3],
+        width_axis: Option<Axis>,
+    ) -> Self {
+        let at = if sign > 0.0 {
+            grid.origin[axis] + grid.dims[axis] as f64 * grid.spacing[axis]
+        } else {
+            grid.origin[axis]
+        };
+        FacePlane::new(
+            grid,
+            &DischargeSpec {
+                stage: StageName::Run,
+                file: None,
+                interval: 1,
+                axis: Axis::from_index(axis),
+                at,
+                min: Some(from),
+                max: Some(to),
+                width_axis,
+            },
+        )
+    }
+
     pub fn new(grid: &CellGrid, spec: &DischargeSpec) -> Self {
         let a = spec.axis.index();
         let n = grid.dims[a];

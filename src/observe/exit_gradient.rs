@@ -39,7 +39,7 @@ use super::line::VerticalLine;
 use super::{FluidView, ObserveError, Observer, RunInfo, StepView, Verdict};
 use crate::case::fluid::PressureBc;
 use crate::case::head::HeadLevel;
-use crate::case::observe::{Axis, DischargeSpec, ExitGradientSpec, LineSpec, StageName};
+use crate::case::observe::{Axis, ExitGradientSpec, LineSpec, StageName};
 use crate::coupling::CellGrid;
 use crate::output::{RunDir, SeriesWriter};
 
@@ -384,28 +384,20 @@ impl Observer for ExitGradient {
         if let Some(f) = &view.fluid {
             let grid = f.grid;
             let a = self.out_axis;
-            let at = if self.out_sign > 0.0 {
-                grid.origin[a] + grid.dims[a] as f64 * grid.spacing[a]
-            } else {
-                grid.origin[a]
-            };
             let (lo, hi) = self.out_box;
-            let spec = DischargeSpec {
-                stage: StageName::Run,
-                file: None,
-                interval: 1,
-                axis: Axis::from_index(a),
-                at,
-                min: Some(lo),
-                max: Some(hi),
-                // Per metre of the out-of-plane thickness: the axis one cell thick
-                // (plane strain); in a 3D box the axis after the outflow's normal.
-                width_axis: (0..3)
-                    .find(|&b| b != a && grid.dims[b] == 1)
-                    .or(Some((a + 2) % 3))
-                    .map(Axis::from_index),
-            };
-            self.plane = Some(FacePlane::new(grid, &spec));
+            // Per metre of the out-of-plane thickness: the axis one cell thick (plane
+            // strain); in a 3D box the axis after the outflow's normal.
+            let width = (0..3)
+                .find(|&b| b != a && grid.dims[b] == 1)
+                .unwrap_or((a + 2) % 3);
+            self.plane = Some(FacePlane::of_side(
+                grid,
+                a,
+                self.out_sign,
+                lo,
+                hi,
+                Some(Axis::from_index(width)),
+            ));
             let others: Vec<usize> = (0..3).filter(|&b| b != v).collect();
             let c = self.spec.cell.unwrap_or_else(|| self.default_cell(grid));
             self.exit_point = c;

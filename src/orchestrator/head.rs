@@ -11,7 +11,6 @@ use std::collections::VecDeque;
 use nalgebra::Vector3;
 
 use crate::case::head::{HeadLevel, HeadSection};
-use crate::case::observe::{Axis, DischargeSpec, StageName};
 use crate::case::CoupledCase;
 use crate::observe::discharge::FacePlane;
 use crate::observe::FluidView;
@@ -89,22 +88,15 @@ impl HeadSchedule {
             match cc.cfd.patches.part(&self.spec.outflow) {
                 Some((face, part)) => {
                     let a = face.axis();
-                    let at = if face.sign() > 0.0 {
-                        grid.origin[a] + grid.dims[a] as f64 * grid.spacing[a]
-                    } else {
-                        grid.origin[a]
-                    };
-                    let spec = DischargeSpec {
-                        stage: StageName::Run,
-                        file: None,
-                        interval: 1,
-                        axis: Axis::from_index(a),
-                        at,
-                        min: Some([part.from[0], part.from[1], part.from[2]]),
-                        max: Some([part.to[0], part.to[1], part.to[2]]),
-                        width_axis: None,
-                    };
-                    (FacePlane::new(grid, &spec), a, face.sign())
+                    let plane = FacePlane::of_side(
+                        grid,
+                        a,
+                        face.sign(),
+                        [part.from[0], part.from[1], part.from[2]],
+                        [part.to[0], part.to[1], part.to[2]],
+                        None,
+                    );
+                    (plane, a, face.sign())
                 }
                 None => (
                     FacePlane {
@@ -121,7 +113,6 @@ impl HeadSchedule {
         *sign * plane.discharge(f, *axis)
     }
 
-    /// After a step at stage time `t`: is the level over?
     /// The state after the step ending at stage time `t`, from the fluid `f` and the
     /// particles' velocities [m/s] and radii [m].
     pub fn observe(
