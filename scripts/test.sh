@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite, on a fresh Debian 12 machine: installs YADE, OpenFOAM and the
 # project's porousIcoFoam (scripts/install-externals.sh, idempotent), then runs every
-# test, including those that drive the real YADE and OpenFOAM.
+# test, including those that drive the real YADE and OpenFOAM, and ends with the number of
+# tests that ran with them (counted from the externals ledger; none under CI=true fails).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/check-toolchain.sh
@@ -12,4 +13,30 @@ if [ -f .externals/env.sh ]; then
   # shellcheck disable=SC1091
   source .externals/env.sh
 fi
-cargo test --all-targets --no-fail-fast "$@"
+# The externals ledger: every test that finds YADE or OpenFOAM and runs with them appends
+# `<test binary> <test name> <what>` to this file (tests/common/ledger.rs).
+target_dir="${CARGO_TARGET_DIR:-target}"
+case "$target_dir" in /*) ;; *) target_dir="$PWD/$target_dir" ;; esac
+ledger="$target_dir/externals-ledger.txt"
+mkdir -p "$target_dir"
+rm -f "$ledger"
+: >"$ledger"
+export YADEFOAM_EXTERNALS_LEDGER="$ledger"
+status=0
+cargo test --all-targets --no-fail-fast "$@" || status=$?
+# Unique tests (binary and test name), by the program that starts the `what` field.
+counts=$(awk '
+  { key = $1 " " $2 }
+  $3 ~ /^YADE/ && !(key in y) { y[key]; ny++ }
+  $3 ~ /^OpenFOAM/ && !(key in f) { f[key]; nf++ }
+  $3 ~ /^(YADE|OpenFOAM)/ && !(key in a) { a[key]; n++ }
+  END { print n + 0, ny + 0, nf + 0 }
+' "$ledger" || echo "0 0 0")
+read -r total yade foam <<<"$counts"
+echo "externals: $total tests ran with YADE or OpenFOAM (YADE $yade, OpenFOAM $foam); ledger: $ledger"
+if [ "${CI:-}" = "true" ] && [ "$total" -eq 0 ]; then
+  echo "error: CI=true but no test ran with YADE or OpenFOAM (empty ledger $ledger):" \
+    "the tests that need them skipped or did not run" >&2
+  [ "$status" -ne 0 ] || status=1
+fi
+exit "$status"

@@ -30,4 +30,5 @@ pub mod observe;
 pub mod orchestrator;
 pub mod output;
 pub mod reference;
+pub mod signals;
 pub mod verify;

@@ -12,7 +12,8 @@ fn main() {
             cfd,
             sets,
             out,
-        } => commands::run(&case, dem, cfd, &sets, out.as_deref()),
+            force,
+        } => commands::run(&case, dem, cfd, &sets, out.as_deref(), force),
         Command::Verify {
             cases,
             full,

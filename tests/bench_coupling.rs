@@ -92,6 +92,8 @@ fn bench_coupling_times_every_part() {
         common::part_not_run("bench coupling: YADE/OpenFOAM part", reason);
         return;
     }
+    common::record_external("YADE (bench coupling)");
+    common::record_external("OpenFOAM (bench coupling)");
     assert_eq!(ext["dem"], "yade");
     assert_eq!(ext["cfd"], "openfoam");
     check_pair(ext, ndf, yadefoam::bench_coupling::REPEATS);

@@ -36,6 +36,7 @@ fn bench_dem_times_native_and_yade_on_the_same_packing() {
         common::part_not_run("bench dem: YADE part", reason);
         return;
     }
+    common::record_external("YADE (bench dem)");
     assert_eq!(y["threads"], 1);
     assert_eq!(y["timed_steps"], STEPS);
     let y_wall = y["wall_time_s"].as_f64().unwrap();

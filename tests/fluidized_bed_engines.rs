@@ -26,7 +26,7 @@ fn yade_openfoam_short_version_fluidizes_as_native() {
     let report = fb::verify_fluidization(&native, &case, "native/native").unwrap();
     println!("{report}");
     assert!(report.all_passed(), "{report}");
-    if !(common::yade() && common::openfoam()) {
+    if !common::yade_and_openfoam() {
         return;
     }
     let t = std::time::Instant::now();

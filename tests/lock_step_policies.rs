@@ -33,7 +33,7 @@ fn run(policy: &str, dem: &str, cfd: &str, out: &Path) -> Value {
 
 #[test]
 fn every_policy_gives_the_same_results_and_is_recorded() {
-    if !(common::yade() && common::openfoam()) {
+    if !common::yade_and_openfoam() {
         return; // reported loudly by common (and a failure when CI=true)
     }
     let tmp = tempfile::tempdir().unwrap();

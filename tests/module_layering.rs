@@ -139,6 +139,7 @@ fn physics_modules_import_only_what_they_are_allowed_to() {
     // module -> the top-level modules it may import.
     let allowed: &[(&str, &[&str])] = &[
         ("error", &[]),
+        ("signals", &[]),
         ("box_face", &["error"]),
         ("dem", &["error", "box_face"]),
         ("cfd", &["error", "box_face"]),

@@ -30,6 +30,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+#[path = "common/ledger.rs"]
+mod ledger;
+
 // Column data of SPEC §4.3 (Table 6.1).
 const N_PACKED: f64 = 0.4764; // cell porosity, 1 − π/6 rounded as in SPEC §1.1
 const D: f64 = 1.0e-3; // particle diameter [m]
@@ -91,7 +94,10 @@ fn tools(test: &str) -> Option<Tools> {
         .or_else(|| Some(manifest.join(".externals/bin/porousIcoFoam")).filter(|p| p.is_file()));
     let block_mesh = find_in_path("blockMesh");
     match (solver, block_mesh) {
-        (Some(solver), Some(block_mesh)) => Some(Tools { solver, block_mesh }),
+        (Some(solver), Some(block_mesh)) => {
+            ledger::record_external("OpenFOAM (porousIcoFoam, blockMesh)");
+            Some(Tools { solver, block_mesh })
+        }
         (solver, block_mesh) => {
             let msg = format!(
                 "{test}: porousIcoFoam {} and blockMesh {}; run scripts/install-externals.sh",

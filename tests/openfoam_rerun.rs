@@ -1,7 +1,9 @@
-//! `yadefoam run … --cfd openfoam --out DIR` twice into the same run folder: the second run
-//! replaces the OpenFOAM stage folders of the first (`openfoam-settle/`, `openfoam-load/`,
-//! which carry the project's marker file), while a stage folder that the project did not
-//! make stops the run with an error and is left as it was.
+//! `yadefoam run … --cfd openfoam --out DIR` twice into the same run folder: without
+//! `--force` the second run is refused and the first run's folder is left as it was; with
+//! `--force` it replaces the first run, OpenFOAM stage folders (`openfoam-settle/`,
+//! `openfoam-load/`, which carry the project's marker file) included, and nothing of the
+//! first run stays. (Inside a run, a stage folder the project did not make is never
+//! removed: `backends::openfoam::case_folder`'s unit tests.)
 //!
 //! The upward-seepage column is shortened to a few fluid steps per stage (settling ends at
 //! settle.min_time = 2e-4 s with a tolerance that any state meets, loading lasts 3e-4 s).
@@ -15,9 +17,15 @@ use std::process::Command;
 use yadefoam::backends::openfoam::case_folder::MARKER;
 use yadefoam::backends::openfoam::OpenFoamPrograms;
 
+#[path = "common/ledger.rs"]
+mod ledger;
+
 fn available(test: &str) -> bool {
     match OpenFoamPrograms::locate() {
-        Ok(_) => true,
+        Ok(_) => {
+            ledger::record_external("OpenFOAM (porousIcoFoam)");
+            true
+        }
         Err(e) => {
             let msg = format!("{test}: {e}");
             if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
@@ -31,7 +39,7 @@ fn available(test: &str) -> bool {
     }
 }
 
-fn run(out: &Path) -> std::process::Output {
+fn run(out: &Path, extra: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_yadefoam"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args(["run", "upward_seepage", "--cfd", "openfoam"])
@@ -45,6 +53,7 @@ fn run(out: &Path) -> std::process::Output {
             "--set",
             "observe.pressure_profiles.times=[]",
         ])
+        .args(extra)
         .arg("--out")
         .arg(out)
         .output()
@@ -58,7 +67,7 @@ fn a_second_run_replaces_the_stage_folders_of_the_first() {
     }
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
-    let first = run(&out);
+    let first = run(&out, &[]);
     assert!(
         first.status.success(),
         "first run: {}",
@@ -70,7 +79,24 @@ fn a_second_run_replaces_the_stage_folders_of_the_first() {
     // Something left from the first run that the second must not keep.
     std::fs::write(load.join("stale"), "from the first run").unwrap();
 
-    let second = run(&out);
+    let refused = run(&out, &[]);
+    assert_eq!(
+        refused.status.code(),
+        Some(2),
+        "second run without --force: {}",
+        String::from_utf8_lossy(&refused.stderr)
+    );
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        err.contains("--force") && err.contains("already holds a run"),
+        "{err}"
+    );
+    assert!(
+        load.join("stale").exists(),
+        "a refused run changed the folder"
+    );
+
+    let second = run(&out, &["--force"]);
     assert!(
         second.status.success(),
         "second run into the same folder: {}",
@@ -84,21 +110,4 @@ fn a_second_run_replaces_the_stage_folders_of_the_first() {
     assert!(load.join("log.porousIcoFoam").is_file());
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"completed\""), "{summary}");
-
-    // A settle folder without the marker (not made by yadefoam) is kept, and the run stops.
-    let settle = out.join("openfoam-settle");
-    std::fs::remove_dir_all(&settle).unwrap();
-    std::fs::create_dir_all(&settle).unwrap();
-    std::fs::write(settle.join("notes.txt"), "keep me").unwrap();
-    let third = run(&out);
-    assert!(!third.status.success());
-    let err = String::from_utf8_lossy(&third.stderr);
-    assert!(
-        err.contains("not empty") && err.contains(MARKER),
-        "error names the folder and the marker: {err}"
-    );
-    assert_eq!(
-        std::fs::read_to_string(settle.join("notes.txt")).unwrap(),
-        "keep me"
-    );
 }

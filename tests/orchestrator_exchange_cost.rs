@@ -287,7 +287,7 @@ fn porous_ico_foam_fifo_cost() {
 
 #[test]
 fn lock_step_against_each_engine_alone() {
-    if !(common::yade() && common::openfoam()) {
+    if !common::yade_and_openfoam() {
         return;
     }
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());

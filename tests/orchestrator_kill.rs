@@ -73,7 +73,7 @@ impl Victim {
 }
 
 fn available(test: &str) -> bool {
-    let ok = common::yade() && common::openfoam();
+    let ok = common::yade_and_openfoam();
     if !ok {
         eprintln!("SKIPPED: ***** {test} did NOT run (YADE or OpenFOAM missing) *****");
     }

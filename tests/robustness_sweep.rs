@@ -339,7 +339,7 @@ fn every_case_runs_or_is_refused_before_it_starts() {
 
 #[test]
 fn a_subset_runs_the_same_on_yade_and_openfoam() {
-    if !(common::yade() && common::openfoam()) {
+    if !common::yade_and_openfoam() {
         return;
     }
     let all = cases();

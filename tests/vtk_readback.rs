@@ -589,7 +589,7 @@ fn vtk_observer_of_a_native_coupled_run_reads_back() {
 /// The same on YADE/OpenFOAM: the observer sees the engines only through their seams.
 #[test]
 fn vtk_observer_of_a_yade_openfoam_coupled_run_reads_back() {
-    if !python_vtk() || !common::yade() || !common::openfoam() {
+    if !python_vtk() || !common::yade_and_openfoam() {
         return;
     }
     coupled_vtk("yade", "openfoam");

@@ -211,10 +211,24 @@ pub struct RunSection {
     /// How long a waiter polls before it blocks with `lock_step = "spin"` [s], 0 to 1.
     #[serde(default = "d_spin_wait")]
     pub spin_wait: f64,
+    /// Floor of the deadline of every wait for an external engine's reply [s], 1e-3 to 1e6
+    /// (default 60): a reply is awaited max(`stall_timeout`, 50 × the engine's slowest
+    /// step so far), a start-up frame at least this long; an engine that sends nothing
+    /// before the deadline (stopped, looping) is reported with its state and killed
+    /// (`backends::process`).
+    #[serde(default = "d_stall_timeout")]
+    pub stall_timeout: f64,
 }
 
 fn d_spin_wait() -> f64 {
     DEFAULT_SPIN_WAIT
+}
+
+/// Default `run.stall_timeout` [s] (`backends::process::DEFAULT_STALL_TIMEOUT`).
+pub const DEFAULT_STALL_TIMEOUT_S: u64 = 60;
+
+fn d_stall_timeout() -> f64 {
+    DEFAULT_STALL_TIMEOUT_S as f64
 }
 
 impl CouplingSection {
@@ -321,7 +335,8 @@ impl SurchargeSection {
 impl RunSection {
     pub fn validate(&self) -> Result<(), CaseError> {
         check::positive("run.duration", self.duration)?;
-        check::within("run.spin_wait", self.spin_wait, 0.0, 1.0)
+        check::within("run.spin_wait", self.spin_wait, 0.0, 1.0)?;
+        check::within("run.stall_timeout", self.stall_timeout, 1e-3, 1e6)
     }
 }
 

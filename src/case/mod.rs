@@ -15,6 +15,7 @@ pub mod coupled;
 pub mod dem;
 pub mod head;
 pub mod limits;
+pub mod memory;
 pub mod observe;
 pub mod overrides;
 
@@ -237,6 +238,7 @@ impl Case {
         for s in sets {
             overrides::apply(&mut value, s).map_err(|e| e.in_file(path))?;
         }
+        reject_non_finite("", &value).map_err(|e| e.in_file(path))?;
         observe::name_kinds(&mut value).map_err(|e| e.in_file(path))?;
         let mut case: Case = serde_path_to_error::deserialize(value).map_err(|e| {
             let key = e.path().to_string();
@@ -257,11 +259,15 @@ impl Case {
             .in_file(path)
         })?;
         if case.name.is_empty() {
-            case.name = path
+            // The folder's name, made a valid run-folder name.
+            let folder = path
                 .parent()
                 .and_then(|p| p.file_name())
                 .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "case".into());
+                .unwrap_or_default();
+            case.name = sanitize_name(&folder);
+        } else {
+            check_name(&case.name).map_err(|e| e.in_file(path))?;
         }
         if case.output.interval == 0 {
             return Err(
@@ -270,6 +276,12 @@ impl Case {
         }
         let dem = case.dem.resolve().map_err(|e| e.in_file(path))?;
         let coupled = resolve_coupled(&case).map_err(|e| e.in_file(path))?;
+        // Before anything sized by the mesh is built (the limits below sample the bed).
+        memory::check(
+            memory::MemoryEstimate::of(&dem, coupled.as_ref()),
+            memory::available(),
+        )
+        .map_err(|e| e.in_file(path))?;
         case.run.validate().map_err(|e| e.in_file(path))?;
         let settle = match (&case.settle, coupled.is_some()) {
             (Some(s), _) => Some(s.clone()),
@@ -278,6 +290,9 @@ impl Case {
         };
         if let Some(s) = &settle {
             s.validate().map_err(|e| e.in_file(path))?;
+        }
+        if let Some(cc) = &coupled {
+            particles_in_mesh(&dem, &cc.mesh).map_err(|e| e.in_file(path))?;
         }
         let limits = match &coupled {
             Some(cc) => Some(
@@ -367,6 +382,148 @@ impl Case {
             observers,
             bed_base,
         })
+    }
+}
+
+/// Every free particle of a coupled case starts inside the fluid mesh, or above its top
+/// (dry grains above the fluid, against gravity): one beside or below it would feel no
+/// fluid and add nothing to the porosity. At least one starts inside. Fixed spheres of a
+/// wall may lie anywhere.
+fn particles_in_mesh(dem: &DemSetup, mesh: &fluid::MeshSection) -> Result<(), CaseError> {
+    let lo = |k: usize| mesh.origin[k];
+    let hi = |k: usize| mesh.origin[k] + mesh.lengths[k];
+    // Bounds for the message, without the last-digit noise of origin + length.
+    let r = |x: f64| (x * 1e12).round() / 1e12;
+    let g = dem.gravity;
+    let up = (g.norm() > 0.0).then(|| {
+        let k = g.iamax();
+        (k, -g[k].signum())
+    });
+    let above = |p: &crate::dem::setup::ParticleInit, k: usize| {
+        up.is_some_and(|(v, s)| {
+            v == k && ((s > 0.0 && p.position[k] > hi(k)) || (s < 0.0 && p.position[k] < lo(k)))
+        })
+    };
+    let inside = |p: &crate::dem::setup::ParticleInit, k: usize| {
+        p.position[k] >= lo(k) && p.position[k] <= hi(k)
+    };
+    let bad = |p: &&crate::dem::setup::ParticleInit| {
+        !p.fixed && (0..3).any(|k| !inside(p, k) && !above(p, k))
+    };
+    let box_text = format!(
+        "[{}, {}] × [{}, {}] × [{}, {}] m",
+        r(lo(0)),
+        r(hi(0)),
+        r(lo(1)),
+        r(hi(1)),
+        r(lo(2)),
+        r(hi(2))
+    );
+    let n = dem.particles.iter().filter(bad).count();
+    if let Some((i, p)) = dem.particles.iter().enumerate().find(|(_, p)| bad(p)) {
+        return Err(CaseError::invalid(
+            "dem.particles",
+            format!(
+                "{n} particle(s) start outside the fluid mesh {box_text}, beside or below it \
+                 (the first: particle {i} at [{:e}, {:e}, {:e}] m): extend [mesh] or move them",
+                p.position.x, p.position.y, p.position.z
+            ),
+        ));
+    }
+    let free = dem.particles.iter().filter(|p| !p.fixed).count();
+    let in_mesh = dem
+        .particles
+        .iter()
+        .filter(|p| !p.fixed && (0..3).all(|k| inside(p, k)))
+        .count();
+    if free > 0 && in_mesh == 0 {
+        return Err(CaseError::invalid(
+            "dem.particles",
+            format!(
+                "none of the {free} free particles starts inside the fluid mesh {box_text}: \
+                 nothing would be coupled; extend [mesh] or move them"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Longest case name [characters].
+pub const MAX_NAME_LEN: usize = 100;
+
+/// A case name names its run folder (`runs/<name>-<timestamp>`), so it is one plain path
+/// component: 1 to [`MAX_NAME_LEN`] ASCII letters, digits, `.`, `_`, `+`, `-`, not starting
+/// with `.` or `-` (no `/`, `..`, whitespace or control characters can take a run out of
+/// `runs/` or make a folder a shell user cannot type).
+pub fn check_name(name: &str) -> Result<(), CaseError> {
+    let ok_char = |c: char| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '+' | '-');
+    let bad = name.chars().find(|&c| !ok_char(c));
+    if name.is_empty()
+        || name.len() > MAX_NAME_LEN
+        || bad.is_some()
+        || name.starts_with('.')
+        || name.starts_with('-')
+    {
+        return Err(CaseError::invalid(
+            "name",
+            format!(
+                "{name:?} is not a valid case name: 1 to {MAX_NAME_LEN} of the characters A-Z a-z 0-9 . _ + -, not starting with `.` or `-`{}",
+                match bad {
+                    Some(c) => format!(" (it contains {c:?})"),
+                    None => String::new(),
+                }
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// `folder` as a valid case name: other characters become `_`; "case" when empty.
+fn sanitize_name(folder: &str) -> String {
+    let mut s: String = folder
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '+' | '-') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(MAX_NAME_LEN)
+        .collect();
+    while s.starts_with('.') || s.starts_with('-') {
+        s.replace_range(0..1, "_");
+    }
+    if s.is_empty() {
+        "case".into()
+    } else {
+        s
+    }
+}
+
+/// Every number of a case is finite: TOML (and `--set`) accept `inf` and `nan`, which no
+/// key of a case means.
+fn reject_non_finite(key: &str, v: &toml::Value) -> Result<(), CaseError> {
+    let sub = |k: &str| {
+        if key.is_empty() {
+            k.to_string()
+        } else {
+            format!("{key}.{k}")
+        }
+    };
+    match v {
+        toml::Value::Float(x) if !x.is_finite() => Err(CaseError::invalid(
+            if key.is_empty() { "(top level)" } else { key },
+            format!("is {x}: every number of a case must be finite"),
+        )),
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, x)| reject_non_finite(&format!("{key}[{i}]"), x)),
+        toml::Value::Table(t) => t
+            .iter()
+            .try_for_each(|(k, x)| reject_non_finite(&sub(k), x)),
+        _ => Ok(()),
     }
 }
 

@@ -10,6 +10,7 @@ use crate::case::{Case, CoupledCase};
 use crate::dem::NativeDem;
 use crate::orchestrator::engines::{cfd_factory, CfdFactory};
 use crate::orchestrator::run_case;
+use crate::output::run_dir::Reuse;
 use crate::output::RunDir;
 
 /// `CASE` may be a path to a case file, a folder holding `case.toml`, or the name of a
@@ -39,12 +40,16 @@ pub fn start_dem(
     run: &RunDir,
     plan: &Plan,
 ) -> Result<Box<dyn DemBackend>> {
+    // Every wait for an external engine's reply has at least this deadline; recorded for
+    // the fluid engines too, whose factory sees only the coupled part of the case.
+    let stall_timeout = std::time::Duration::from_secs_f64(loaded.case.run.stall_timeout);
     match kind {
         DemKind::Native => Ok(Box::new(NativeDem::new(loaded.dem.clone()))),
         DemKind::Yade => {
             // The worker and the driver's reads of its state both poll in a spin plan.
             let opts = crate::backends::yade::YadeOptions {
                 spin_wait: plan.dem,
+                stall_timeout,
                 ..Default::default()
             };
             Ok(Box::new(crate::backends::yade::YadeDem::start_with(
@@ -63,8 +68,16 @@ pub fn start_cfd<'a>(
     dem_dt: f64,
     run: &RunDir,
     plan: &Plan,
+    stall_timeout: std::time::Duration,
 ) -> Result<Box<dyn CfdFactory + 'a>> {
-    Ok(cfd_factory(kind, cc, dem_dt, &run.path, plan)?)
+    Ok(cfd_factory(
+        kind,
+        cc,
+        dem_dt,
+        &run.path,
+        plan,
+        stall_timeout,
+    )?)
 }
 
 /// `yadefoam run`.
@@ -74,11 +87,14 @@ pub fn run(
     cfd: CfdKind,
     sets: &[String],
     out: Option<&Path>,
+    force: bool,
 ) -> Result<i32> {
     let path = resolve_case_path(case)?;
     let loaded = Case::load(&path, sets)?;
-    let run_dir = RunDir::create(out, &loaded.case.name)
-        .with_context(|| format!("cannot create the run folder for `{}`", loaded.case.name))?;
+    let reuse = if force { Reuse::Replace } else { Reuse::Refuse };
+    // SIGINT/SIGTERM end the run at the end of a step, not the process in the middle of one.
+    crate::signals::install().context("cannot install the SIGINT/SIGTERM handlers")?;
+    let run_dir = RunDir::create(out, &loaded.case.name, reuse)?;
     // Who polls, decided before any engine starts (backends::placement).
     let plan = loaded.coupled.as_ref().map_or(Plan::default(), |_| {
         Schedule::of_run(&loaded.case.run).plan(dem == DemKind::Yade, cfd == CfdKind::Openfoam)
@@ -86,7 +102,14 @@ pub fn run(
     let mut engine = start_dem(dem, &loaded, &run_dir, &plan)?;
     let result = match &loaded.coupled {
         None => run_case(&loaded, engine.as_mut(), None, &run_dir),
-        Some(cc) => match start_cfd(cfd, cc, loaded.dem.dt, &run_dir, &plan) {
+        Some(cc) => match start_cfd(
+            cfd,
+            cc,
+            loaded.dem.dt,
+            &run_dir,
+            &plan,
+            std::time::Duration::from_secs_f64(loaded.case.run.stall_timeout),
+        ) {
             Ok(mut factory) => run_case(&loaded, engine.as_mut(), Some(factory.as_mut()), &run_dir),
             Err(e) => {
                 // Stop the DEM engine before the error is reported.
@@ -96,11 +119,31 @@ pub fn run(
         },
     };
     let finish = engine.finish();
+    if let Err(e @ crate::orchestrator::RunError::Interrupted { signal, .. }) = &result {
+        let code = crate::signals::exit_code(*signal);
+        eprintln!(
+            "error: {}; both engines are stopped and the results written so far are in {} \
+             (summary.json: \"status\": \"interrupted\"). There is no resume yet: run it \
+             again with --out {} --force (exit code {code} = 128 + {signal})",
+            e,
+            run_dir.path.display(),
+            run_dir.path.display(),
+            signal = *signal as i32,
+        );
+        return Ok(code);
+    }
     let summary = result.with_context(|| {
-        format!(
-            "run failed; partial results are in {}",
-            run_dir.path.display()
-        )
+        if run_dir.file("summary.json").is_file() {
+            format!(
+                "run failed; the results written so far are in {}",
+                run_dir.path.display()
+            )
+        } else {
+            format!(
+                "run failed; nothing was written to {}",
+                run_dir.path.display()
+            )
+        }
     })?;
     finish?;
     eprintln!(
@@ -120,31 +163,46 @@ pub fn verify(cases: &[String], full: bool, out: Option<&Path>, sets: &[String])
     crate::verify::cases::run_cli(cases, full, out, sets)
 }
 
-/// `yadefoam compare`.
+/// `yadefoam compare`: exit 0 when every quantity agrees, 1 when any differs (beyond
+/// tolerance, or present or complete in one run only); an incomplete run or unreadable
+/// input is an error (exit 2).
 pub fn compare(a: &Path, b: &Path, rtol: f64, atol: f64, tols: &[String]) -> Result<i32> {
-    let tols = crate::compare::parse_tolerances(tols)?;
-    let diffs = crate::compare::compare_runs(a, b, rtol, atol, &tols)?;
+    let tols = crate::compare::Tolerances::new(rtol, atol, tols)?;
+    let diffs = crate::compare::compare_runs(a, b, &tols)?;
+    println!("A = {}\nB = {}", a.display(), b.display());
     println!(
         "{:<48} {:>6} {:>12} {:>12} {:>10} {:>6}",
         "quantity", "rows", "max |a-b|", "max rel", "rtol", ""
     );
-    let mut failed = 0;
+    let (mut failed, mut structural) = (0, 0);
     for d in &diffs {
-        println!(
-            "{:<48} {:>6} {:>12.4e} {:>12.4e} {:>10.2e} {:>6}",
-            d.name,
-            d.rows,
-            d.max_abs,
-            d.max_rel,
-            d.rtol,
-            if d.passed { "PASS" } else { "FAIL" }
-        );
+        let verdict = if d.passed { "PASS" } else { "FAIL" };
+        match &d.problem {
+            Some(why) if d.rows == 0 => println!(
+                "{:<48} {:>6} {:>12} {:>12} {:>10} {verdict:>6}  {why}",
+                d.name, "-", "-", "-", "-"
+            ),
+            _ => println!(
+                "{:<48} {:>6} {:>12.4e} {:>12.4e} {:>10.2e} {verdict:>6}{}",
+                d.name,
+                d.rows,
+                d.max_abs,
+                d.max_rel,
+                d.rtol,
+                d.problem
+                    .as_ref()
+                    .map_or(String::new(), |w| format!("  {w}"))
+            ),
+        }
         failed += usize::from(!d.passed);
+        structural += usize::from(d.problem.is_some());
     }
     if failed > 0 {
         println!(
-            "{failed} of {} quantities differ beyond tolerance",
-            diffs.len()
+            "{failed} of {} quantities differ ({} beyond tolerance, {structural} missing or \
+             truncated in one run)",
+            diffs.len(),
+            failed - structural
         );
         Ok(1)
     } else {

@@ -35,6 +35,10 @@ pub enum Command {
         /// Run folder (default runs/<case>-<timestamp>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace the run already in the --out folder (never a run in progress, never a
+        /// folder that is not a run folder).
+        #[arg(long)]
+        force: bool,
     },
     /// Run reference cases and compare them with their analytical or published results.
     Verify {
@@ -50,17 +54,23 @@ pub enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
-    /// Compare two run folders quantity by quantity.
+    /// Compare two completed run folders quantity by quantity (every CSV column and the
+    /// numbers of summary.json `results`). Exit code 0: all agree; 1: some differ, or are
+    /// missing or truncated in one run; 2: an error (a run not completed, unreadable files,
+    /// bad tolerances).
     Compare {
+        /// Folder of the first run (A).
         run_a: PathBuf,
+        /// Folder of the second run (B), the reference of relative differences.
         run_b: PathBuf,
-        /// Relative tolerance applied to every quantity.
-        #[arg(long, default_value_t = 1e-6)]
+        /// Relative tolerance applied to every quantity (finite, >= 0).
+        #[arg(long, default_value_t = 1e-6, allow_hyphen_values = true)]
         rtol: f64,
-        /// Absolute tolerance applied to every quantity.
-        #[arg(long, default_value_t = 0.0)]
+        /// Absolute tolerance applied to every quantity (finite, >= 0).
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
         atol: f64,
-        /// Per-quantity relative tolerance, e.g. --tol trajectory.csv:z=1e-3 (repeatable).
+        /// Per-quantity relative tolerance (finite, >= 0) of a compared quantity, e.g.
+        /// --tol trajectory.csv:z=1e-3 or --tol summary.json:results.KEY=1e-3 (repeatable).
         #[arg(long = "tol", value_name = "FILE:COLUMN=RTOL")]
         tols: Vec<String>,
     },

@@ -1,6 +1,8 @@
 //! The fluid engine of each stage: a fresh fluid at rest per stage, with the stage's
 //! boundary conditions (the inlet closed while settling, open in the run stage).
 
+use std::time::Duration;
+
 use super::error::RunError;
 use crate::backends::placement::Plan;
 use crate::backends::{BackendError, CfdBackend};
@@ -57,6 +59,8 @@ pub struct OpenFoamCfdFactory<'a> {
     /// Who polls (`backends::placement::Plan`): `cfd` for the solvers, `driver` for the
     /// orchestrator's reads of their frames. Made before anything is placed.
     pub plan: Plan,
+    /// Floor of the deadlines of the solvers' frames (`run.stall_timeout`).
+    pub stall_timeout: Duration,
 }
 
 impl<'a> OpenFoamCfdFactory<'a> {
@@ -66,6 +70,7 @@ impl<'a> OpenFoamCfdFactory<'a> {
         dem_dt: f64,
         run_dir: &std::path::Path,
         plan: Plan,
+        stall_timeout: Duration,
     ) -> Result<Self, BackendError> {
         Ok(OpenFoamCfdFactory {
             case,
@@ -73,6 +78,7 @@ impl<'a> OpenFoamCfdFactory<'a> {
             run_dir: run_dir.to_path_buf(),
             programs: crate::backends::openfoam::OpenFoamPrograms::locate()?,
             plan,
+            stall_timeout,
         })
     }
 }
@@ -107,8 +113,15 @@ impl CfdFactory for OpenFoamCfdFactory<'_> {
             (StageName::Run, None) => "openfoam-load".to_string(),
             (StageName::Run, Some(l)) => format!("openfoam-load-{}", l.index),
         });
-        let mut engine =
-            crate::backends::openfoam::OpenFoamBackend::start(&self.programs, &foam, &dir)?;
+        let opts = crate::backends::openfoam::OpenFoamOptions {
+            stall_timeout: self.stall_timeout,
+        };
+        let mut engine = crate::backends::openfoam::OpenFoamBackend::start_with(
+            &self.programs,
+            &foam,
+            &dir,
+            &opts,
+        )?;
         engine.set_driver_spin(self.plan.driver);
         Ok(Box::new(engine))
     }
@@ -117,18 +130,24 @@ impl CfdFactory for OpenFoamCfdFactory<'_> {
     }
 }
 
-/// The fluid-engine factory of a coupled case by engine name.
+/// The fluid-engine factory of a coupled case by engine name; its OpenFOAM solvers'
+/// frames are awaited at least `stall_timeout` (the case's `run.stall_timeout`).
 pub fn cfd_factory<'a>(
     kind: crate::backends::CfdKind,
     cc: &'a CoupledCase,
     dem_dt: f64,
     run_dir: &std::path::Path,
     plan: &Plan,
+    stall_timeout: Duration,
 ) -> Result<Box<dyn CfdFactory + 'a>, RunError> {
     Ok(match kind {
         crate::backends::CfdKind::Native => Box::new(NativeCfdFactory { case: cc }),
-        crate::backends::CfdKind::Openfoam => {
-            Box::new(OpenFoamCfdFactory::new(cc, dem_dt, run_dir, *plan)?)
-        }
+        crate::backends::CfdKind::Openfoam => Box::new(OpenFoamCfdFactory::new(
+            cc,
+            dem_dt,
+            run_dir,
+            *plan,
+            stall_timeout,
+        )?),
     })
 }

@@ -49,12 +49,32 @@ pub enum RunError {
         position: [f64; 3],
         velocity: [f64; 3],
     },
+    /// SIGINT or SIGTERM arrived (`crate::signals`); the run stopped at the end of a step.
+    #[error("interrupted by {signal} at t = {time:.4e} s of the {stage} stage")]
+    Interrupted {
+        signal: nix::sys::signal::Signal,
+        stage: StageName,
+        time: f64,
+    },
     /// The run cannot start as asked (e.g. a fluid engine for a DEM-only case).
     #[error("{0}")]
     Setup(String),
 }
 
 impl RunError {
+    /// An engine's failure while a SIGINT/SIGTERM is pending is the interrupt (a wait for a
+    /// child's frame gives up when one arrives, `crate::signals`).
+    pub fn or_interrupted(self, stage: StageName, time: f64) -> Self {
+        match crate::signals::requested() {
+            Some(signal) => RunError::Interrupted {
+                signal,
+                stage,
+                time,
+            },
+            None => self,
+        }
+    }
+
     /// The stage label of errors that happened in `stage`, for the message.
     pub fn in_stage(self, stage: StageName, t: f64) -> Self {
         match self {

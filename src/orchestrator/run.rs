@@ -1,7 +1,7 @@
 //! A run: the stages of a case on a DEM engine (and, for a coupled case, a fluid engine
 //! per stage), observed by the case's observers, with `summary.json` written when the run
-//! starts (`status = "running"`) and when it ends (`completed` or `failed`, with the error
-//! and the steps done).
+//! starts (`status = "running"`) and when it ends (`completed`, `failed` with the error
+//! and the steps done, or `interrupted` by SIGINT/SIGTERM at the end of a step).
 //!
 //! Stages (SPEC §3.9, §4.3):
 //! 1. `settle` (always for a coupled case, and for a DEM-only case with `[settle]`): gravity
@@ -34,6 +34,7 @@ use crate::case::dem::Derived;
 use crate::case::observe::StageName;
 use crate::case::LoadedCase;
 use crate::observe::{self, FluidView, Observer, RunInfo, StageInfo, StepView, Verdict};
+use crate::output::run_dir::Reuse;
 use crate::output::summary::Backends;
 use crate::output::{RunDir, Summary};
 
@@ -124,7 +125,11 @@ pub fn run_case(
             Ok(summary)
         }
         Err(e) => {
-            summary.status = "failed".into();
+            summary.status = match e {
+                RunError::Interrupted { .. } => "interrupted",
+                _ => "failed",
+            }
+            .into();
             summary.error = Some(e.to_string());
             summary.write(&out.file("summary.json"))?;
             Err(e)
@@ -316,7 +321,7 @@ impl Simulation<'_, '_> {
                     // A fluid engine counts time from its start (the level's, with a head
                     // schedule).
                     step.step(self.dem, c.as_mut(), t - info.level_t0, &loads)
-                        .map_err(|e| e.in_stage(stage, t + step.dt()))?;
+                        .map_err(|e| e.in_stage(stage, t + step.dt()).or_interrupted(stage, t))?;
                     self.fluid_steps += 1;
                 }
                 _ => {
@@ -324,7 +329,8 @@ impl Simulation<'_, '_> {
                         Some(_) => dry.chunk(),
                         None => dry.chunk().min(total_dem_steps - dem_steps_done),
                     };
-                    dry.step(self.dem, k, t, &loads)?;
+                    dry.step(self.dem, k, t, &loads)
+                        .map_err(|e| e.or_interrupted(stage, t))?;
                     dem_steps_done += k;
                 }
             }
@@ -348,6 +354,14 @@ impl Simulation<'_, '_> {
             }
             self.progress
                 .set_fluid(progress_base + t, self.fluid_steps.max(n));
+            if let Some(signal) = crate::signals::requested() {
+                // Every row of this step is written; the engines stop in the caller.
+                return Err(RunError::Interrupted {
+                    signal,
+                    stage,
+                    time: t,
+                });
+            }
             if let Some(s) = &settle {
                 let fluid_ratio = self.step.as_ref().map_or(0.0, |s| s.fluid_force_ratio());
                 if t >= s.min_time
@@ -530,7 +544,8 @@ pub fn top_particle(dem: &dyn DemBackend, vertical: usize) -> usize {
 /// Run `case` with the native DEM (and the native fluid solver, for a coupled case) into
 /// the run folder `dir`.
 pub fn run_native(case: &LoadedCase, dir: &std::path::Path) -> Result<Summary, RunError> {
-    let run = RunDir::create(Some(dir), &case.case.name)?;
+    let run = RunDir::create(Some(dir), &case.case.name, Reuse::Replace)
+        .map_err(|e| RunError::Setup(e.to_string()))?;
     let mut dem = crate::dem::NativeDem::new(case.dem.clone());
     match &case.coupled {
         Some(cc) => {

@@ -173,7 +173,7 @@ pub(crate) fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), P
         path: path.display().to_string(),
         source,
     };
-    let file = std::fs::File::create(path).map_err(io)?;
+    let file = super::run_dir::create_file(path).map_err(io)?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);

@@ -10,9 +10,9 @@ pub struct SeriesWriter {
 }
 
 impl SeriesWriter {
-    /// Create `path` with the given header.
+    /// Create `path` (never through a symlink) with the given header.
     pub fn create(path: &Path, header: &[&str]) -> std::io::Result<Self> {
-        let mut inner = csv::Writer::from_writer(File::create(path)?);
+        let mut inner = csv::Writer::from_writer(super::run_dir::create_file(path)?);
         inner.write_record(header)?;
         inner.flush()?;
         Ok(SeriesWriter {

@@ -9,7 +9,7 @@ use serde_json::Value;
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
     pub case: String,
-    /// "running", "completed" or "failed".
+    /// "running", "completed", "failed" or "interrupted" (SIGINT/SIGTERM).
     pub status: String,
     pub backends: Backends,
     /// The fully resolved case after defaults and overrides.
@@ -39,7 +39,9 @@ impl Summary {
     pub fn write(&self, path: &Path) -> std::io::Result<()> {
         let tmp = path.with_extension("json.tmp");
         let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
-        std::fs::write(&tmp, text + "\n")?;
+        let mut f = super::run_dir::create_file(&tmp)?;
+        std::io::Write::write_all(&mut f, (text + "\n").as_bytes())?;
+        drop(f);
         std::fs::rename(&tmp, path)
     }
 }

@@ -4,9 +4,28 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod ledger;
+pub use ledger::record_external;
+
+/// Names of the external programs as recorded in the ledger (the `what` of
+/// [`record_external`]; `scripts/test.sh` counts by the `YADE` / `OpenFOAM` prefix).
+pub const YADE: &str = "YADE";
+pub const OPENFOAM: &str = "OpenFOAM (porousIcoFoam)";
+
 /// Whether an external program family is usable. With `CI=true` a missing program is a
-/// test failure; otherwise the test is skipped with a loud message.
+/// test failure; otherwise the test is skipped with a loud message. On success a `what`
+/// naming YADE or OpenFOAM is recorded in the externals ledger ([`record_external`]).
 pub fn externals_available(what: &str, probe: impl FnOnce() -> Result<(), String>) -> bool {
+    let ok = probe_externals(what, probe);
+    if ok && (what.starts_with("YADE") || what.starts_with("OpenFOAM")) {
+        record_external(what);
+    }
+    ok
+}
+
+/// [`externals_available`] without the ledger line (for checks of several programs that
+/// record only once all of them are found).
+fn probe_externals(what: &str, probe: impl FnOnce() -> Result<(), String>) -> bool {
     match probe() {
         Ok(()) => true,
         Err(why) => {
@@ -24,33 +43,48 @@ pub fn externals_available(what: &str, probe: impl FnOnce() -> Result<(), String
 
 /// OpenFOAM (porousIcoFoam, blockMesh) available?
 pub fn openfoam() -> bool {
-    externals_available("OpenFOAM (porousIcoFoam)", || {
-        yadefoam::backends::openfoam::OpenFoamPrograms::locate()
-            .map(|_| ())
-            .map_err(|e| e.to_string())
-    })
+    externals_available(OPENFOAM, openfoam_probe)
 }
 
 /// YADE importable from /usr/bin/python3?
 pub fn yade() -> bool {
-    externals_available("YADE", || {
-        let out = Command::new("/usr/bin/python3")
-            .args([
-                "-c",
-                "import sys; sys.path.insert(0, '/usr/lib/x86_64-linux-gnu/yade-double/py'); import yade",
-            ])
-            .output()
-            .map_err(|e| e.to_string())?;
-        if out.status.success() {
-            Ok(())
-        } else {
-            Err(String::from_utf8_lossy(&out.stderr)
-                .lines()
-                .last()
-                .unwrap_or("import failed")
-                .to_string())
-        }
-    })
+    externals_available(YADE, yade_probe)
+}
+
+/// Both YADE and OpenFOAM available (for a test that needs both)? Recorded in the ledger
+/// for both, and only when both are found.
+pub fn yade_and_openfoam() -> bool {
+    let ok = probe_externals(YADE, yade_probe) && probe_externals(OPENFOAM, openfoam_probe);
+    if ok {
+        record_external(YADE);
+        record_external(OPENFOAM);
+    }
+    ok
+}
+
+fn openfoam_probe() -> Result<(), String> {
+    yadefoam::backends::openfoam::OpenFoamPrograms::locate()
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
+fn yade_probe() -> Result<(), String> {
+    let out = Command::new("/usr/bin/python3")
+        .args([
+            "-c",
+            "import sys; sys.path.insert(0, '/usr/lib/x86_64-linux-gnu/yade-double/py'); import yade",
+        ])
+        .output()
+        .map_err(|e| e.to_string())?;
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(String::from_utf8_lossy(&out.stderr)
+            .lines()
+            .last()
+            .unwrap_or("import failed")
+            .to_string())
+    }
 }
 
 /// Run `yadefoam run CASE ...` and return the run folder; panics with stderr on failure.
@@ -101,7 +135,10 @@ pub fn part_not_run(what: &str, reason: &str) {
 /// CI=true).
 pub fn openfoam_programs(test: &str) -> Option<yadefoam::backends::openfoam::OpenFoamPrograms> {
     match yadefoam::backends::openfoam::OpenFoamPrograms::locate() {
-        Ok(p) => Some(p),
+        Ok(p) => {
+            record_external("OpenFOAM (porousIcoFoam, blockMesh)");
+            Some(p)
+        }
         Err(e) => {
             let msg = format!("{test}: {e}");
             if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {

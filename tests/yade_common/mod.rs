@@ -2,6 +2,10 @@
 //! loud skip otherwise) and hand-built scenes of SPEC §4.1–§4.2.
 #![allow(dead_code)]
 
+#[path = "../common/ledger.rs"]
+mod ledger;
+pub use ledger::record_external;
+
 use nalgebra::Vector3;
 use yadefoam::backends::yade::{check_available, YadeOptions};
 use yadefoam::dem::setup::{
@@ -10,11 +14,15 @@ use yadefoam::dem::setup::{
 };
 
 /// YADE options when YADE is installed; `None` (after a loud SKIPPED line) when it is
-/// not and CI is not set. Under CI=true a missing YADE fails the test.
+/// not and CI is not set. Under CI=true a missing YADE fails the test. When found, the test
+/// is recorded in the externals ledger ([`record_external`]).
 pub fn yade_or_skip(test: &str) -> Option<YadeOptions> {
     let opts = YadeOptions::default();
     match check_available(&opts) {
-        Ok(()) => Some(opts),
+        Ok(()) => {
+            record_external("YADE");
+            Some(opts)
+        }
         Err(e) => {
             if std::env::var("CI").is_ok_and(|v| v == "true") {
                 panic!("{test}: YADE is required under CI=true: {e}");

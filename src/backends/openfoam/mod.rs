@@ -13,7 +13,12 @@
 //! process: own process group, log written by the process itself into `log.<program>` (its
 //! last lines read back for errors), killed and reaped on drop. Frame reads go through [`ChannelReader`], which
 //! checks that the solver is still alive, so a crashed solver gives an error with the end of
-//! its log instead of a hang. Dropping a running backend first offers the solver an END
+//! its log instead of a hang. Every frame read and write has a deadline (the MESH frame
+//! [`OpenFoamBackend::STARTUP_TIMEOUT`], at least `run.stall_timeout`; an OUTPUT frame
+//! `max(run.stall_timeout, 50 × the slowest fluid step so far)`, measured from the INPUT
+//! frame's write to the OUTPUT frame's end; `backends::process` `stall.rs`): a solver that
+//! misses it (stopped, looping) is reported with its state and the end of its log, and
+//! killed. Dropping a running backend first offers the solver an END
 //! frame (so the last time folder is written) and kills it if it does not exit promptly.
 //!
 //! To support a new boundary condition or option, extend [`render::FoamCase`] and the
@@ -25,7 +30,8 @@ pub mod mesh_edit;
 pub mod render;
 
 use std::fs::File;
-use std::io::{self, Read};
+use std::io::{self, Read, Write};
+use std::os::fd::AsFd;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -33,7 +39,8 @@ use std::time::{Duration, Instant};
 use self::frames::{FrameError, InputFrame, MeshFrame, OutputFrame};
 use self::render::FoamCase;
 use super::process::{
-    describe_status, make_fifo, open_fifo_reader, ChildProcess, SpawnOptions, StdoutUse,
+    describe_status, make_fifo, open_fifo_reader, set_nonblocking, ChannelWriter, ChildProcess,
+    SpawnOptions, StdoutUse, Wait, DEFAULT_STALL_TIMEOUT,
 };
 use super::{BackendError, CellLayout, CfdBackend, FluidInput, FluidOutput};
 
@@ -114,6 +121,22 @@ impl OpenFoamPrograms {
     }
 }
 
+/// How to run the solver.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OpenFoamOptions {
+    /// Floor of the deadline of every frame read and write (`run.stall_timeout`): an
+    /// OUTPUT frame is awaited `max(stall_timeout, 50 × the slowest fluid step so far)`.
+    pub stall_timeout: Duration,
+}
+
+impl Default for OpenFoamOptions {
+    fn default() -> Self {
+        OpenFoamOptions {
+            stall_timeout: DEFAULT_STALL_TIMEOUT,
+        }
+    }
+}
+
 /// Time allowed to blockMesh.
 const BLOCK_MESH_TIMEOUT: Duration = Duration::from_secs(300);
 /// Time the solver gets to exit after an END frame sent while dropping the backend.
@@ -133,6 +156,7 @@ fn log_options(log: PathBuf) -> SpawnOptions {
         log_file: Some(log),
         ring_lines: LOG_TAIL_LINES,
         spin_wait: Duration::ZERO,
+        stall_timeout: DEFAULT_STALL_TIMEOUT,
     }
 }
 
@@ -192,15 +216,27 @@ pub struct OpenFoamBackend {
 }
 
 impl OpenFoamBackend {
-    /// Time allowed from the solver's start to its MESH frame and the opening of its input.
+    /// Time allowed from the solver's start to its MESH frame and the opening of its input
+    /// (at least `run.stall_timeout`).
     pub const STARTUP_TIMEOUT: Duration = Duration::from_secs(300);
 
     /// Renders `case` into `case_dir` (absent or empty), runs blockMesh, starts the solver in
-    /// coupled mode and reads its MESH frame, which must match `case.layout`.
+    /// coupled mode and reads its MESH frame, which must match `case.layout`; default
+    /// [`OpenFoamOptions`].
     pub fn start(
         programs: &OpenFoamPrograms,
         case: &FoamCase,
         case_dir: &Path,
+    ) -> Result<OpenFoamBackend, BackendError> {
+        Self::start_with(programs, case, case_dir, &OpenFoamOptions::default())
+    }
+
+    /// [`OpenFoamBackend::start`] with explicit options.
+    pub fn start_with(
+        programs: &OpenFoamPrograms,
+        case: &FoamCase,
+        case_dir: &Path,
+        opts: &OpenFoamOptions,
     ) -> Result<OpenFoamBackend, BackendError> {
         prepare_case(programs, case, case_dir)?;
         let case_dir = case_dir.canonicalize()?;
@@ -223,6 +259,7 @@ impl OpenFoamBackend {
             cmd,
             &SpawnOptions {
                 spin_wait: Duration::from_secs_f64(case.spin_wait),
+                stall_timeout: opts.stall_timeout,
                 ..log_options(case_dir.join(format!("log.{PROGRAM}")))
             },
         )?;
@@ -245,19 +282,35 @@ impl OpenFoamBackend {
             output: FluidOutput::default(),
             finished: false,
         };
-        let deadline = Instant::now() + Self::STARTUP_TIMEOUT;
+        let deadline = backend
+            .child
+            .begin_wait(Wait::Startup(Self::STARTUP_TIMEOUT));
         let mesh = {
             let mut r = ChildPipeReader {
                 file: &mut backend.from_solver,
                 child: &mut backend.child,
-                deadline: Some(deadline),
+                deadline,
             };
             frames::read_mesh(&mut r)
         };
-        backend.mesh = mesh.map_err(|e| backend.failure(e))?;
+        backend.mesh = match mesh {
+            Ok(m) => m,
+            Err(e) if timed_out(&e) => return Err(backend.stalled(Some("its MESH frame"))),
+            Err(e) => return Err(backend.failure(e)),
+        };
         backend.check_mesh()?;
-        let writer = open_fifo_writer(&input, &mut backend.child, deadline)
-            .map_err(|e| backend.failure_io(e))?;
+        // A deadline too far to represent: a century.
+        let far = || Instant::now() + Duration::from_secs(100 * 365 * 86_400);
+        let writer =
+            match open_fifo_writer(&input, &mut backend.child, deadline.unwrap_or_else(far)) {
+                Ok(w) => w,
+                Err(e) if e.kind() == io::ErrorKind::TimedOut => {
+                    return Err(backend.stalled(Some("it to open its input FIFO")))
+                }
+                Err(e) => return Err(backend.failure_io(e)),
+            };
+        // Writes wait with a deadline when the FIFO is full (ChannelWriter).
+        set_nonblocking(writer.as_fd(), true)?;
         backend.to_solver = Some(writer);
         Ok(backend)
     }
@@ -351,6 +404,31 @@ impl OpenFoamBackend {
         self.child_failed(e.to_string())
     }
 
+    /// The error of a solver that missed a deadline (`ChildProcess::stalled`: its state,
+    /// killed, its last lines).
+    fn stalled(&mut self, waiting_for: Option<&str>) -> BackendError {
+        self.finished = true;
+        self.to_solver = None;
+        self.child.stalled(waiting_for)
+    }
+
+    /// Writes a frame to the solver's input FIFO (`write`), waiting with the deadline of
+    /// the reply when the FIFO is full.
+    fn send(&mut self, write: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> io::Result<()> {
+        let deadline = self.child.begin_wait(Wait::Send);
+        match self.to_solver.as_mut() {
+            Some(file) => write(&mut ChannelWriter {
+                file,
+                child: &mut self.child,
+                deadline,
+            }),
+            None => Err(io::Error::new(
+                io::ErrorKind::BrokenPipe,
+                "input pipe closed",
+            )),
+        }
+    }
+
     /// Reads one OUTPUT frame with two reads, its fixed header and then the rest (whose
     /// size the header gives), instead of one wait and read per field, and decodes it from
     /// memory. A header that does not announce this mesh's frame is decoded alone, which
@@ -367,10 +445,12 @@ impl OpenFoamBackend {
                 }
             }
         };
+        // One deadline for the whole frame, which the solver writes at once.
+        let deadline = self.child.begin_wait(Wait::Reply);
         let mut r = ChildPipeReader {
             file: &mut self.from_solver,
             child: &mut self.child,
-            deadline: None,
+            deadline,
         };
         let buf = &mut self.frame_bytes;
         let total = frames::output_frame_len(self.n_cells);
@@ -384,6 +464,7 @@ impl OpenFoamBackend {
         }
         r.read_exact(&mut buf[HEAD..])
             .map_err(io("OUTPUT fields"))?;
+        self.child.reply_read();
         frames::read_output(&mut &buf[..], Some(self.n_cells), &mut self.frame)
     }
 
@@ -492,14 +573,14 @@ impl CfdBackend for OpenFoamBackend {
             ksl: input.ksl,
             up: input.particle_velocity,
         };
-        let sent = match self.to_solver.as_mut() {
-            Some(w) => frames::write_input(w, &frame),
-            None => Err(io::Error::new(
-                io::ErrorKind::BrokenPipe,
-                "input pipe closed",
-            )),
-        };
+        // The fluid step's time is measured from here to the end of its OUTPUT frame.
+        self.child.request_sent(1);
+        let sent = self.send(|mut w| frames::write_input(&mut w, &frame));
         if let Err(e) = sent {
+            if e.kind() == io::ErrorKind::TimedOut {
+                let what = format!("it to take the INPUT frame of fluid step {}", input.step);
+                return Err(self.stalled(Some(&what)));
+            }
             return Err(self.child_failed(format!(
                 "sending the INPUT frame of fluid step {}: {e}",
                 input.step
@@ -507,6 +588,10 @@ impl CfdBackend for OpenFoamBackend {
         }
         let got = self.read_output_frame();
         if let Err(e) = got {
+            if timed_out(&e) {
+                let what = format!("the OUTPUT frame of fluid step {}", input.step);
+                return Err(self.stalled(Some(&what)));
+            }
             return Err(match e {
                 FrameError::Io { .. } | FrameError::Closed { .. } => self.child_failed(format!(
                     "waiting for the OUTPUT frame of fluid step {}: {e}",
@@ -545,9 +630,10 @@ impl CfdBackend for OpenFoamBackend {
         if self.finished {
             return Ok(());
         }
-        let sent = match self.to_solver.as_mut() {
-            Some(w) => frames::write_end(w),
-            None => Ok(()),
+        let sent = if self.to_solver.is_some() {
+            self.send(|mut w| frames::write_end(&mut w))
+        } else {
+            Ok(())
         };
         // Closing our ends lets the solver see EOF should it read again.
         self.to_solver = None;
@@ -574,6 +660,11 @@ impl CfdBackend for OpenFoamBackend {
             }
         }
     }
+}
+
+/// A frame read that missed its deadline.
+fn timed_out(e: &FrameError) -> bool {
+    matches!(e, FrameError::Io { source, .. } if source.kind() == io::ErrorKind::TimedOut)
 }
 
 impl Drop for OpenFoamBackend {

@@ -1,13 +1,17 @@
 //! Waiting for a frame on a channel fed by a supervised process (its stdout, or a FIFO it
 //! writes): [`wait_readable`], the one place that polls a channel and checks the writer's
-//! liveness, and [`ChannelReader`] on top of it.
+//! liveness, and [`ChannelReader`] on top of it; and the other way, waiting until a
+//! channel the process reads (its stdin, or a FIFO) takes more bytes: [`wait_writable`]
+//! and [`ChannelWriter`], so that a request larger than the pipe's buffer cannot block the
+//! driver forever on a process that stopped reading.
 
 use std::fs::File;
-use std::io::{self, Read};
+use std::io::{self, Read, Write};
 use std::os::fd::{AsFd, BorrowedFd};
 use std::time::{Duration, Instant};
 
 use nix::errno::Errno;
+use nix::fcntl::{fcntl, FcntlArg, OFlag};
 use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
 
 use super::child::ChildProcess;
@@ -34,6 +38,10 @@ impl Liveness for std::process::Child {
     }
 }
 
+/// The error of a wait given up because SIGINT/SIGTERM arrived (`crate::signals`): the
+/// run is being interrupted, and waiting for a stalled child's deadline would delay it.
+pub const INTERRUPTED: &str = "interrupted by a signal while waiting for the process";
+
 /// Why [`wait_readable`] returned without data.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NotReadable {
@@ -58,6 +66,15 @@ impl From<NotReadable> for io::Error {
     }
 }
 
+/// Poll timeout of at most [`LIVENESS_POLL`] and not beyond `deadline`.
+fn poll_timeout(deadline: Option<Instant>) -> PollTimeout {
+    let timeout = match deadline {
+        Some(d) => LIVENESS_POLL.min(d.saturating_duration_since(Instant::now())),
+        None => LIVENESS_POLL,
+    };
+    PollTimeout::from(timeout.as_millis() as u16)
+}
+
 /// Wait until `fd` has data or is at end of file (first polling it for the writer's
 /// [`Liveness::spin_wait`], if any), checking every [`LIVENESS_POLL`] that
 /// `writer` is still alive and that `deadline` has not passed. A FIFO whose writer has
@@ -74,14 +91,13 @@ pub fn wait_readable<L: Liveness + ?Sized>(
     }
     loop {
         let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
-        let timeout = match deadline {
-            Some(d) => LIVENESS_POLL.min(d.saturating_duration_since(Instant::now())),
-            None => LIVENESS_POLL,
-        };
-        match poll(&mut fds, PollTimeout::from(timeout.as_millis() as u16)) {
+        match poll(&mut fds, poll_timeout(deadline)) {
             Ok(n) if n > 0 => return Ok(()),
             Ok(_) | Err(Errno::EINTR) => {}
             Err(e) => return Err(e.into()),
+        }
+        if crate::signals::requested().is_some() {
+            return Err(io::Error::other(INTERRUPTED));
         }
         if writer.exited() {
             // Data written just before the exit is still delivered.
@@ -121,5 +137,83 @@ impl<C: Liveness + ?Sized, F: Read + AsFd> Read for ChannelReader<'_, C, F> {
                 other => return other,
             }
         }
+    }
+}
+
+/// Wait until `fd` (the write end of a pipe the process `reader` reads) takes more bytes,
+/// or its reader is gone (the write then fails with `BrokenPipe`), checking every
+/// [`LIVENESS_POLL`] that `reader` is still alive (`BrokenPipe` when not) and that
+/// `deadline` has not passed (`TimedOut`).
+pub fn wait_writable<L: Liveness + ?Sized>(
+    fd: BorrowedFd<'_>,
+    reader: &mut L,
+    deadline: Option<Instant>,
+) -> io::Result<()> {
+    loop {
+        let mut fds = [PollFd::new(fd, PollFlags::POLLOUT)];
+        match poll(&mut fds, poll_timeout(deadline)) {
+            Ok(n) if n > 0 => return Ok(()),
+            Ok(_) | Err(Errno::EINTR) => {}
+            Err(e) => return Err(e.into()),
+        }
+        if crate::signals::requested().is_some() {
+            return Err(io::Error::other(INTERRUPTED));
+        }
+        if reader.exited() {
+            return Err(io::Error::new(
+                io::ErrorKind::BrokenPipe,
+                "the process exited while its input was being written",
+            ));
+        }
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            return Err(io::Error::new(
+                io::ErrorKind::TimedOut,
+                "the process took no input before the deadline",
+            ));
+        }
+    }
+}
+
+/// Make the writes (and reads) of `fd` non-blocking or blocking. Only this end of a pipe
+/// changes: the process holds its own end.
+pub fn set_nonblocking(fd: BorrowedFd<'_>, nonblocking: bool) -> io::Result<()> {
+    use std::os::fd::AsRawFd;
+    let raw = fd.as_raw_fd();
+    let flags = OFlag::from_bits_truncate(fcntl(raw, FcntlArg::F_GETFL)?);
+    let flags = if nonblocking {
+        flags | OFlag::O_NONBLOCK
+    } else {
+        flags & !OFlag::O_NONBLOCK
+    };
+    fcntl(raw, FcntlArg::F_SETFL(flags))?;
+    Ok(())
+}
+
+/// `Write` into a channel read by a supervised process (its stdin, or a FIFO it reads),
+/// opened non-blocking ([`set_nonblocking`]): a write the pipe cannot take at once waits in
+/// [`wait_writable`], so it fails instead of hanging when the process has exited
+/// (`BrokenPipe`) or the deadline has passed (`TimedOut`). On a blocking file it is a plain
+/// write.
+pub struct ChannelWriter<'a, C: Liveness + ?Sized = ChildProcess, F: Write + AsFd = File> {
+    pub file: &'a mut F,
+    pub child: &'a mut C,
+    pub deadline: Option<Instant>,
+}
+
+impl<C: Liveness + ?Sized, F: Write + AsFd> Write for ChannelWriter<'_, C, F> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        loop {
+            match self.file.write(buf) {
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                    wait_writable(self.file.as_fd(), self.child, self.deadline)?;
+                }
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                other => return other,
+            }
+        }
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.file.flush()
     }
 }

@@ -1,9 +1,11 @@
 //! [`ChildProcess`]: an engine process in its own process group, its frame channel on stdout,
-//! its log output, and its end (the whole group killed and the child reaped on
-//! [`ChildProcess::kill`] and on `Drop`).
+//! its log output, the deadlines of the waits for it (`stall.rs`), and its end (the whole
+//! group killed and the child reaped on [`ChildProcess::kill`], on a missed deadline and on
+//! `Drop`).
 
 use std::fs::File;
 use std::io::{self, Read, Write};
+use std::os::fd::AsFd;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::PathBuf;
 use std::process::{Child, ChildStdin, ChildStdout, Command, ExitStatus, Stdio};
@@ -16,8 +18,9 @@ use nix::sys::signal::{killpg, Signal};
 use nix::sys::wait::{waitid, Id, WaitPidFlag, WaitStatus};
 use nix::unistd::Pid;
 
-use super::channel::{ChannelReader, Liveness};
+use super::channel::{set_nonblocking, ChannelReader, ChannelWriter, Liveness};
 use super::log_ring::{spawn_drain, LogRing};
+use super::stall::{process_state, ProcState, ReplyClock, Wait, DEFAULT_STALL_TIMEOUT};
 use crate::backends::BackendError;
 
 /// Lines kept for error reports by default.
@@ -49,6 +52,8 @@ pub struct SpawnOptions {
     pub ring_lines: usize,
     /// How long a frame read polls before it blocks (`backends::placement`).
     pub spin_wait: Duration,
+    /// Floor of the deadline of every wait for the child (`run.stall_timeout`; `stall.rs`).
+    pub stall_timeout: Duration,
 }
 
 impl Default for SpawnOptions {
@@ -59,6 +64,7 @@ impl Default for SpawnOptions {
             log_file: None,
             ring_lines: DEFAULT_RING_LINES,
             spin_wait: Duration::ZERO,
+            stall_timeout: DEFAULT_STALL_TIMEOUT,
         }
     }
 }
@@ -75,6 +81,8 @@ pub struct ChildProcess {
     /// Exit status once the child has been reaped.
     status: Option<ExitStatus>,
     spin_wait: Duration,
+    /// Deadlines of the waits for the child, from its measured reply times.
+    clock: ReplyClock,
 }
 
 impl ChildProcess {
@@ -120,6 +128,15 @@ impl ChildProcess {
             program: program.clone(),
             reason: format!("cannot start {:?}: {e}", command.get_program()),
         })?;
+        let stdin = child.stdin.take();
+        if let Some(w) = &stdin {
+            // Writes wait in `wait_writable`, with a deadline, when the pipe is full.
+            set_nonblocking(w.as_fd(), true).map_err(|e| {
+                BackendError::Other(format!(
+                    "cannot make the stdin pipe of {program} non-blocking: {e}"
+                ))
+            })?;
+        }
         let stdout = child.stdout.take();
         let stderr = child.stderr.take();
         let (frames, log_stdout) = match options.stdout {
@@ -141,14 +158,76 @@ impl ChildProcess {
         }
         Ok(ChildProcess {
             program,
-            stdin: child.stdin.take(),
+            stdin,
             child,
             frames,
             ring,
             drains,
             status: None,
             spin_wait: options.spin_wait,
+            clock: ReplyClock::new(options.stall_timeout),
         })
+    }
+
+    /// The floor of the deadlines of the waits for the child, from now on.
+    pub fn set_stall_timeout(&mut self, floor: Duration) {
+        self.clock.set_floor(floor);
+    }
+
+    /// The floor of the deadlines of the waits for the child (`run.stall_timeout`).
+    pub fn stall_timeout(&self) -> Duration {
+        self.clock.floor()
+    }
+
+    /// The slowest reply per unit of work measured so far (`stall.rs`).
+    pub fn slowest_reply(&self) -> Duration {
+        self.clock.slowest()
+    }
+
+    /// A request of `work` units (DEM steps of the YADE worker; 1 for anything else) is
+    /// being written now, on a channel the caller writes itself (a FIFO): its reply time
+    /// is measured from here. [`ChildProcess::write_request`] calls it.
+    pub fn request_sent(&mut self, work: u64) {
+        self.clock.request_sent(work);
+    }
+
+    /// Begin a wait for `what` on a channel the caller reads or writes itself (a FIFO,
+    /// through a [`ChannelReader`] or [`ChannelWriter`] with this deadline); `None`: no
+    /// deadline (too far to represent). When it passes, report [`ChildProcess::stalled`].
+    pub fn begin_wait(&mut self, what: Wait) -> Option<Instant> {
+        self.clock.begin(what)
+    }
+
+    /// A read of the reply to the last request completed (on a channel the caller reads
+    /// itself): the time since the request counts as a reply time.
+    pub fn reply_read(&mut self) {
+        self.clock.reply_read();
+    }
+
+    /// The error of a child that missed the deadline of the wait begun last: names it, the
+    /// time waited, the deadline and the child's scheduling state (`stopped`, `running`, ...,
+    /// read before it is killed); its process group is then killed and it is reaped. `waiting_for`
+    /// says what the driver waited for, if known ("the OUTPUT frame of fluid step 12").
+    pub fn stalled(&mut self, waiting_for: Option<&str>) -> BackendError {
+        let pid = self.pid();
+        let state = process_state(pid);
+        let what = self.clock.describe_stall();
+        self.kill();
+        let context = waiting_for.map_or_else(String::new, |w| format!(" while waiting for {w}"));
+        let hint = match state {
+            ProcState::Running | ProcState::Sleeping | ProcState::Disk => {
+                " (if it is only slow, raise run.stall_timeout)"
+            }
+            _ => "",
+        };
+        BackendError::ChildFailed {
+            program: self.program.clone(),
+            reason: format!(
+                "{} (pid {pid}) {what}{context}; its state is `{state}` — killed{hint}",
+                self.program
+            ),
+            last_lines: self.last_lines(),
+        }
     }
 
     /// How long frame reads poll before they block, from now on.
@@ -176,18 +255,38 @@ impl ChildProcess {
         self.ring.text()
     }
 
-    /// Write all of `data` to the child's stdin.
+    /// Write all of `data`, a request of one unit of work, to the child's stdin
+    /// ([`ChildProcess::write_request`]).
     pub fn write_all(&mut self, data: &[u8]) -> Result<(), BackendError> {
-        let res = match self.stdin.as_mut() {
-            Some(w) => w.write_all(data).and_then(|_| w.flush()),
-            None => {
-                return Err(BackendError::Protocol {
-                    program: self.program.clone(),
-                    reason: "stdin of the child is closed".into(),
-                })
-            }
+        self.write_request(data, 1)
+    }
+
+    /// Write all of `data`, a request of `work` units (DEM steps of the YADE worker), to
+    /// the child's stdin. A pipe that cannot take it all at once is waited on with the
+    /// deadline of a reply to this request; a child that misses it is [`stalled`].
+    ///
+    /// [`stalled`]: ChildProcess::stalled
+    pub fn write_request(&mut self, data: &[u8], work: u64) -> Result<(), BackendError> {
+        let Some(mut w) = self.stdin.take() else {
+            return Err(BackendError::Protocol {
+                program: self.program.clone(),
+                reason: "stdin of the child is closed".into(),
+            });
         };
-        res.map_err(|e| self.failure(&format!("writing to its stdin failed: {e}")))
+        self.clock.request_sent(work);
+        let deadline = self.clock.begin(Wait::Send);
+        let res = ChannelWriter {
+            file: &mut w,
+            child: self,
+            deadline,
+        }
+        .write_all(data)
+        .and_then(|_| w.flush());
+        self.stdin = Some(w);
+        res.map_err(|e| match e.kind() {
+            io::ErrorKind::TimedOut => self.stalled(None),
+            _ => self.failure(&format!("writing to its stdin failed: {e}")),
+        })
     }
 
     /// Close the child's stdin (an engine reading commands sees EOF).
@@ -195,25 +294,48 @@ impl ChildProcess {
         self.stdin = None;
     }
 
-    /// Fill `buf` from the frame channel. Blocks while the child computes, but notices
-    /// within the liveness poll interval (0.2 s) when the child has exited, even if a
-    /// grandchild still holds the pipe open.
+    /// Fill `buf` from the frame channel with (part of) the reply to the last request.
+    /// Blocks while the child computes, but notices within the liveness poll interval
+    /// (0.2 s) when the child has exited, even if a grandchild still holds the pipe open,
+    /// and reports a child that sends nothing before the deadline of a reply
+    /// ([`ChildProcess::stalled`]; `stall.rs`). The time since the request counts as a
+    /// reply time.
     pub fn read_exact(&mut self, buf: &mut [u8]) -> Result<(), BackendError> {
+        self.read_frame(buf, Wait::Reply)
+    }
+
+    /// Fill `buf` from the frame channel during start-up (the first frame, before any
+    /// request): the deadline is `max(run.stall_timeout, timeout)` and the time does not
+    /// count as a reply time.
+    pub fn read_exact_within(
+        &mut self,
+        buf: &mut [u8],
+        timeout: Duration,
+    ) -> Result<(), BackendError> {
+        self.read_frame(buf, Wait::Startup(timeout))
+    }
+
+    fn read_frame(&mut self, buf: &mut [u8], what: Wait) -> Result<(), BackendError> {
         let Some(mut out) = self.frames.take() else {
             return Err(BackendError::Protocol {
                 program: self.program.clone(),
                 reason: "the child has no frame channel".into(),
             });
         };
+        let deadline = self.clock.begin(what);
         let res = ChannelReader {
             file: &mut out,
             child: self,
-            deadline: None,
+            deadline,
         }
         .read_exact(buf);
         self.frames = Some(out);
+        if res.is_ok() && what == Wait::Reply {
+            self.clock.reply_read();
+        }
         res.map_err(|e| {
             let what = match e.kind() {
+                io::ErrorKind::TimedOut => return self.stalled(None),
                 io::ErrorKind::UnexpectedEof => {
                     format!(
                         "closed its output while a frame of {} bytes was expected",
@@ -365,7 +487,7 @@ pub fn describe_status(status: ExitStatus) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::backends::process::find_program;
+    use crate::backends::process::{find_program, STALL_FACTOR};
 
     fn sh(script: &str) -> Command {
         let mut c = Command::new("/bin/sh");
@@ -527,6 +649,177 @@ mod tests {
             };
             assert!(reason.contains("status 3"), "{reason}");
         }
+    }
+
+    /// A live (not zombie) process of group `pgid` is left, 1 s after the kill: a killed
+    /// grandchild is reaped by init (or by no one, in a container), not by us.
+    fn group_alive(pgid: u32) -> bool {
+        let members = || {
+            let mut live = Vec::new();
+            for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+                let stat = std::fs::read_to_string(entry.path().join("stat")).unwrap_or_default();
+                let Some((_, rest)) = stat.rsplit_once(')') else {
+                    continue;
+                };
+                // state ppid pgrp ...
+                let f: Vec<&str> = rest.split_whitespace().take(3).collect();
+                if f.len() == 3 && f[2] == pgid.to_string() && f[0] != "Z" && f[0] != "X" {
+                    live.push(entry.file_name());
+                }
+            }
+            live
+        };
+        let t0 = Instant::now();
+        while !members().is_empty() {
+            if t0.elapsed() > Duration::from_secs(1) {
+                eprintln!("live in group {pgid}: {:?}", members());
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        false
+    }
+
+    fn stall_options(floor_ms: u64) -> SpawnOptions {
+        SpawnOptions {
+            stall_timeout: Duration::from_millis(floor_ms),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_child_that_never_answers_misses_the_deadline_and_its_group_is_killed() {
+        // The shell's `sleep` never answers: the read gives up at the floor (0.5 s, no
+        // reply measured yet) and the whole group (shell and sleep) is killed.
+        let mut p = ChildProcess::spawn(
+            "demo",
+            sh("echo waiting >&2; sleep 100; echo never"),
+            &stall_options(500),
+        )
+        .unwrap();
+        let pid = p.pid();
+        p.write_all(b"request").unwrap();
+        let t0 = Instant::now();
+        let mut buf = [0u8; 4];
+        let err = p.read_exact(&mut buf).unwrap_err();
+        let took = t0.elapsed();
+        assert!(
+            took >= Duration::from_millis(500) && took < Duration::from_secs(2),
+            "{took:?}"
+        );
+        let BackendError::ChildFailed {
+            program,
+            reason,
+            last_lines,
+        } = &err
+        else {
+            panic!("unexpected {err:?}")
+        };
+        assert_eq!(program, "demo");
+        let head = format!("demo (pid {pid}) sent nothing for 0.");
+        assert!(reason.starts_with(&head), "{reason}");
+        assert!(
+            reason.contains(
+                "(deadline: max(run.stall_timeout = 0.5 s, 50 × the slowest step so far 0 s) \
+                 = 0.500 s); its state is `sleeping` — killed (if it is only slow, raise \
+                 run.stall_timeout)"
+            ),
+            "{reason}"
+        );
+        assert_eq!(last_lines, "waiting");
+        assert!(p.exit_status().is_some(), "reaped");
+        assert!(!group_alive(pid), "the group of {pid} is gone");
+        eprintln!("{err}");
+    }
+
+    #[test]
+    fn a_stopped_child_is_reported_as_stopped_after_fifty_times_its_slowest_reply() {
+        // Answers each byte with a byte after 40 ms: after a few replies the deadline is
+        // 50 × 40 ms = 2 s > the floor (0.2 s), so a reply of 0.5 s is still awaited; then
+        // the child is stopped and reported within the grown deadline.
+        let mut p = ChildProcess::spawn(
+            "demo",
+            sh("while head -c 1 >/dev/null; do sleep 0.04; printf A; done"),
+            &stall_options(200),
+        )
+        .unwrap();
+        let mut buf = [0u8; 1];
+        for _ in 0..3 {
+            p.write_all(b"x").unwrap();
+            p.read_exact(&mut buf).unwrap();
+        }
+        let slowest = p.slowest_reply();
+        assert!(
+            slowest >= Duration::from_millis(40) && slowest < Duration::from_millis(500),
+            "{slowest:?}"
+        );
+        let pid = p.pid();
+        nix::sys::signal::kill(Pid::from_raw(pid as i32), Signal::SIGSTOP).unwrap();
+        let t0 = Instant::now();
+        p.write_all(b"x").unwrap();
+        let err = p.read_exact(&mut buf).unwrap_err();
+        let took = t0.elapsed();
+        let deadline = (slowest * STALL_FACTOR).max(Duration::from_millis(200));
+        assert!(
+            took >= deadline && took < deadline + Duration::from_secs(1),
+            "{took:?} for a deadline of {deadline:?}"
+        );
+        let BackendError::ChildFailed { reason, .. } = &err else {
+            panic!("unexpected {err:?}")
+        };
+        assert!(
+            reason.contains("its state is `stopped` — killed"),
+            "{reason}"
+        );
+        assert!(
+            reason.contains("50 × the slowest step so far 0.0"),
+            "{reason}"
+        );
+        assert!(!reason.contains("raise run.stall_timeout"), "{reason}");
+        assert!(!group_alive(pid));
+    }
+
+    #[test]
+    fn a_request_the_child_never_reads_misses_the_deadline() {
+        // More than a pipe holds, to a child that never reads its stdin.
+        let mut p = ChildProcess::spawn("demo", sh("sleep 100"), &stall_options(300)).unwrap();
+        let pid = p.pid();
+        let t0 = Instant::now();
+        let err = p.write_request(&vec![0u8; 1 << 20], 7).unwrap_err();
+        assert!(t0.elapsed() < Duration::from_secs(2), "{:?}", t0.elapsed());
+        let BackendError::ChildFailed { reason, .. } = &err else {
+            panic!("unexpected {err:?}")
+        };
+        assert!(
+            reason.contains(") took nothing of its input for 0."),
+            "{reason}"
+        );
+        assert!(reason.contains("× 7 steps of this request"), "{reason}");
+        assert!(!group_alive(pid));
+    }
+
+    #[test]
+    fn startup_reads_get_their_own_limit_and_are_not_measured() {
+        let mut p = ChildProcess::spawn(
+            "demo",
+            sh("sleep 0.3; printf R; sleep 100"),
+            &stall_options(100),
+        )
+        .unwrap();
+        let mut buf = [0u8; 1];
+        p.read_exact_within(&mut buf, Duration::from_secs(5))
+            .unwrap();
+        assert_eq!(p.slowest_reply(), Duration::ZERO);
+        let err = p
+            .read_exact_within(&mut buf, Duration::from_millis(200))
+            .unwrap_err();
+        let BackendError::ChildFailed { reason, .. } = &err else {
+            panic!("unexpected {err:?}")
+        };
+        assert!(
+            reason.contains("(deadline: max(run.stall_timeout = 0.1 s, 0.2 s for start-up))"),
+            "{reason}"
+        );
     }
 
     #[test]

@@ -15,7 +15,10 @@
 //!
 //! The worker opens no network port (the `yade` launcher, which opens two, is never
 //! used), runs single-threaded by default so that its force sums are reproducible, and
-//! is killed with its process group when this value is dropped.
+//! is killed with its process group when this value is dropped, or when it misses the
+//! deadline of a reply: [`YadeOptions::stall_timeout`] (`run.stall_timeout`) or 50 × its
+//! slowest DEM step so far times the steps asked, whichever is longer (the READY frame:
+//! [`READY_TIMEOUT`], at least the stall timeout); see `backends::process` `stall.rs`.
 
 pub mod frames;
 
@@ -28,7 +31,7 @@ use std::time::Duration;
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use super::process::{ChildProcess, SpawnOptions, StdoutUse, INSTALL_HINT};
+use super::process::{ChildProcess, SpawnOptions, StdoutUse, DEFAULT_STALL_TIMEOUT, INSTALL_HINT};
 use super::{BackendError, ContactForce, DemBackend, DemStats};
 use crate::dem::setup::{BoxFace, DampingMass, DemSetup, StiffnessRule, WallShape};
 
@@ -50,6 +53,10 @@ pub const DEFAULT_YADE_PY: &str = "/usr/lib/x86_64-linux-gnu/yade-double/py";
 /// stiffness rule) the worker registers the pairs that may touch as they come within
 /// reach ([`DynamicPairs`]); there is no limit on the number of classes.
 pub const MAX_STATIC_CLASSES: usize = 200;
+
+/// Time allowed from the worker's start to its READY frame (Python start-up, importing
+/// YADE, building the scene), at least [`YadeOptions::stall_timeout`].
+pub const READY_TIMEOUT: Duration = Duration::from_secs(120);
 
 /// Worker exit status: YADE cannot be imported.
 const EXIT_UNAVAILABLE: i32 = 3;
@@ -95,6 +102,10 @@ pub struct YadeOptions {
     /// poll their pipe before they block: a coupled run's `run.spin_wait` under
     /// `run.lock_step = "spin"` (`backends::placement`); zero otherwise.
     pub spin_wait: Duration,
+    /// Floor of the deadline of every reply of the worker (`run.stall_timeout`, default
+    /// 60 s): a STEP of k DEM steps is awaited max(stall_timeout, 50 × k × the slowest
+    /// time per step so far); a worker that misses it is reported and killed.
+    pub stall_timeout: Duration,
 }
 
 impl Default for YadeOptions {
@@ -116,6 +127,7 @@ impl Default for YadeOptions {
                 _ => YadeDashpot::Driver,
             },
             spin_wait: Duration::ZERO,
+            stall_timeout: DEFAULT_STALL_TIMEOUT,
         }
     }
 }
@@ -653,11 +665,12 @@ impl YadeDem {
             stdin: true,
             log_file: opts.log_file.then(|| workdir.join("yade.log")),
             spin_wait: opts.spin_wait,
+            stall_timeout: opts.stall_timeout,
             ..SpawnOptions::default()
         };
         let mut child = ChildProcess::spawn(PROGRAM, cmd, &spawn)?;
         let mut ready = [0u8; frames::READY_LEN];
-        if let Err(e) = child.read_exact(&mut ready) {
+        if let Err(e) = child.read_exact_within(&mut ready, READY_TIMEOUT) {
             return Err(startup_error(&child, e));
         }
         let n = frames::decode_ready(&ready).map_err(|e| protocol(e.0))?;
@@ -721,12 +734,11 @@ impl YadeDem {
         positions: &mut [Vector3<f64>],
         velocities: &mut [Vector3<f64>],
     ) -> Result<Exchanged, BackendError> {
-        child.write_all(&frames::encode_step(
+        // The deadline of the reply grows with the steps asked (`stall.rs`).
+        child.write_request(
+            &frames::encode_step(nsteps, forces, want_contacts, want_angular),
             nsteps,
-            forces,
-            want_contacts,
-            want_angular,
-        ))?;
+        )?;
         let mut head = [0u8; frames::STATE_HEAD_LEN];
         child.read_exact(&mut head)?;
         let head = frames::decode_state_head(&head).map_err(|e| protocol(e.0))?;

@@ -141,6 +141,44 @@ impl DemSection {
 /// Refuse a time step above the critical one, sqrt(m_min/k_max) (SPEC §3.7).
 fn check_dt(setup: &DemSetup) -> Result<(), CaseError> {
     let derived = Derived::of(setup);
+    // A zero, subnormal or overflowing mass or stiffness (a radius of 1e-308 m, a density of
+    // 1e308) leaves no stable time step: the first step would be NaN.
+    let usable = derived.mass_min.is_normal()
+        && derived.mass_min > 0.0
+        && derived.k_max.is_finite()
+        && derived.critical_dt > 0.0;
+    if !usable {
+        return Err(CaseError::invalid(
+            "dem.particles",
+            format!(
+                "the lightest particle has mass {:e} kg and the stiffest contact {:e} N/m: \
+                 no stable time step exists (sqrt(m_min/k_max) = {:e} s); a radius, density \
+                 or stiffness is zero, vanishingly small or too large to compute with",
+                derived.mass_min, derived.k_max, derived.critical_dt
+            ),
+        ));
+    }
+    // Gravity moves a free grain from rest by g·Δt²/2 per step; beyond a percent of the
+    // smallest radius per step the contact detection and the time step limits above no
+    // longer hold (a 1000 g centrifuge with 1 mm sand and Δt = 1e-5 s is at 1e-4 %).
+    let g = setup.gravity.norm();
+    let r_min = setup
+        .particles
+        .iter()
+        .filter(|p| !p.fixed)
+        .map(|p| p.radius)
+        .fold(f64::INFINITY, f64::min);
+    if r_min.is_finite() && !(g * setup.dt * setup.dt <= 0.01 * r_min) {
+        return Err(CaseError::invalid(
+            "dem.gravity",
+            format!(
+                "|g| = {g:e} m/s² moves a grain by g·Δt² = {:e} m per step, more than 1 % of \
+                 the smallest radius {r_min:e} m; use |g| <= {:.3e} m/s² or a smaller dem.dt",
+                g * setup.dt * setup.dt,
+                0.01 * r_min / (setup.dt * setup.dt)
+            ),
+        ));
+    }
     if setup.dt > derived.critical_dt {
         return Err(CaseError::invalid(
             "dem.dt",

@@ -237,7 +237,7 @@ fn default_attempts() -> u64 {
     10_000
 }
 
-/// Most particles one random fill may hold.
+/// Most particles one generator (a random fill, a column or a lattice) may hold.
 pub const MAX_PARTICLES: usize = 10_000_000;
 
 /// Most trial positions per particle (`max_attempts`): a fill is bounded by
@@ -339,8 +339,12 @@ pub fn resolve(
         }
         let spacing = c.spacing.unwrap_or(2.0 * c.radius);
         check::positive(&format!("{key}.spacing"), spacing)?;
-        if c.count == 0 {
-            return Err(CaseError::invalid(format!("{key}.count"), "must be >= 1"));
+        if c.count == 0 || c.count > MAX_PARTICLES {
+            return Err(CaseError::out_of_range(
+                format!("{key}.count"),
+                c.count as f64,
+                &format!("1 ..= {MAX_PARTICLES}"),
+            ));
         }
         particles.extend(lattice::column(&lattice::Column {
             count: c.count,
@@ -358,6 +362,25 @@ pub fn resolve(
         finite3(&format!("{key}.first"), &l.first)?;
         for a in 0..3 {
             check::positive(&format!("{key}.spacing[{a}]"), l.spacing[a])?;
+        }
+        let n = l
+            .counts
+            .iter()
+            .try_fold(1usize, |acc, &c| acc.checked_mul(c))
+            .unwrap_or(usize::MAX);
+        if n > MAX_PARTICLES {
+            return Err(CaseError::invalid(
+                format!("{key}.counts"),
+                format!(
+                    "{:?} makes {} particles, more than {MAX_PARTICLES}",
+                    l.counts,
+                    if n == usize::MAX {
+                        "too many".to_string()
+                    } else {
+                        n.to_string()
+                    }
+                ),
+            ));
         }
         particles.extend(lattice::lattice(&lattice::Lattice {
             counts: l.counts,

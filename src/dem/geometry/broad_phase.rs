@@ -72,19 +72,8 @@ impl BroadPhase {
             hi = hi.sup(x);
         }
         let rmax = radius.iter().cloned().fold(0.0, f64::max);
-        let mut h = 2.0 * rmax + self.skin;
         // Keep the grid no larger than ~4 cells per particle.
-        let extent = hi - lo;
-        let mut dims = [0usize; 3];
-        loop {
-            for a in 0..3 {
-                dims[a] = ((extent[a] / h).floor() as usize + 1).max(1);
-            }
-            if dims[0] * dims[1] * dims[2] <= 4 * n + 64 {
-                break;
-            }
-            h *= 1.5;
-        }
+        let (dims, h) = super::cell_grid::dims(hi - lo, 2.0 * rmax + self.skin, n);
         let ncell = dims[0] * dims[1] * dims[2];
         let cell = |x: &Vector3<f64>| -> [usize; 3] {
             let mut c = [0usize; 3];

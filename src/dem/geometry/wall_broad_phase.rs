@@ -65,18 +65,8 @@ impl WallBroadPhase {
         }
         let rmax = radius.iter().cloned().fold(0.0, f64::max);
         let reach = rmax + self.skin;
-        let mut h = (2.0 * rmax + self.skin).max(f64::MIN_POSITIVE);
-        let extent = hi - lo;
-        let mut dims = [0usize; 3];
-        loop {
-            for a in 0..3 {
-                dims[a] = ((extent[a] / h).floor() as usize + 1).max(1);
-            }
-            if dims[0] * dims[1] * dims[2] <= 4 * n + 64 {
-                break;
-            }
-            h *= 1.5;
-        }
+        let (dims, h) =
+            super::cell_grid::dims(hi - lo, (2.0 * rmax + self.skin).max(f64::MIN_POSITIVE), n);
         let ncell = dims[0] * dims[1] * dims[2];
         let index = |c: [usize; 3]| c[0] + dims[0] * (c[1] + dims[1] * c[2]);
         // Cell range of each bounded part near the particles.
