@@ -391,7 +391,7 @@ impl Fault {
                 format!("(deadline: max(run.stall_timeout = {FLOOR_S} s, 50 × the slowest step"),
                 "its state is `stopped` — killed".into(),
             ],
-            Fault::Garbage => vec![format!("protocol error with {program}")],
+            Fault::Garbage => vec![format!("protocol error with {program}"), "; killed".into()],
             Fault::Torn => vec![format!("{program} failed"), "exited with status 0".into()],
         }
     }
@@ -783,11 +783,9 @@ fn run_trial(trial: &Trial, stand_ins: &StandIns, dir: &Path) -> Outcome {
             "no `{want}` in the error line:\n{err}"
         );
     }
-    if trial.fault != Fault::Garbage {
-        // A failed child (not a protocol error): its last output is quoted.
-        let marker = format!("--- last output of {program} ---");
-        assert!(err.contains(&marker), "no `{marker}` in stderr:\n{err}");
-    }
+    // Every fault, a corrupt frame included: the victim's last output is quoted.
+    let marker = format!("--- last output of {program} ---");
+    assert!(err.contains(&marker), "no `{marker}` in stderr:\n{err}");
 
     // The run folder: a failed summary naming the cause, intact rows.
     let summary = summary(&run);

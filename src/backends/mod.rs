@@ -48,6 +48,16 @@ pub enum BackendError {
     },
     #[error("protocol error with {program}: {reason}")]
     Protocol { program: String, reason: String },
+    /// A child sent a frame that breaks the protocol (a wrong magic, count or step): it is
+    /// killed at once, its output quoted.
+    #[error(
+        "protocol error with {program}: {reason}; killed\n--- last output of {program} ---\n{last_lines}"
+    )]
+    Corrupt {
+        program: String,
+        reason: String,
+        last_lines: String,
+    },
     #[error("the fluid solution diverged at fluid step {step}: {detail}")]
     Diverged { step: u64, detail: String },
     #[error("I/O error: {0}")]

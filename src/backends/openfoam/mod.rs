@@ -385,6 +385,13 @@ impl OpenFoamBackend {
         }
     }
 
+    /// The error of a solver that sent a corrupt frame (killed, its last lines).
+    fn corrupt(&mut self, reason: String) -> BackendError {
+        self.finished = true;
+        self.to_solver = None;
+        self.child.corrupt(reason)
+    }
+
     /// The error of a solver that stopped answering: its exit status (after a short grace,
     /// else it is killed) and the last lines of its log.
     fn child_failed(&mut self, reason: String) -> BackendError {
@@ -597,11 +604,11 @@ impl CfdBackend for OpenFoamBackend {
                     "waiting for the OUTPUT frame of fluid step {}: {e}",
                     input.step
                 )),
-                other => self.protocol(format!("fluid step {}: {other}", input.step)),
+                other => self.corrupt(format!("fluid step {}: {other}", input.step)),
             });
         }
         if self.frame.step != input.step {
-            return Err(self.protocol(format!(
+            return Err(self.corrupt(format!(
                 "OUTPUT frame for step {}, expected {}",
                 self.frame.step, input.step
             )));

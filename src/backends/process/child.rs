@@ -418,6 +418,18 @@ impl ChildProcess {
     /// Build the [`BackendError::ChildFailed`] of a child that stopped answering:
     /// waits briefly for its exit status (killing it if it does not exit) and for its
     /// last log lines.
+    /// The error of a child that sent a corrupt frame: killed and reaped now (what follows
+    /// in its stream cannot be trusted), with its last lines.
+    pub fn corrupt(&mut self, reason: String) -> BackendError {
+        self.kill();
+        self.ring.wait_closed(Duration::from_secs(1));
+        BackendError::Corrupt {
+            program: self.program.clone(),
+            reason,
+            last_lines: self.last_lines(),
+        }
+    }
+
     pub fn failure(&mut self, what: &str) -> BackendError {
         let status = match self.wait_timeout(EXIT_GRACE) {
             Some(s) => describe_status(s),

@@ -741,9 +741,9 @@ impl YadeDem {
         )?;
         let mut head = [0u8; frames::STATE_HEAD_LEN];
         child.read_exact(&mut head)?;
-        let head = frames::decode_state_head(&head).map_err(|e| protocol(e.0))?;
+        let head = frames::decode_state_head(&head).map_err(|e| child.corrupt(e.0))?;
         if head.particles as usize != n {
-            return Err(protocol(format!(
+            return Err(child.corrupt(format!(
                 "state of {} particles, expected {n}",
                 head.particles
             )));
@@ -768,7 +768,7 @@ impl YadeDem {
             child.read_exact(&mut k)?;
             let nc = u64::from_le_bytes(k) as usize;
             if nc != stats.contacts {
-                return Err(protocol(format!(
+                return Err(child.corrupt(format!(
                     "{nc} contact records for {} contacts",
                     stats.contacts
                 )));
