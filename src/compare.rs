@@ -14,8 +14,9 @@
 //! (a file with no rows against one with rows fails; two files without rows compare
 //! their headers only). The first columns must have the same name. Every column of
 //! either header (but the key of a time-aligned file) gets a max absolute and max
-//! relative difference (relative to B), or fails when it is in one file only. Numeric leaves of `summary.json` `results` are
-//! compared too, a leaf present in one run only failing. A quantity fails when
+//! relative difference (relative to B), or fails when it is in one file only. Numeric
+//! leaves of `summary.json` `results` are compared too (but `results.lock_step`, where the
+//! engines ran: no result), a leaf present in one run only failing. A quantity fails when
 //! |a − b| > atol + rtol·|b| at any row (equal values, including two NaNs or the same
 //! infinity, agree).
 //!
@@ -187,6 +188,17 @@ impl Tolerances {
         }
         Ok(())
     }
+}
+
+/// `results` without `lock_step`: how the engines waited and on which CPUs they ran
+/// (`backends::placement`), which depends on the machine and the other jobs on it, never
+/// on the physics, so two runs of one case on two machines, or at once on one, still agree.
+fn without_placement(results: &Value) -> Value {
+    let mut r = results.clone();
+    if let Value::Object(m) = &mut r {
+        m.remove("lock_step");
+    }
+    r
 }
 
 /// `a, b, c`, at most 20 names.
@@ -543,8 +555,8 @@ pub fn compare_runs(
     // summary.json results.
     let mut la = BTreeMap::new();
     let mut lb = BTreeMap::new();
-    leaves("results", &ra, &mut la);
-    leaves("results", &rb, &mut lb);
+    leaves("results", &without_placement(&ra), &mut la);
+    leaves("results", &without_placement(&rb), &mut lb);
     let keys: BTreeSet<&String> = la.keys().chain(lb.keys()).collect();
     for k in keys {
         let key = format!("summary.json:{k}");
