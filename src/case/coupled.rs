@@ -324,7 +324,8 @@ impl InletSection {
 
 impl SurchargeSection {
     pub fn validate(&self) -> Result<(), CaseError> {
-        check::finite("surcharge.pressure", self.pressure)?;
+        // A surcharge presses on the bed; a negative one would pull the top sphere out of it.
+        check::non_negative("surcharge.pressure", self.pressure)?;
         if let Some(a) = self.area {
             check::positive("surcharge.area", a)?;
         }
