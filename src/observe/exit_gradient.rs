@@ -202,17 +202,27 @@ impl ExitGradient {
             .fold(f64::NEG_INFINITY, f64::max)
     }
 
-    /// Exit gradient, discharge per width, mean and min porosity of the step.
-    fn measure(&mut self, f: &FluidView) -> (f64, f64, f64, f64) {
-        let (Some(plane), Some(line)) = (&self.plane, &self.line) else {
-            return (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+    /// Exit gradient of the step (head loss over the exit cell / its height; NaN without
+    /// an exit cell): all a step needs, the rest is measured at the end of a level.
+    fn exit_gradient(&mut self, f: &FluidView) -> f64 {
+        let Some(line) = &self.line else {
+            return f64::NAN;
         };
-        let q = self.out_sign * plane.discharge(f, self.out_axis);
-        let q = q / plane.width.filter(|w| *w > 0.0).unwrap_or(1.0);
         line.sample(f.pressure, &mut self.p_line);
         let (hb, ht) = self.exit_faces;
         let p_b = line.pressure_at(hb, &self.p_line, f.ksl, f.porosity);
-        let i_e = (p_b - self.p_surface) / (self.rho * self.g * (ht - hb));
+        (p_b - self.p_surface) / (self.rho * self.g * (ht - hb))
+    }
+
+    /// Exit gradient, discharge per width, mean and min porosity of the step.
+    fn measure(&mut self, f: &FluidView) -> (f64, f64, f64, f64) {
+        if self.plane.is_none() || self.line.is_none() {
+            return (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+        }
+        let i_e = self.exit_gradient(f);
+        let plane = self.plane.as_ref().expect("checked above");
+        let q = self.out_sign * plane.discharge(f, self.out_axis);
+        let q = q / plane.width.filter(|w| *w > 0.0).unwrap_or(1.0);
         let n = f.porosity;
         let mean = n.iter().sum::<f64>() / n.len().max(1) as f64;
         let min = n.iter().copied().fold(f64::INFINITY, f64::min);
@@ -440,7 +450,7 @@ impl Observer for ExitGradient {
         let rise = self.rise(view);
         if rise - self.level_rise0 < 0.1 * self.lift {
             if let Some(f) = view.fluid {
-                let i_e = self.measure(&f).0;
+                let i_e = self.exit_gradient(&f);
                 if i_e.is_finite() {
                     self.onset.push(i_e);
                 }
