@@ -24,8 +24,6 @@
 mod common;
 mod orchestrator_common;
 
-use std::fs::File;
-use std::process::{Command, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -96,44 +94,22 @@ fn stall(v: &Victim) {
     become_subreaper();
     let me = std::process::id() as i32;
     let tmp = tempfile::tempdir().unwrap();
-    let run = tmp.path().join("run");
-    let stderr_path = tmp.path().join("stderr.txt");
-    let child = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args([
-            "run",
-            "upward_seepage",
+    let stall = format!("run.stall_timeout={FLOOR_S}");
+    let mut started = StartedRun::start(
+        tmp.path(),
+        &[
             "--dem",
             v.engines[0],
             "--cfd",
             v.engines[1],
             "--set",
-            &format!("run.stall_timeout={FLOOR_S}"),
-            "--out",
-        ])
-        .arg(&run)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(File::create(&stderr_path).unwrap())
-        .spawn()
-        .expect("start yadefoam");
-    let mut guard = KillOnDrop(child);
-    let yadefoam = guard.0.id() as i32;
-    let stderr = || std::fs::read_to_string(&stderr_path).unwrap_or_default();
-
+            &stall,
+        ],
+    );
+    let yadefoam = started.pid;
+    let run = started.run.clone();
+    started.wait_rows("settling.csv", ROWS_BEFORE_STOP, START_TIMEOUT);
     let settling = run.join("settling.csv");
-    let t_start = Instant::now();
-    while data_rows(&settling) < ROWS_BEFORE_STOP {
-        if let Some(s) = guard.0.try_wait().unwrap() {
-            panic!("yadefoam ended before the stop ({s}):\n{}", stderr());
-        }
-        assert!(
-            t_start.elapsed() < START_TIMEOUT,
-            "no settling rows after {START_TIMEOUT:?}:\n{}",
-            stderr()
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
     let tree = descendants(yadefoam);
     let victim = tree
         .iter()
@@ -145,7 +121,7 @@ fn stall(v: &Victim) {
     let t_stop = Instant::now();
 
     let status = loop {
-        if let Some(s) = guard.0.try_wait().unwrap() {
+        if let Some(s) = started.guard.0.try_wait().unwrap() {
             break s;
         }
         if t_stop.elapsed() > EXIT_LIMIT {
@@ -154,13 +130,13 @@ fn stall(v: &Victim) {
                  {victim}); processes: {:#?}\nstderr:\n{}",
                 v.program,
                 descendants(yadefoam),
-                stderr()
+                started.stderr()
             );
         }
         std::thread::sleep(Duration::from_millis(5));
     };
     let took = t_stop.elapsed();
-    let err = stderr();
+    let err = started.stderr();
     eprintln!(
         "{} (pid {victim}) stopped at {rows_at_stop} settling rows; yadefoam exited {:.3} s \
          after the SIGSTOP with {status}:\n{err}",
@@ -234,5 +210,5 @@ fn stall(v: &Victim) {
         rows.len()
     );
     assert_increasing(&settling, &rows);
-    drop(guard);
+    drop(started);
 }

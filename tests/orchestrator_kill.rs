@@ -17,9 +17,7 @@
 mod common;
 mod orchestrator_common;
 
-use std::fs::File;
 use std::path::Path;
-use std::process::{Command, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -93,43 +91,13 @@ fn kill_during_loading(test: &str, victim: Victim) {
         descendants(me)
     );
     let tmp = tempfile::tempdir().unwrap();
-    let run = tmp.path().join("run");
-    let stderr_path = tmp.path().join("stderr.txt");
-    let child = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args([
-            "run",
-            "upward_seepage",
-            "--dem",
-            "yade",
-            "--cfd",
-            "openfoam",
-            "--out",
-        ])
-        .arg(&run)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(File::create(&stderr_path).unwrap())
-        .spawn()
-        .expect("start yadefoam");
-    let mut guard = KillOnDrop(child);
-    let yadefoam = guard.0.id() as i32;
-    let stderr = || std::fs::read_to_string(&stderr_path).unwrap_or_default();
-
+    let mut started = StartedRun::start(tmp.path(), &["--dem", "yade", "--cfd", "openfoam"]);
+    let yadefoam = started.pid;
+    let run = started.run.clone();
     // Wait for the loading stage.
-    let series = run.join("series.csv");
     let t_start = Instant::now();
-    while data_rows(&series) < ROWS_BEFORE_KILL {
-        if let Some(s) = guard.0.try_wait().unwrap() {
-            panic!("yadefoam ended before the kill ({s}):\n{}", stderr());
-        }
-        assert!(
-            t_start.elapsed() < START_TIMEOUT,
-            "no loading rows after {START_TIMEOUT:?}:\n{}",
-            stderr()
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    started.wait_rows("series.csv", ROWS_BEFORE_KILL, START_TIMEOUT);
+    let series = run.join("series.csv");
     let tree = descendants(yadefoam);
     let target = tree
         .iter()
@@ -146,7 +114,7 @@ fn kill_during_loading(test: &str, victim: Victim) {
     let t_kill = Instant::now();
 
     let status = loop {
-        if let Some(s) = guard.0.try_wait().unwrap() {
+        if let Some(s) = started.guard.0.try_wait().unwrap() {
             break s;
         }
         if t_kill.elapsed() > EXIT_LIMIT {
@@ -154,13 +122,13 @@ fn kill_during_loading(test: &str, victim: Victim) {
                 "yadefoam still running {EXIT_LIMIT:?} after SIGKILL of {victim:?} (pid {target}); \
                  processes: {:#?}\nstderr:\n{}",
                 descendants(yadefoam),
-                stderr()
+                started.stderr()
             );
         }
         std::thread::sleep(Duration::from_millis(5));
     };
     let took = t_kill.elapsed();
-    let err = stderr();
+    let err = started.stderr();
     eprintln!(
         "{victim:?} (pid {target}) killed after {:.1} s at {rows_at_kill} loading rows; \
          yadefoam exited in {:.3} s with {status}",
@@ -219,7 +187,7 @@ fn kill_during_loading(test: &str, victim: Victim) {
         rows.len(),
         "top_particle.csv and series.csv rows"
     );
-    drop(guard);
+    drop(started);
 }
 
 #[test]

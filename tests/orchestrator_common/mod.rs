@@ -195,3 +195,66 @@ pub fn summary(dir: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
+
+/// `yadefoam run upward_seepage ARGS --out RUN` started by a test, its stderr in a file,
+/// ended with everything it started if the test fails half-way.
+pub struct StartedRun {
+    pub guard: KillOnDrop,
+    /// PID of `yadefoam`.
+    pub pid: i32,
+    /// The run folder.
+    pub run: std::path::PathBuf,
+    stderr_path: std::path::PathBuf,
+}
+
+impl StartedRun {
+    /// Start the run into `dir/run` (stderr in `dir/stderr.txt`).
+    pub fn start(dir: &Path, args: &[&str]) -> StartedRun {
+        let run = dir.join("run");
+        let stderr_path = dir.join("stderr.txt");
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(["run", "upward_seepage"])
+            .args(args)
+            .arg("--out")
+            .arg(&run)
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::fs::File::create(&stderr_path).unwrap())
+            .spawn()
+            .expect("start yadefoam");
+        let pid = child.id() as i32;
+        StartedRun {
+            guard: KillOnDrop(child),
+            pid,
+            run,
+            stderr_path,
+        }
+    }
+
+    /// What `yadefoam` wrote to stderr so far.
+    pub fn stderr(&self) -> String {
+        std::fs::read_to_string(&self.stderr_path).unwrap_or_default()
+    }
+
+    /// Wait until `file` of the run folder has `rows` data rows; a panic with stderr when
+    /// the run ends first or `timeout` passes.
+    pub fn wait_rows(&mut self, file: &str, rows: usize, timeout: std::time::Duration) {
+        let path = self.run.join(file);
+        let t0 = std::time::Instant::now();
+        while data_rows(&path) < rows {
+            if let Some(s) = self.guard.0.try_wait().unwrap() {
+                panic!(
+                    "yadefoam ended ({s}) before {rows} rows of {file}:\n{}",
+                    self.stderr()
+                );
+            }
+            assert!(
+                t0.elapsed() < timeout,
+                "fewer than {rows} rows of {file} after {timeout:?}:\n{}",
+                self.stderr()
+            );
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+    }
+}
