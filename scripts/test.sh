@@ -23,7 +23,15 @@ rm -f "$ledger"
 : >"$ledger"
 export YADEFOAM_EXTERNALS_LEDGER="$ledger"
 status=0
-cargo test --all-targets --no-fail-fast "$@" || status=$?
+# cargo-nextest (on the project's machines with the toolchain) runs the tests of all
+# binaries side by side, one process per test (.config/nextest.toml: which tests run alone
+# or one at a time); without it, `cargo test` runs one binary after another.
+if cargo nextest --version >/dev/null 2>&1; then
+  cargo nextest run --all-targets --no-fail-fast "$@" || status=$?
+else
+  echo "test.sh: cargo-nextest not found; running cargo test (binaries one after another)" >&2
+  cargo test --all-targets --no-fail-fast "$@" || status=$?
+fi
 # Unique tests (binary and test name), by the program that starts the `what` field.
 counts=$(awk '
   { key = $1 " " $2 }

@@ -13,7 +13,17 @@ fn main() {
             sets,
             out,
             force,
-        } => commands::run(&case, dem, cfd, &sets, out.as_deref(), force),
+            checkpoint_every,
+        } => commands::run(
+            &case,
+            dem,
+            cfd,
+            &sets,
+            out.as_deref(),
+            force,
+            &checkpoint_every,
+        ),
+        Command::Resume { run_dir } => commands::resume(&run_dir),
         Command::Verify {
             cases,
             full,

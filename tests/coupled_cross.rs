@@ -3,14 +3,21 @@
 //! on displacement, bottom pressure, settlement and the profile RMS over the pressure scale,
 //! with the tolerances of `reference/<case>/reference.toml` (`yadefoam::verify::cross`); and
 //! each combination against the analytical references (`yadefoam::verify::column`).
+//!
+//! The runs are the CI versions of `yadefoam verify` (`verify::cases::seepage_ci_sets`:
+//! 0.15 s of loading instead of 0.3 s, steady by then; `consolidation_ci_sets`: 0.05 s,
+//! past the last compared T_v = 0.75); `yadefoam verify --full` runs the full lengths on
+//! the native engines, and `yadefoam run … --dem yade --cfd openfoam` on any.
 
 mod common;
 
-use yadefoam::verify::cases::load_reference;
-use yadefoam::verify::column::{verify_consolidation, verify_seepage};
+use yadefoam::verify::cases::{consolidation_ci_sets, load_reference, seepage_ci_sets};
+use yadefoam::verify::column::{verify_consolidation, verify_seepage, SeepageReference};
 use yadefoam::verify::cross::compare_column_runs;
 
-fn cross(case: &str, sets: &[&str], p0: Option<f64>, combos: &[(&str, &str)]) {
+fn cross(case: &str, sets: &[String], p0: Option<f64>, combos: &[(&str, &str)]) {
+    let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+    let sets = &sets[..];
     let dir = tempfile::tempdir().unwrap();
     let native = common::run(
         case,
@@ -53,6 +60,14 @@ fn cross(case: &str, sets: &[&str], p0: Option<f64>, combos: &[(&str, &str)]) {
     );
 }
 
+/// The CI seepage run at superficial velocity `u` [m/s].
+fn seepage_sets(u: f64) -> Vec<String> {
+    let reference = SeepageReference::load().unwrap();
+    let mut sets = vec![format!("inlet.superficial_velocity={u}")];
+    sets.extend(seepage_ci_sets(&reference));
+    sets
+}
+
 /// Every combination other than native/native whose programs are available.
 fn combos() -> Vec<(&'static str, &'static str)> {
     let (of, yade) = (common::openfoam(), common::yade());
@@ -73,12 +88,7 @@ fn combos() -> Vec<(&'static str, &'static str)> {
 fn seepage_0_005_all_combinations() {
     let combos = combos();
     if !combos.is_empty() {
-        cross(
-            "upward_seepage",
-            &["inlet.superficial_velocity=0.005"],
-            None,
-            &combos,
-        );
+        cross("upward_seepage", &seepage_sets(0.005), None, &combos);
     }
 }
 
@@ -86,12 +96,7 @@ fn seepage_0_005_all_combinations() {
 fn seepage_0_010_all_combinations() {
     let combos = combos();
     if !combos.is_empty() {
-        cross(
-            "upward_seepage",
-            &["inlet.superficial_velocity=0.010"],
-            None,
-            &combos,
-        );
+        cross("upward_seepage", &seepage_sets(0.010), None, &combos);
     }
 }
 
@@ -99,7 +104,12 @@ fn seepage_0_010_all_combinations() {
 fn consolidation_all_combinations() {
     let combos = combos();
     if !combos.is_empty() {
-        cross("consolidation", &[], Some(200.0), &combos);
+        cross(
+            "consolidation",
+            &consolidation_ci_sets(),
+            Some(200.0),
+            &combos,
+        );
     }
 }
 

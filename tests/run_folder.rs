@@ -220,10 +220,14 @@ fn sigint_and_sigterm_end_the_run_as_interrupted() {
         assert!(
             e.contains(&format!("interrupted by {signal}"))
                 && e.contains(&out.display().to_string())
-                && e.contains("--force"),
+                && e.contains(&format!("yadefoam resume {}", out.display())),
             "{signal}: {e}"
         );
         assert_eq!(status_of(&out), "interrupted", "{signal}");
+        assert!(
+            out.join("checkpoint.bin").is_file(),
+            "{signal}: no checkpoint"
+        );
         assert!(csvs_parse(&out) >= 20, "{signal}: rows lost");
     }
 }

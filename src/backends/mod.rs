@@ -105,6 +105,28 @@ pub trait DemBackend {
     fn processes(&self) -> Vec<u32> {
         Vec::new()
     }
+    /// Whether [`DemBackend::save_state`] works (checkpoints and `yadefoam resume`).
+    fn can_checkpoint(&self) -> bool {
+        false
+    }
+    /// The engine's complete evolving state (particles, contacts with their history, time,
+    /// steps), serialised for a checkpoint.
+    fn save_state(&self) -> Result<Vec<u8>, BackendError> {
+        Err(not_checkpointable(self.name()))
+    }
+    /// Put back what [`DemBackend::save_state`] returned; the next advance continues as if
+    /// the engine had never stopped.
+    fn restore_state(&mut self, _state: &[u8]) -> Result<(), BackendError> {
+        Err(not_checkpointable(self.name()))
+    }
+}
+
+/// The error of an engine that cannot save or restore its state.
+pub fn not_checkpointable(engine: &str) -> BackendError {
+    BackendError::Other(format!(
+        "the {engine} engine cannot be checkpointed (checkpoints and resume need the native \
+         engines: --dem native --cfd native)"
+    ))
 }
 
 /// Structured Cartesian cell layout shared by every fluid backend
@@ -164,5 +186,14 @@ pub trait CfdBackend {
     /// for their CPU placement ([`placement`]).
     fn processes(&self) -> Vec<u32> {
         Vec::new()
+    }
+    /// The engine's evolving state (the flow fields and whatever a step carries to the
+    /// next), serialised for a checkpoint.
+    fn save_state(&self) -> Result<Vec<u8>, BackendError> {
+        Err(not_checkpointable(self.name()))
+    }
+    /// Put back what [`CfdBackend::save_state`] returned.
+    fn restore_state(&mut self, _state: &[u8]) -> Result<(), BackendError> {
+        Err(not_checkpointable(self.name()))
     }
 }

@@ -103,4 +103,26 @@ impl CfdBackend for NativeCfd {
     fn finish(&mut self) -> Result<(), BackendError> {
         Ok(())
     }
+
+    fn save_state(&self) -> Result<Vec<u8>, BackendError> {
+        rmp_serde::to_vec(&(&self.state, self.solver.carried()))
+            .map_err(|e| BackendError::Other(format!("native fluid state: {e}")))
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), BackendError> {
+        let bad = |e: String| BackendError::Other(format!("native fluid state: {e}"));
+        let (flow, carried): (FlowState, crate::cfd::piso::CarriedFaces) =
+            rmp_serde::from_slice(state).map_err(|e| bad(e.to_string()))?;
+        if !flow.fits(self.solver.mesh()) {
+            return Err(bad(format!(
+                "the checkpointed fields do not fit the mesh of {} cells",
+                self.solver.mesh().n_cells()
+            )));
+        }
+        self.solver
+            .set_carried(carried)
+            .map_err(|e| bad(e.to_string()))?;
+        self.state = flow;
+        Ok(())
+    }
 }

@@ -60,4 +60,26 @@ impl DemBackend for NativeDem {
     fn finish(&mut self) -> Result<(), BackendError> {
         Ok(())
     }
+    fn can_checkpoint(&self) -> bool {
+        true
+    }
+    fn save_state(&self) -> Result<Vec<u8>, BackendError> {
+        rmp_serde::to_vec(&self.state)
+            .map_err(|e| BackendError::Other(format!("native DEM state: {e}")))
+    }
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), BackendError> {
+        let state: crate::dem::state::DemState = rmp_serde::from_slice(state)
+            .map_err(|e| BackendError::Other(format!("native DEM state: {e}")))?;
+        let (n, w) = (self.setup.particles.len(), self.setup.walls.len());
+        if state.particles.len() != n || state.wall_enabled.len() != w {
+            return Err(BackendError::Other(format!(
+                "the checkpointed DEM state has {} particles and {} walls; the scene has {n} \
+                 and {w}",
+                state.particles.len(),
+                state.wall_enabled.len()
+            )));
+        }
+        self.restore(state);
+        Ok(())
+    }
 }

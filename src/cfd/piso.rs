@@ -159,6 +159,14 @@ struct Settings {
     u_controls: SolverControls,
 }
 
+/// The coupling face pressure a `face_flux` step leaves for the next (per matrix face:
+/// the weight w of the lower cell [-] and the offset o [m²/s²]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CarriedFaces {
+    pub face_p_weight: Vec<f64>,
+    pub face_p_offset: Vec<f64>,
+}
+
 /// Native porous PISO solver on a structured mesh.
 #[derive(Debug, Clone)]
 pub struct PisoSolver {
@@ -338,6 +346,30 @@ impl PisoSolver {
     /// Fluid density ρ_f (kg/m³) the solver was built with.
     pub fn density(&self) -> f64 {
         self.settings.density
+    }
+
+    /// What a step carries to the next besides the [`FlowState`]: the coupling face
+    /// pressure of the last `face_flux` step (for checkpoints).
+    pub fn carried(&self) -> CarriedFaces {
+        CarriedFaces {
+            face_p_weight: self.face_p_weight.clone(),
+            face_p_offset: self.face_p_offset.clone(),
+        }
+    }
+
+    /// Put back what [`PisoSolver::carried`] returned (on this mesh).
+    pub fn set_carried(&mut self, c: CarriedFaces) -> Result<(), CfdError> {
+        if c.face_p_weight.len() != self.face_p_weight.len()
+            || c.face_p_offset.len() != self.face_p_offset.len()
+        {
+            return Err(CfdError::StateSize {
+                cells: self.mesh.n_cells(),
+                faces: self.mesh.n_faces(),
+            });
+        }
+        self.face_p_weight = c.face_p_weight;
+        self.face_p_offset = c.face_p_offset;
+        Ok(())
     }
 
     /// A state with velocity `u` (m/s, per cell; components along empty directions are set

@@ -8,8 +8,9 @@ use crate::backends::placement::{Plan, Schedule};
 use crate::backends::{CfdKind, DemBackend, DemKind};
 use crate::case::{Case, CoupledCase};
 use crate::dem::NativeDem;
+use crate::orchestrator::checkpoint::{self, Cadence, Invocation};
 use crate::orchestrator::engines::{cfd_factory, CfdFactory};
-use crate::orchestrator::run_case;
+use crate::orchestrator::{run_case_with, RunOptions};
 use crate::output::run_dir::Reuse;
 use crate::output::RunDir;
 
@@ -88,29 +89,110 @@ pub fn run(
     sets: &[String],
     out: Option<&Path>,
     force: bool,
+    checkpoint_every: &[String],
 ) -> Result<i32> {
+    let cadence = Cadence::parse_all(checkpoint_every).map_err(anyhow::Error::msg)?;
     let path = resolve_case_path(case)?;
     let loaded = Case::load(&path, sets)?;
+    if cadence != Cadence::default() && (dem != DemKind::Native || cfd != CfdKind::Native) {
+        bail!(
+            "--checkpoint-every needs the native engines (--dem native --cfd native): YADE and \
+             OpenFOAM runs cannot be checkpointed or resumed yet"
+        );
+    }
     let reuse = if force { Reuse::Replace } else { Reuse::Refuse };
     // SIGINT/SIGTERM end the run at the end of a step, not the process in the middle of one.
     crate::signals::install().context("cannot install the SIGINT/SIGTERM handlers")?;
     let run_dir = RunDir::create(out, &loaded.case.name, reuse)?;
+    let invocation = Invocation {
+        case_path: std::fs::canonicalize(&path).unwrap_or(path),
+        sets: sets.to_vec(),
+        dem,
+        cfd,
+        cadence,
+    };
+    let options = RunOptions {
+        checkpoints: Some(invocation),
+        resume: None,
+    };
+    execute(&loaded, dem, cfd, &run_dir, options)
+}
+
+/// `yadefoam resume`: the run of `dir` from its checkpoint, with the case file, `--set`s,
+/// engines and cadence it was started with.
+pub fn resume(dir: &Path) -> Result<i32> {
+    if !dir.is_dir() {
+        bail!(
+            "run folder {} does not exist or is not a folder",
+            dir.display()
+        );
+    }
+    crate::signals::install().context("cannot install the SIGINT/SIGTERM handlers")?;
+    // Locked before the checkpoint is read: no other run or resume can change the folder.
+    let run_dir = RunDir::create(Some(dir), "", Reuse::Resume)?;
+    let status = std::fs::read_to_string(run_dir.file("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["status"].as_str().map(str::to_string));
+    if status.as_deref() == Some("completed") {
+        bail!(
+            "run folder {} holds a completed run: there is nothing to resume",
+            run_dir.path.display()
+        );
+    }
+    let cp = checkpoint::read(&run_dir.path)?;
+    let inv = cp.invocation.clone();
+    let loaded = Case::load(&inv.case_path, &inv.sets).with_context(|| {
+        format!(
+            "the case of the checkpoint {} cannot be loaded",
+            run_dir.file(checkpoint::FILE).display()
+        )
+    })?;
+    eprintln!(
+        "resuming {} from its checkpoint ({} stage, t = {:.6e} s, {} fluid steps)",
+        run_dir.path.display(),
+        cp.position.stage,
+        cp.position.t0,
+        cp.fluid_steps
+    );
+    let options = RunOptions {
+        checkpoints: Some(inv.clone()),
+        resume: Some(cp),
+    };
+    execute(&loaded, inv.dem, inv.cfd, &run_dir, options)
+}
+
+/// Run `loaded` on the engines `dem`, `cfd` into `run_dir` and report the outcome (exit
+/// code 0, or 128 + the signal of an interrupt).
+fn execute(
+    loaded: &crate::case::LoadedCase,
+    dem: DemKind,
+    cfd: CfdKind,
+    run_dir: &RunDir,
+    options: RunOptions,
+) -> Result<i32> {
     // Who polls, decided before any engine starts (backends::placement).
     let plan = loaded.coupled.as_ref().map_or(Plan::default(), |_| {
         Schedule::of_run(&loaded.case.run).plan(dem == DemKind::Yade, cfd == CfdKind::Openfoam)
     });
-    let mut engine = start_dem(dem, &loaded, &run_dir, &plan)?;
+    let mut engine = start_dem(dem, loaded, run_dir, &plan)?;
     let result = match &loaded.coupled {
-        None => run_case(&loaded, engine.as_mut(), None, &run_dir),
+        None => run_case_with(loaded, engine.as_mut(), None, run_dir, options),
         Some(cc) => match start_cfd(
             cfd,
             cc,
             loaded.dem.dt,
-            &run_dir,
+            run_dir,
             &plan,
             std::time::Duration::from_secs_f64(loaded.case.run.stall_timeout),
         ) {
-            Ok(mut factory) => run_case(&loaded, engine.as_mut(), Some(factory.as_mut()), &run_dir),
+            Ok(mut factory) => run_case_with(
+                loaded,
+                engine.as_mut(),
+                Some(factory.as_mut()),
+                run_dir,
+                options,
+            ),
             Err(e) => {
                 // Stop the DEM engine before the error is reported.
                 let _ = engine.finish();
@@ -119,14 +201,29 @@ pub fn run(
         },
     };
     let finish = engine.finish();
-    if let Err(e @ crate::orchestrator::RunError::Interrupted { signal, .. }) = &result {
+    if let Err(
+        e @ crate::orchestrator::RunError::Interrupted {
+            signal, checkpoint, ..
+        },
+    ) = &result
+    {
         let code = crate::signals::exit_code(*signal);
+        let next = if *checkpoint {
+            format!(
+                "continue it with: yadefoam resume {}",
+                run_dir.path.display()
+            )
+        } else {
+            format!(
+                "its engines cannot be checkpointed (only the native ones can): run it again \
+                 with --out {} --force",
+                run_dir.path.display()
+            )
+        };
         eprintln!(
-            "error: {}; both engines are stopped and the results written so far are in {} \
-             (summary.json: \"status\": \"interrupted\"). There is no resume yet: run it \
-             again with --out {} --force (exit code {code} = 128 + {signal})",
-            e,
-            run_dir.path.display(),
+            "error: {e}; both engines are stopped and the results written so far are in {} \
+             (summary.json: \"status\": \"interrupted\"); {next} (exit code {code} = 128 + \
+             {signal})",
             run_dir.path.display(),
             signal = *signal as i32,
         );

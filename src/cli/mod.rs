@@ -39,6 +39,23 @@ pub enum Command {
         /// folder that is not a run folder).
         #[arg(long)]
         force: bool,
+        /// Write a checkpoint (RUN_DIR/checkpoint.bin) every DURATION of wall-clock time
+        /// (`30s`, `10m`, `2h`) or of simulated time (`0.05s-sim`); both may be given. A
+        /// run on the native engines also writes one when SIGINT/SIGTERM stops it.
+        /// Continue with `yadefoam resume RUN_DIR`.
+        #[arg(
+            long = "checkpoint-every",
+            value_name = "DURATION",
+            allow_hyphen_values = true
+        )]
+        checkpoint_every: Vec<String>,
+    },
+    /// Continue a run from its last checkpoint (RUN_DIR/checkpoint.bin), with the case,
+    /// engines and checkpoint cadence it was started with; its files are rewound to the
+    /// checkpoint first. Exit codes as `run`.
+    Resume {
+        /// The run folder.
+        run_dir: PathBuf,
     },
     /// Run reference cases and compare them with their analytical or published results.
     Verify {

@@ -26,7 +26,7 @@ use super::porosity::{sphere_box_volume, sphere_volume, CellFields, ParticleView
 use super::{check_len, CouplingConfig, CouplingError, Fluid};
 
 /// Per-cell exchange fields (one entry per cell).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ExchangeFields {
     /// Porosity, mean particle velocity, mean diameter, solid volume.
     pub cells: CellFields,

@@ -64,7 +64,7 @@ pub fn sphere_volume(r: f64) -> f64 {
 }
 
 /// Per-cell particle fields (one entry per cell of the grid).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CellFields {
     /// Porosity n (clamped to [n_floor, 1]).
     pub porosity: Vec<f64>,

@@ -30,6 +30,13 @@ impl NativeDem {
         self.pipeline.neighbour_list_builds()
     }
 
+    /// Continue from `state` (a checkpoint of this scene): the step scratch starts afresh
+    /// (the neighbour lists are rebuilt at the next step).
+    pub fn restore(&mut self, state: DemState) {
+        self.state = state;
+        self.pipeline = DemPipeline::new(&self.setup);
+    }
+
     /// One step.
     pub fn step(&mut self) {
         self.pipeline.step(&self.setup, &mut self.state);

@@ -31,9 +31,12 @@
 //! * **buoyant weight per cross-section** W = Σ (m_i − ρ_f V_i)|g| / A [Pa] (free
 //!   particles), the pressure drop of a fluidized bed.
 
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
-use super::{file_name, FluidView, ObserveError, Observer, StepView, Verdict};
+use super::{
+    file_name, pack, unpack, FluidView, ObserveError, Observer, ObserverState, StepView, Verdict,
+};
 use crate::case::fluid::PressureBc;
 use crate::case::observe::{BedSpec, StageName};
 use crate::cfd::BoxFace;
@@ -79,6 +82,13 @@ fn face_cells(grid: &CellGrid, face: BoxFace) -> Vec<usize> {
 
 fn mean_of(cells: &[usize], p: &[f64]) -> f64 {
     cells.iter().map(|&c| p[c]).sum::<f64>() / cells.len().max(1) as f64
+}
+
+/// What a checkpoint keeps of a [`Bed`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct BedState {
+    /// The last row written: [t, u*, Δp, H, n̄, top].
+    last: Option<[f64; 6]>,
 }
 
 pub struct Bed {
@@ -232,7 +242,10 @@ impl Observer for Bed {
             "porosity",
             "top_height",
         ];
-        self.writer = Some(SeriesWriter::create(&self.path, &header).map_err(|e| self.err(e))?);
+        self.writer = Some(
+            SeriesWriter::start(&self.path, &header, view.stage.resumed)
+                .map_err(|e| self.err(e))?,
+        );
         Ok(())
     }
 
@@ -252,6 +265,16 @@ impl Observer for Bed {
             }
         }
         Ok(Verdict::Continue)
+    }
+
+    fn save(&self) -> Result<ObserverState, ObserveError> {
+        pack(&self.name, &BedState { last: self.last })
+    }
+
+    fn restore(&mut self, _view: &StepView, state: &[u8]) -> Result<(), ObserveError> {
+        let state: BedState = unpack(&self.name, state)?;
+        self.last = state.last;
+        Ok(())
     }
 
     fn finish(

@@ -4,10 +4,28 @@
 //! velocity, apex (refined by a parabola through the three highest rows), the return to
 //! the start height.
 
+use std::borrow::Cow;
+
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
-use super::{ObserveError, Observer, RunInfo, StepView, Verdict};
+use super::{pack, unpack, ObserveError, Observer, ObserverState, RunInfo, StepView, Verdict};
 use crate::case::observe::{BounceSpec, StageName};
+
+/// The observer's name in errors (it is built without its table's name).
+const KIND: &str = "bounce";
+
+/// What a checkpoint keeps of a [`Bounce`]: the rows recorded so far, borrowed when
+/// saved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct BounceState<'a> {
+    /// Stage times [s].
+    t: Cow<'a, [f64]>,
+    /// Heights of the centre [m].
+    z: Cow<'a, [f64]>,
+    /// Vertical velocities [m/s].
+    vz: Cow<'a, [f64]>,
+}
 
 /// The `bounce` observer.
 pub struct Bounce {
@@ -47,13 +65,33 @@ impl Observer for Bounce {
     }
 
     fn start(&mut self, view: &StepView) -> Result<(), ObserveError> {
-        self.record(view);
+        // A resumed stage's rows so far, its start's included, come with `restore`.
+        if !view.stage.resumed {
+            self.record(view);
+        }
         Ok(())
     }
 
     fn observe(&mut self, view: &StepView) -> Result<Verdict, ObserveError> {
         self.record(view);
         Ok(Verdict::Continue)
+    }
+
+    fn save(&self) -> Result<ObserverState, ObserveError> {
+        let state = BounceState {
+            t: Cow::Borrowed(&self.t),
+            z: Cow::Borrowed(&self.z),
+            vz: Cow::Borrowed(&self.vz),
+        };
+        pack(KIND, &state)
+    }
+
+    fn restore(&mut self, _view: &StepView, state: &[u8]) -> Result<(), ObserveError> {
+        let state: BounceState = unpack(KIND, state)?;
+        self.t = state.t.into_owned();
+        self.z = state.z.into_owned();
+        self.vz = state.vz.into_owned();
+        Ok(())
     }
 
     fn finish(

@@ -66,10 +66,10 @@ impl Observer for ContactForces {
         self.stage
     }
 
-    fn start(&mut self, _view: &StepView) -> Result<(), ObserveError> {
+    fn start(&mut self, view: &StepView) -> Result<(), ObserveError> {
         let header: Vec<&str> = self.header.iter().map(String::as_str).collect();
         self.writer = Some(
-            SeriesWriter::create(&self.path, &header)
+            SeriesWriter::start(&self.path, &header, view.stage.resumed)
                 .map_err(|e| ObserveError::io(&self.name, &self.file, e))?,
         );
         Ok(())

@@ -4,15 +4,23 @@
 //! the first step within half a step of it) or once at the end of the stage (rows
 //! `<axis>,value`). Coordinates are the cell centres [m].
 
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 use super::line::axis_line;
 use super::profile::cell_values;
-use super::{file_name, ObserveError, Observer, StepView, Verdict};
+use super::{file_name, pack, unpack, ObserveError, Observer, ObserverState, StepView, Verdict};
 use crate::case::observe::{CrossSectionSpec, StageName};
 use crate::output::{RunDir, SeriesWriter};
 
 const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
+
+/// What a checkpoint keeps of a [`CrossSection`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct CrossSectionState {
+    /// Index of the next time to write.
+    next: usize,
+}
 
 pub struct CrossSection {
     name: String,
@@ -88,7 +96,10 @@ impl Observer for CrossSection {
         } else {
             vec!["t", x, v]
         };
-        self.writer = Some(SeriesWriter::create(&self.path, &header).map_err(|e| self.err(e))?);
+        self.writer = Some(
+            SeriesWriter::start(&self.path, &header, view.stage.resumed)
+                .map_err(|e| self.err(e))?,
+        );
         Ok(())
     }
 
@@ -99,6 +110,16 @@ impl Observer for CrossSection {
             self.next += 1;
         }
         Ok(Verdict::Continue)
+    }
+
+    fn save(&self) -> Result<ObserverState, ObserveError> {
+        pack(&self.name, &CrossSectionState { next: self.next })
+    }
+
+    fn restore(&mut self, _view: &StepView, state: &[u8]) -> Result<(), ObserveError> {
+        let state: CrossSectionState = unpack(&self.name, state)?;
+        self.next = state.next;
+        Ok(())
     }
 
     fn finish(

@@ -12,9 +12,12 @@
 //! `<name>_m3_s`, `<name>_superficial_velocity_m_s`, `<name>_per_width_m2_s`,
 //! `<name>_plane_m` (the plane used) and `<name>_faces`.
 
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
-use super::{file_name, FluidView, ObserveError, Observer, StepView, Verdict};
+use super::{
+    file_name, pack, unpack, FluidView, ObserveError, Observer, ObserverState, StepView, Verdict,
+};
 use crate::case::observe::{Axis, DischargeSpec, StageName};
 use crate::coupling::CellGrid;
 use crate::output::{RunDir, SeriesWriter};
@@ -134,6 +137,13 @@ impl FacePlane {
     }
 }
 
+/// What a checkpoint keeps of a [`Discharge`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct DischargeState {
+    /// [Q [m³/s], Q/A [m/s], Q/width [m²/s]] of the last row written.
+    last: Option<[f64; 3]>,
+}
+
 pub struct Discharge {
     name: String,
     file: String,
@@ -187,7 +197,10 @@ impl Observer for Discharge {
         if self.spec.width_axis.is_some() {
             header.push("per_width");
         }
-        self.writer = Some(SeriesWriter::create(&self.path, &header).map_err(|e| self.err(e))?);
+        self.writer = Some(
+            SeriesWriter::start(&self.path, &header, view.stage.resumed)
+                .map_err(|e| self.err(e))?,
+        );
         Ok(())
     }
 
@@ -207,6 +220,16 @@ impl Observer for Discharge {
             }
         }
         Ok(Verdict::Continue)
+    }
+
+    fn save(&self) -> Result<ObserverState, ObserveError> {
+        pack(&self.name, &DischargeState { last: self.last })
+    }
+
+    fn restore(&mut self, _view: &StepView, state: &[u8]) -> Result<(), ObserveError> {
+        let state: DischargeState = unpack(&self.name, state)?;
+        self.last = state.last;
+        Ok(())
     }
 
     fn finish(

@@ -32,11 +32,14 @@
 //! `darcy_flow_rate_min_porosity_m2_s`), `head_levels` (every level), `quick_condition`,
 //! `quick_exit_gradient`, `quick_p_upstream_pa`, `exit_cell_height_m`.
 
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
 use super::discharge::FacePlane;
 use super::line::VerticalLine;
-use super::{FluidView, ObserveError, Observer, RunInfo, StepView, Verdict};
+use super::{
+    pack, unpack, FluidView, ObserveError, Observer, ObserverState, RunInfo, StepView, Verdict,
+};
 use crate::case::fluid::PressureBc;
 use crate::case::head::HeadLevel;
 use crate::case::observe::{Axis, ExitGradientSpec, LineSpec, StageName};
@@ -58,7 +61,7 @@ pub const CURVE_COLUMNS: [&str; 10] = [
 ];
 
 /// The record of one level.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 struct LevelRecord {
     index: usize,
     p_upstream: f64,
@@ -70,6 +73,20 @@ struct LevelRecord {
     time: f64,
     mean_n: f64,
     min_n: f64,
+}
+
+/// What a checkpoint keeps of an [`ExitGradient`]: the particles watched (chosen by their
+/// positions at the start of the stage) and what the levels so far gathered.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct ExitGradientState {
+    /// (particle, its height at the start of the stage [m]).
+    watched: Vec<(usize, f64)>,
+    records: Vec<LevelRecord>,
+    quick: Option<LevelRecord>,
+    /// Rise of the watched particles at the start of the current level [m].
+    level_rise0: f64,
+    /// The current level's exit gradients before its grains rose (see `onset`).
+    onset: Vec<f64>,
 }
 
 pub struct ExitGradient {
@@ -437,8 +454,12 @@ impl Observer for ExitGradient {
             .map(|i| (i, pos[i][v]))
             .collect();
         self.writer = Some(
-            SeriesWriter::create(&self.out.file(&self.file), &CURVE_COLUMNS)
-                .map_err(|e| self.err(&self.file, e))?,
+            SeriesWriter::start(
+                &self.out.file(&self.file),
+                &CURVE_COLUMNS,
+                view.stage.resumed,
+            )
+            .map_err(|e| self.err(&self.file, e))?,
         );
         Ok(())
     }
@@ -472,6 +493,27 @@ impl Observer for ExitGradient {
         steady: bool,
     ) -> Result<(), ObserveError> {
         self.record(view, Some(level), steady)
+    }
+
+    fn save(&self) -> Result<ObserverState, ObserveError> {
+        let state = ExitGradientState {
+            watched: self.watched.clone(),
+            records: self.records.clone(),
+            quick: self.quick,
+            level_rise0: self.level_rise0,
+            onset: self.onset.clone(),
+        };
+        pack(&self.name, &state)
+    }
+
+    fn restore(&mut self, _view: &StepView, state: &[u8]) -> Result<(), ObserveError> {
+        let state: ExitGradientState = unpack(&self.name, state)?;
+        self.watched = state.watched;
+        self.records = state.records;
+        self.quick = state.quick;
+        self.level_rise0 = state.level_rise0;
+        self.onset = state.onset;
+        Ok(())
     }
 
     fn finish(
@@ -532,4 +574,48 @@ fn median(v: &[f64]) -> Option<f64> {
     } else {
         0.5 * (s[m - 1] + s[m])
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The state comes back bit for bit, NaN (a stage without a schedule) and infinities
+    /// included.
+    #[test]
+    fn the_state_round_trips_exactly() {
+        let rec = |index: usize, p_upstream: f64| LevelRecord {
+            index,
+            p_upstream,
+            exit_gradient: f64::INFINITY,
+            flow_rate: -0.0,
+            rise: f64::NEG_INFINITY,
+            steady: true,
+            quick: index > 0,
+            time: 1.0 / 3.0,
+            mean_n: 0.41,
+            min_n: f64::MIN_POSITIVE,
+        };
+        let state = ExitGradientState {
+            watched: vec![(3, 0.0295), (7, -1e-300)],
+            records: vec![rec(0, f64::NAN), rec(1, 300.0)],
+            quick: Some(rec(1, 300.0)),
+            level_rise0: 2.5e-5,
+            onset: vec![0.48, f64::NAN, 1.1],
+        };
+        let bytes = pack("exit", &state).unwrap();
+        let back: ExitGradientState = unpack("exit", &bytes).unwrap();
+        assert_eq!(pack("exit", &back).unwrap(), bytes);
+        assert!(back.records[0].p_upstream.is_nan());
+        assert_eq!(back.records[0].flow_rate.to_bits(), (-0.0f64).to_bits());
+        assert_eq!(back.watched, state.watched);
+        assert_eq!(back.quick, state.quick);
+        let e = unpack::<ExitGradientState>("exit", &bytes[..bytes.len() - 1])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("observer `exit`: its checkpointed state cannot be read"),
+            "{e}"
+        );
+    }
 }

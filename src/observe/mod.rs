@@ -59,6 +59,12 @@ pub enum ObserveError {
         file: String,
         source: std::io::Error,
     },
+    #[error("observer `{observer}`: its checkpointed state cannot be {what}: {reason}")]
+    Checkpoint {
+        observer: String,
+        what: &'static str,
+        reason: String,
+    },
     #[error("observer `{observer}` cannot write its ParaView files: {source}")]
     Vtk {
         observer: String,
@@ -74,6 +80,31 @@ impl ObserveError {
             source,
         }
     }
+}
+
+/// The checkpointed state of an observer: its own serialisation ([`pack`]).
+pub type ObserverState = Vec<u8>;
+
+/// Serialise an observer's state `state` (MessagePack: every f64 bit for bit, NaN and
+/// infinities included) for a checkpoint.
+pub fn pack<T: serde::Serialize>(observer: &str, state: &T) -> Result<ObserverState, ObserveError> {
+    rmp_serde::to_vec(state).map_err(|e| ObserveError::Checkpoint {
+        observer: observer.to_string(),
+        what: "written",
+        reason: e.to_string(),
+    })
+}
+
+/// Read back what [`pack`] wrote.
+pub fn unpack<T: serde::de::DeserializeOwned>(
+    observer: &str,
+    bytes: &[u8],
+) -> Result<T, ObserveError> {
+    rmp_serde::from_slice(bytes).map_err(|e| ObserveError::Checkpoint {
+        observer: observer.to_string(),
+        what: "read",
+        reason: e.to_string(),
+    })
 }
 
 /// What an observer says after a step.
@@ -133,6 +164,11 @@ pub struct StageInfo {
     pub level: Option<HeadLevel>,
     /// Stage time at which that level started [s] (0 without a schedule).
     pub level_t0: f64,
+    /// The stage continues from a checkpoint (`yadefoam resume`): its files exist,
+    /// truncated to their checkpointed length, and are opened for appending
+    /// ([`SeriesWriter::start`](crate::output::SeriesWriter::start)); the observer's state
+    /// follows in [`Observer::restore`].
+    pub resumed: bool,
 }
 
 /// The fluid side of a step.
@@ -200,6 +236,22 @@ pub trait Observer {
         view: &StepView,
         results: &mut Map<String, Value>,
     ) -> Result<(), ObserveError>;
+    /// A checkpoint between two steps of its stage: everything the observer needs to go on
+    /// as if never stopped — what `start` took from the particles or fluid of the stage's
+    /// start, and what `observe` and `level_end` have gathered — packed with [`pack`]. Its
+    /// files are complete on disk when it returns (rows are flushed as written). What
+    /// `start` derives from the case alone (cell lines, planes) need not be saved. An
+    /// observer without such state keeps this default.
+    fn save(&self) -> Result<ObserverState, ObserveError> {
+        Ok(Vec::new())
+    }
+    /// Resume: called right after `start` on a resumed stage (`view.stage.resumed`, the
+    /// view of the checkpointed step) with what [`Observer::save`] returned; after it the
+    /// observer must write exactly what it would have written without the interruption,
+    /// byte for byte. Files it rewrites whole (a `.pvd`) are rewritten here.
+    fn restore(&mut self, _view: &StepView, _state: &[u8]) -> Result<(), ObserveError> {
+        Ok(())
+    }
 }
 
 /// The file an observer writes: `file`, or `<name>.csv`.

@@ -3,12 +3,22 @@
 //! within half a step) or once at the end of the stage (rows `z,value`).
 
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 use super::line::VerticalLine;
-use super::{file_name, FluidView, ObserveError, Observer, StepView, Verdict};
+use super::{
+    file_name, pack, unpack, FluidView, ObserveError, Observer, ObserverState, StepView, Verdict,
+};
 use crate::case::observe::{LineSpec, ProfileField, ProfileSpec, StageName};
 use crate::output::{RunDir, SeriesWriter};
+
+/// What a checkpoint keeps of a [`Profile`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct ProfileState {
+    /// Index of the next time to write.
+    next: usize,
+}
 
 /// The `profile` observer.
 pub struct Profile {
@@ -109,7 +119,10 @@ impl Observer for Profile {
         } else {
             vec!["t", "z", v]
         };
-        self.writer = Some(SeriesWriter::create(&self.path, &header).map_err(|e| self.err(e))?);
+        self.writer = Some(
+            SeriesWriter::start(&self.path, &header, view.stage.resumed)
+                .map_err(|e| self.err(e))?,
+        );
         Ok(())
     }
 
@@ -142,6 +155,16 @@ impl Observer for Profile {
             self.next += 1;
         }
         Ok(Verdict::Continue)
+    }
+
+    fn save(&self) -> Result<ObserverState, ObserveError> {
+        pack(&self.name, &ProfileState { next: self.next })
+    }
+
+    fn restore(&mut self, _view: &StepView, state: &[u8]) -> Result<(), ObserveError> {
+        let state: ProfileState = unpack(&self.name, state)?;
+        self.next = state.next;
+        Ok(())
     }
 
     fn finish(

@@ -8,11 +8,24 @@
 //! effective stress at the base vanishes. Once either has held for `hold_time`, the condition
 //! is recorded at the time it started; with `stop = true` the stage ends there.
 
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
 use super::line::VerticalLine;
-use super::{ObserveError, Observer, RunInfo, StepView, Verdict};
+use super::{pack, unpack, ObserveError, Observer, ObserverState, RunInfo, StepView, Verdict};
 use crate::case::observe::{LineSpec, QuickSpec, StageName};
+
+/// The observer's name in errors (it is built without its table's name).
+const KIND: &str = "quick";
+
+/// What a checkpoint keeps of a [`Quick`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct QuickState {
+    /// Stage time since which the condition holds [s].
+    since: Option<f64>,
+    /// Stage time at which the recorded condition started [s].
+    time: Option<f64>,
+}
 
 /// The `quick` observer.
 pub struct Quick {
@@ -111,6 +124,21 @@ impl Observer for Quick {
             self.since = None;
         }
         Ok(Verdict::Continue)
+    }
+
+    fn save(&self) -> Result<ObserverState, ObserveError> {
+        let state = QuickState {
+            since: self.since,
+            time: self.time,
+        };
+        pack(KIND, &state)
+    }
+
+    fn restore(&mut self, _view: &StepView, state: &[u8]) -> Result<(), ObserveError> {
+        let state: QuickState = unpack(KIND, state)?;
+        self.since = state.since;
+        self.time = state.time;
+        Ok(())
     }
 
     fn finish(

@@ -143,7 +143,8 @@ impl Observer for Series {
             ));
         }
         let header: Vec<&str> = self.header.iter().map(String::as_str).collect();
-        let w = SeriesWriter::create(&self.path, &header).map_err(|e| self.err(e))?;
+        let w = SeriesWriter::start(&self.path, &header, view.stage.resumed)
+            .map_err(|e| self.err(e))?;
         self.writer = Some(w);
         Ok(())
     }

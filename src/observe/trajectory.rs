@@ -3,16 +3,18 @@
 //! results the final heights (`final_z_m`) and their mean over the second half of the rows
 //! (`equilibrium_z_m`).
 
+use std::borrow::Cow;
 use std::path::Path;
 
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
-use super::{file_name, ObserveError, Observer, StepView, Verdict};
+use super::{file_name, pack, unpack, ObserveError, Observer, ObserverState, StepView, Verdict};
 use crate::case::observe::{StageName, TrajectorySpec};
 use crate::output::{RunDir, SeriesWriter};
 
 /// A recorded trajectory: times and the height of every particle.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Trajectory {
     pub t: Vec<f64>,
     /// `z[row][particle]`.
@@ -51,6 +53,13 @@ impl Trajectory {
             "equilibrium_note": "mean over the second half of the run",
         })
     }
+}
+
+/// What a checkpoint keeps of a [`TrajectoryObserver`]: the rows recorded so far (the
+/// results are taken over all of them), borrowed when saved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct TrajectoryState<'a> {
+    traj: Cow<'a, Trajectory>,
 }
 
 /// The `trajectory` observer.
@@ -109,15 +118,32 @@ impl Observer for TrajectoryObserver {
         let mut header: Vec<&str> = vec!["t"];
         header.extend(cols.iter().map(String::as_str));
         self.writer = Some(
-            SeriesWriter::create(&self.path, &header)
+            SeriesWriter::start(&self.path, &header, view.stage.resumed)
                 .map_err(|e| ObserveError::io(&self.name, &self.file, e))?,
         );
+        if view.stage.resumed {
+            // The start row is on disk; it and the rows since come with `restore`.
+            return Ok(());
+        }
         self.record(view)
     }
 
     fn observe(&mut self, view: &StepView) -> Result<Verdict, ObserveError> {
         self.record(view)?;
         Ok(Verdict::Continue)
+    }
+
+    fn save(&self) -> Result<ObserverState, ObserveError> {
+        let state = TrajectoryState {
+            traj: Cow::Borrowed(&self.traj),
+        };
+        pack(&self.name, &state)
+    }
+
+    fn restore(&mut self, _view: &StepView, state: &[u8]) -> Result<(), ObserveError> {
+        let state: TrajectoryState = unpack(&self.name, state)?;
+        self.traj = state.traj.into_owned();
+        Ok(())
     }
 
     fn finish(

@@ -13,22 +13,40 @@
 //! normal contact forces: along the line of centres for a particle pair, along the
 //! contact normal of the touching wall part for a wall), `tag`, `fixed`. Per cell: `p`,
 //! `U`, `porosity`, `beta` = K_sl·ρ_f, `superficial_velocity`.
+//!
+//! A checkpoint saves the frames each stream has listed and the step of the last frame;
+//! a resumed stage writes no start frame (it is on disk), rewrites each `.pvd` as it was
+//! and numbers its next frames on from there.
 
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
-use super::{ObserveError, Observer, RunInfo, StepView, Verdict};
+use super::{
+    pack, unpack, FluidView, ObserveError, Observer, ObserverState, RunInfo, StepView, Verdict,
+};
 use crate::case::observe::{StageName, VtkSpec};
 use crate::dem::geometry::walls::WallSet;
 use crate::dem::setup::{BoxFace, WallShape};
 use crate::output::vtk::{
     box_polygons, plane_polygon, write_walls, FluidFrame, FluidGrid, FluidSeries, ParticleFrame,
-    ParticleSeries, VtkError, WallPolygon,
+    ParticleSeries, StreamState, VtkError, WallPolygon,
 };
 use crate::output::RunDir;
 
 /// Sides of the polygon drawn for a cylinder mantle and its caps.
 const CYLINDER_SIDES: usize = 32;
+
+/// What a checkpoint keeps of a [`VtkObserver`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct VtkState {
+    /// The frames of the particle stream (none before the stage started).
+    particles: Option<StreamState>,
+    /// The frames of the fluid stream (none before its first frame).
+    fluid: Option<StreamState>,
+    /// Step of the last frame written.
+    last_frame: Option<u64>,
+}
 
 pub struct VtkObserver {
     name: String,
@@ -84,6 +102,17 @@ impl VtkObserver {
             StageName::Settle => "settle",
             StageName::Run => "run",
         }
+    }
+
+    /// The fluid cells as a VTK grid.
+    fn fluid_grid(&self, f: &FluidView) -> Result<FluidGrid, ObserveError> {
+        let g = f.grid;
+        FluidGrid::uniform(
+            [g.origin.x, g.origin.y, g.origin.z],
+            [g.spacing.x, g.spacing.y, g.spacing.z],
+            g.dims,
+        )
+        .map_err(|e| self.err(e))
     }
 
     fn frame(&mut self, view: &StepView) -> Result<(), ObserveError> {
@@ -155,13 +184,7 @@ impl VtkObserver {
         r.map_err(|e| self.err(e))?;
         if let (Some(f), true) = (&view.fluid, self.fluid) {
             if self.fluid_series.is_none() {
-                let g = f.grid;
-                let grid = FluidGrid::uniform(
-                    [g.origin.x, g.origin.y, g.origin.z],
-                    [g.spacing.x, g.spacing.y, g.spacing.z],
-                    g.dims,
-                )
-                .map_err(|e| self.err(e))?;
+                let grid = self.fluid_grid(f)?;
                 let s = FluidSeries::create(&self.dir, Some(self.stream_stage()), grid)
                     .map_err(|e| self.err(e))?;
                 self.fluid_series = Some(s);
@@ -198,6 +221,10 @@ impl Observer for VtkObserver {
         let s = ParticleSeries::create(&self.dir, Some(self.stream_stage()))
             .map_err(|e| self.err(e))?;
         self.particles = Some(s);
+        if view.stage.resumed {
+            // The start frame is on disk; `restore` lists it again.
+            return Ok(());
+        }
         self.frame(view)
     }
 
@@ -206,6 +233,40 @@ impl Observer for VtkObserver {
             self.frame(view)?;
         }
         Ok(Verdict::Continue)
+    }
+
+    fn save(&self) -> Result<ObserverState, ObserveError> {
+        let state = VtkState {
+            particles: self.particles.as_ref().map(ParticleSeries::state),
+            fluid: self.fluid_series.as_ref().map(FluidSeries::state),
+            last_frame: self.last_frame,
+        };
+        pack(&self.name, &state)
+    }
+
+    fn restore(&mut self, view: &StepView, state: &[u8]) -> Result<(), ObserveError> {
+        let state: VtkState = unpack(&self.name, state)?;
+        let stage = Some(self.stream_stage());
+        self.particles = match state.particles {
+            Some(s) => Some(ParticleSeries::resume(&self.dir, stage, s).map_err(|e| self.err(e))?),
+            None => None,
+        };
+        self.fluid_series = match (state.fluid, &view.fluid) {
+            (Some(s), Some(f)) => {
+                let grid = self.fluid_grid(f)?;
+                Some(FluidSeries::resume(&self.dir, stage, grid, s).map_err(|e| self.err(e))?)
+            }
+            (Some(_), None) => {
+                return Err(ObserveError::Checkpoint {
+                    observer: self.name.clone(),
+                    what: "restored",
+                    reason: "it has fluid frames and the resumed stage has no fluid".into(),
+                })
+            }
+            (None, _) => None,
+        };
+        self.last_frame = state.last_frame;
+        Ok(())
     }
 
     fn finish(

@@ -49,13 +49,19 @@ pub enum RunError {
         position: [f64; 3],
         velocity: [f64; 3],
     },
-    /// SIGINT or SIGTERM arrived (`crate::signals`); the run stopped at the end of a step.
-    #[error("interrupted by {signal} at t = {time:.4e} s of the {stage} stage")]
+    /// SIGINT or SIGTERM arrived (`crate::signals`); the run stopped at the end of a step,
+    /// after writing a checkpoint there when its engines can (`checkpoint`).
+    #[error("interrupted by {signal} at t = {time:.4e} s of the {stage} stage{}",
+        if *checkpoint { ", checkpoint written" } else { "" })]
     Interrupted {
         signal: nix::sys::signal::Signal,
         stage: StageName,
         time: f64,
+        checkpoint: bool,
     },
+    /// A checkpoint could not be written, or the one to resume from cannot be used.
+    #[error(transparent)]
+    Checkpoint(#[from] super::checkpoint::CheckpointError),
     /// The run cannot start as asked (e.g. a fluid engine for a DEM-only case).
     #[error("{0}")]
     Setup(String),
@@ -70,6 +76,7 @@ impl RunError {
                 signal,
                 stage,
                 time,
+                checkpoint: false,
             },
             None => self,
         }

@@ -4,11 +4,24 @@
 //! Buffers are allocated once; nothing is allocated per exchange.
 
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 
 use crate::backends::{CellLayout, FluidOutput};
 use crate::case::CoupledCase;
 use crate::coupling::{CellGrid, CouplingConfig, ExchangeFields, Fluid, ParticleView};
 use crate::dem::setup::DemSetup;
+
+/// The evolving fields of an [`Exchange`] between two steps (a checkpoint).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ExchangeState {
+    fields: ExchangeFields,
+    porosity_old: Vec<f64>,
+    u: Vec<Vector3<f64>>,
+    p: Vec<f64>,
+    grad_p: Vec<Vector3<f64>>,
+    drag: Vec<Vector3<f64>>,
+    buoyancy: Vec<Vector3<f64>>,
+}
 
 /// Exchange state: the coupling model, the grid, per-cell fields and the last fluid fields.
 #[derive(Clone)]
@@ -122,6 +135,48 @@ impl Exchange {
     /// exchange, one per particle [N].
     pub fn drag(&self) -> &[Vector3<f64>] {
         &self.drag
+    }
+
+    /// The evolving fields (for a checkpoint).
+    pub fn save(&self) -> ExchangeState {
+        ExchangeState {
+            fields: self.fields.clone(),
+            porosity_old: self.porosity_old.clone(),
+            u: self.u.clone(),
+            p: self.p.clone(),
+            grad_p: self.grad_p.clone(),
+            drag: self.drag.clone(),
+            buoyancy: self.buoyancy.clone(),
+        }
+    }
+
+    /// Put back what [`Exchange::save`] returned; `Err` names the field whose size does
+    /// not fit these cells and particles.
+    pub fn restore(&mut self, s: ExchangeState) -> Result<(), String> {
+        let (nc, np) = (self.grid.n_cells(), self.drag.len());
+        let sizes = [
+            ("porosity", s.fields.cells.porosity.len(), nc),
+            ("Ksl", s.fields.ksl.len(), nc),
+            ("nᵒ", s.porosity_old.len(), nc),
+            ("U", s.u.len(), nc),
+            ("p", s.p.len(), nc),
+            ("∇p", s.grad_p.len(), nc),
+            ("drag", s.drag.len(), np),
+            ("buoyancy", s.buoyancy.len(), np),
+        ];
+        if let Some((name, got, want)) = sizes.iter().find(|(_, g, w)| g != w) {
+            return Err(format!(
+                "the checkpointed exchange field {name} has {got} values, not {want}"
+            ));
+        }
+        self.fields = s.fields;
+        self.porosity_old = s.porosity_old;
+        self.u = s.u;
+        self.p = s.p;
+        self.grad_p = s.grad_p;
+        self.drag = s.drag;
+        self.buoyancy = s.buoyancy;
+        Ok(())
     }
 
     /// The fluid cells.

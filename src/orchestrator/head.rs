@@ -8,6 +8,8 @@
 
 use std::collections::VecDeque;
 
+use serde::{Deserialize, Serialize};
+
 use nalgebra::Vector3;
 
 use crate::case::head::{HeadLevel, HeadSection};
@@ -16,6 +18,15 @@ use crate::observe::discharge::FacePlane;
 use crate::observe::FluidView;
 
 /// How a level stands after a step.
+/// Where a head schedule is (a checkpoint): the level held, the stage time it started at
+/// [s], and the discharge history of the level (stage time [s], Q [m³/s]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SchedulePosition {
+    pub level: usize,
+    pub t0: f64,
+    pub history: Vec<(f64, f64)>,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LevelState {
     Holding,
@@ -51,6 +62,30 @@ impl HeadSchedule {
     }
 
     /// The level held now.
+    /// Where the schedule is, for a checkpoint.
+    pub fn position(&self) -> SchedulePosition {
+        SchedulePosition {
+            level: self.k,
+            t0: self.t0,
+            history: self.history.iter().copied().collect(),
+        }
+    }
+
+    /// Continue from [`HeadSchedule::position`].
+    pub fn restore(&mut self, p: &SchedulePosition) -> Result<(), String> {
+        if p.level >= self.levels.len() {
+            return Err(format!(
+                "the checkpoint holds level {} of a head schedule of {} levels",
+                p.level,
+                self.levels.len()
+            ));
+        }
+        self.k = p.level;
+        self.t0 = p.t0;
+        self.history = p.history.iter().copied().collect();
+        Ok(())
+    }
+
     pub fn level(&self) -> HeadLevel {
         self.levels[self.k]
     }

@@ -22,6 +22,7 @@ use std::time::Instant;
 
 use serde_json::{json, Map, Value};
 
+use super::checkpoint::{self, Checkpoint, Invocation, StagePosition};
 use super::engines::CfdFactory;
 use super::error::RunError;
 use super::head::{HeadSchedule, LevelState};
@@ -38,6 +39,17 @@ use crate::output::run_dir::Reuse;
 use crate::output::summary::Backends;
 use crate::output::{RunDir, Summary};
 
+/// Checkpoints and resume of a run.
+#[derive(Debug, Default)]
+pub struct RunOptions {
+    /// Write checkpoints (engines that can): how the run was started, for `yadefoam
+    /// resume`, and the cadence. A checkpoint is always written on SIGINT/SIGTERM.
+    pub checkpoints: Option<Invocation>,
+    /// Continue from this checkpoint (read by [`checkpoint::read`] and checked against the
+    /// case); the run folder's files are rewound to it first.
+    pub resume: Option<Checkpoint>,
+}
+
 /// Run `case` on `dem` (with the fluid engines of `cfds` for a coupled case) into `out`.
 /// Returns the final summary (also written to `summary.json`).
 pub fn run_case(
@@ -46,8 +58,35 @@ pub fn run_case(
     cfds: Option<&mut dyn CfdFactory>,
     out: &RunDir,
 ) -> Result<Summary, RunError> {
+    run_case_with(case, dem, cfds, out, RunOptions::default())
+}
+
+/// [`run_case`] with checkpoints, or resumed from one.
+pub fn run_case_with(
+    case: &LoadedCase,
+    dem: &mut dyn DemBackend,
+    cfds: Option<&mut dyn CfdFactory>,
+    out: &RunDir,
+    options: RunOptions,
+) -> Result<Summary, RunError> {
     let start = Instant::now();
     let setup = &case.dem;
+    let parameters = serde_json::to_string(&case.case).unwrap_or_default();
+    if let Some(cp) = &options.resume {
+        if cp.parameters != parameters {
+            let was: Value = serde_json::from_str(&cp.parameters).unwrap_or(Value::Null);
+            let now: Value = serde_json::from_str(&parameters).unwrap_or(Value::Null);
+            return Err(checkpoint::CheckpointError::OtherCase {
+                path: out.file(checkpoint::FILE).display().to_string(),
+                why: checkpoint::first_difference(&was, &now, "")
+                    .unwrap_or_else(|| "its parameters differ".into()),
+            }
+            .into());
+        }
+        dem.restore_state(&cp.dem)?;
+        checkpoint::rewind_files(&out.path, &cp.files)?;
+    }
+    let wall_before = options.resume.as_ref().map_or(0.0, |cp| cp.wall_time_s);
     if case.coupled.is_some() != cfds.is_some() {
         return Err(RunError::Setup(if cfds.is_some() {
             format!(
@@ -88,14 +127,33 @@ pub fn run_case(
     };
     summary.write(&out.file("summary.json"))?;
     let info = RunInfo::new(case);
+    let checkpoints = options
+        .checkpoints
+        .filter(|_| dem.can_checkpoint())
+        .map(|invocation| Checkpointing {
+            clock: checkpoint::Clock::new(invocation.cadence, dem.time()),
+            invocation,
+            parameters,
+            wall_before,
+            start,
+        });
+    let (results, fluid_steps) = match &options.resume {
+        Some(cp) => (cp.results.clone(), cp.fluid_steps),
+        None => (Map::new(), 0),
+    };
     let mut sim = Simulation {
         case,
         info: &info,
         dem,
         cfds,
         observers: observe::build_all(&info, out),
-        results: Map::new(),
-        fluid_steps: 0,
+        observer_names: case.observers.keys().cloned().collect(),
+        out,
+        checkpoints,
+        resume: options.resume,
+        run_t0: 0.0,
+        results,
+        fluid_steps,
         step: None,
         placed: None,
         schedule: None,
@@ -115,13 +173,20 @@ pub fn run_case(
     sim.progress.finish();
     summary.dem_steps = sim.dem.steps_done();
     summary.fluid_steps = sim.fluid_steps;
-    summary.wall_time_s = start.elapsed().as_secs_f64();
+    summary.wall_time_s = wall_before + start.elapsed().as_secs_f64();
     summary.results = Value::Object(std::mem::take(&mut sim.results));
     drop(sim);
     match outcome {
         Ok(()) => {
             summary.status = "completed".into();
             summary.write(&out.file("summary.json"))?;
+            // A completed run has nothing to resume.
+            for f in [checkpoint::FILE, checkpoint::TMP_FILE] {
+                match std::fs::remove_file(out.file(f)) {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e.into()),
+                    _ => {}
+                }
+            }
             Ok(summary)
         }
         Err(e) => {
@@ -137,6 +202,17 @@ pub fn run_case(
     }
 }
 
+/// Checkpoints of a run being written.
+struct Checkpointing {
+    invocation: Invocation,
+    clock: checkpoint::Clock,
+    /// `case.case` as JSON (the checkpoint's `parameters`).
+    parameters: String,
+    /// Wall time of the run before this process [s].
+    wall_before: f64,
+    start: Instant,
+}
+
 /// The state of a run between its stages (scratch and bookkeeping; the evolving physical
 /// state is the engines').
 struct Simulation<'a, 'f> {
@@ -145,6 +221,14 @@ struct Simulation<'a, 'f> {
     dem: &'a mut dyn DemBackend,
     cfds: Option<&'a mut (dyn CfdFactory + 'f)>,
     observers: Vec<Box<dyn Observer>>,
+    /// The observers' names (`[observe.<name>]`), in the order of `observers`.
+    observer_names: Vec<String>,
+    out: &'a RunDir,
+    checkpoints: Option<Checkpointing>,
+    /// The checkpoint being resumed, until its stage starts.
+    resume: Option<Checkpoint>,
+    /// DEM time at the start of the run stage [s].
+    run_t0: f64,
     results: Map<String, Value>,
     fluid_steps: u64,
     /// The coupled step (built with the first fluid engine).
@@ -166,7 +250,11 @@ enum StageEnd {
 
 impl Simulation<'_, '_> {
     fn run(&mut self) -> Result<(), RunError> {
-        if let Some(settle) = self.case.settle.clone() {
+        let resuming_run = self
+            .resume
+            .as_ref()
+            .is_some_and(|cp| cp.position.stage == StageName::Run);
+        if let Some(settle) = self.case.settle.clone().filter(|_| !resuming_run) {
             let end = self.stage(StageName::Settle, settle.max_time)?;
             let ratio = self.dem.stats().ratio();
             let fluid_ratio = self.step.as_ref().map_or(0.0, |s| s.fluid_force_ratio());
@@ -204,10 +292,11 @@ impl Simulation<'_, '_> {
                 );
             }
         }
-        let t0 = self.dem.time();
         self.stage(StageName::Run, self.case.case.run.duration)?;
-        self.results
-            .insert("loading_time_s".into(), json!(self.dem.time() - t0));
+        self.results.insert(
+            "loading_time_s".into(),
+            json!(self.dem.time() - self.run_t0),
+        );
         if let Some(step) = &self.step {
             self.results.insert("dt_fluid_s".into(), json!(step.dt()));
             self.results.insert("ndf".into(), json!(step.ndf()));
@@ -228,19 +317,28 @@ impl Simulation<'_, '_> {
 
     /// Run one stage of at most `end` simulated seconds.
     fn stage(&mut self, stage: StageName, end: f64) -> Result<StageEnd, RunError> {
+        // A resumed run continues its checkpoint's stage (the stages before it are done).
+        let resume = self.resume.take();
+        if let Some(cp) = &resume {
+            debug_assert_eq!(cp.position.stage, stage);
+        }
+        let pos = resume.as_ref().map(|cp| &cp.position);
         let mut schedule = match (stage, &self.case.coupled) {
             (StageName::Run, Some(cc)) if self.cfds.is_some() => {
                 cc.head.as_ref().map(HeadSchedule::new)
             }
             _ => None,
         };
+        if let (Some(s), Some(p)) = (schedule.as_mut(), pos.and_then(|p| p.schedule.as_ref())) {
+            s.restore(p).map_err(RunError::Setup)?;
+        }
         let end = schedule.as_ref().map_or(end, |s| s.max_duration());
         let engine_end = schedule.as_ref().map_or(end, |s| s.level_max_time());
         let mut cfd = match self.cfds.as_mut() {
             Some(f) => Some(f.start(stage, schedule.as_ref().map(|s| s.level()), engine_end)?),
             None => None,
         };
-        if let Some(c) = &cfd {
+        if let Some(c) = cfd.as_mut() {
             self.place(c.as_ref());
             let step = self.step.get_or_insert_with(|| {
                 CoupledStep::new(
@@ -249,42 +347,93 @@ impl Simulation<'_, '_> {
                     &self.case.dem,
                 )
             });
-            step.begin_stage(self.dem);
+            match resume.as_ref() {
+                Some(cp) => {
+                    let (Some(fluid), Some(saved)) = (&cp.position.cfd, &cp.step) else {
+                        return Err(RunError::Setup(
+                            "the checkpoint of this coupled stage holds no fluid state".into(),
+                        ));
+                    };
+                    c.restore_state(fluid)?;
+                    step.restore(saved.clone()).map_err(RunError::Setup)?;
+                }
+                None => step.begin_stage(self.dem),
+            }
         }
         let vertical = self.info.vertical;
-        let top = top_particle(self.dem, vertical);
         let chunk = self.case.case.output.interval;
-        let mut info = StageInfo {
-            stage,
-            top_particle: top,
-            top_z0: self.dem.positions()[top][vertical],
-            t0: self.dem.time(),
-            step_dt: match &self.step {
-                Some(s) if cfd.is_some() => s.dt(),
-                _ => chunk as f64 * self.case.dem.dt,
+        let mut info = match pos {
+            Some(p) => StageInfo {
+                stage,
+                top_particle: p.top_particle,
+                top_z0: p.top_z0,
+                t0: p.t0,
+                step_dt: p.step_dt,
+                level: schedule.as_ref().map(|s| s.level()),
+                level_t0: p.level_t0,
+                resumed: true,
             },
-            level: schedule.as_ref().map(|s| s.level()),
-            level_t0: 0.0,
+            None => {
+                let top = top_particle(self.dem, vertical);
+                StageInfo {
+                    stage,
+                    top_particle: top,
+                    top_z0: self.dem.positions()[top][vertical],
+                    t0: self.dem.time(),
+                    step_dt: match &self.step {
+                        Some(s) if cfd.is_some() => s.dt(),
+                        _ => chunk as f64 * self.case.dem.dt,
+                    },
+                    level: schedule.as_ref().map(|s| s.level()),
+                    level_t0: 0.0,
+                    resumed: false,
+                }
+            }
         };
-        let mut levels: Vec<Value> = Vec::new();
+        if stage == StageName::Run {
+            self.run_t0 = info.t0;
+        }
+        let top = info.top_particle;
+        let mut levels: Vec<Value> = pos.map_or_else(Vec::new, |p| p.levels.clone());
         let loads = self.loads(stage, top);
         let mut dry = DryStep::new(self.case.dem.particles.len(), chunk);
         let watching: Vec<usize> = (0..self.observers.len())
             .filter(|&i| self.observers[i].stage() == stage)
             .collect();
         let fluid = cfd.is_some();
+        let (mut n, mut dem_steps_done) = pos.map_or((0, 0), |p| (p.n, p.dem_steps_done));
         {
+            let t = pos.map_or(0.0, |_| self.dem.time() - info.t0);
             let view = make_view(
                 self.info,
                 &info,
                 &*self.dem,
                 self.step.as_ref().filter(|_| fluid),
-                0,
-                0.0,
+                n,
+                t,
             );
             for &i in &watching {
                 self.observers[i].start(&view)?;
             }
+            if let Some(cp) = &resume {
+                for &i in &watching {
+                    let name = &self.observer_names[i];
+                    let state = cp
+                        .position
+                        .observers
+                        .iter()
+                        .find(|(k, _)| k == name)
+                        .map(|(_, s)| s.as_slice())
+                        .ok_or_else(|| {
+                            RunError::Setup(format!(
+                                "the checkpoint holds no state of observer `{name}`"
+                            ))
+                        })?;
+                    self.observers[i].restore(&view, state)?;
+                }
+                checkpoint::verify_files(&self.out.path, &cp.files)?;
+            }
+            info.resumed = false;
         }
         let settle = self
             .case
@@ -303,10 +452,49 @@ impl Simulation<'_, '_> {
         };
         // DEM-only stages advance a whole number of DEM steps.
         let total_dem_steps = (end / self.case.dem.dt).round() as u64;
-        let mut dem_steps_done = 0u64;
-        let mut n = 0u64;
         let end_state = loop {
             let t = self.dem.time() - info.t0;
+            // Between two steps: the checkpoint and interrupt point (every row of the last
+            // step written, every verdict acted on).
+            let signal = crate::signals::requested();
+            let mut written = false;
+            if self
+                .checkpoints
+                .as_ref()
+                .is_some_and(|c| signal.is_some() || c.clock.due(self.dem.time()))
+            {
+                let position = StagePosition {
+                    stage,
+                    n,
+                    dem_steps_done,
+                    top_particle: info.top_particle,
+                    top_z0: info.top_z0,
+                    t0: info.t0,
+                    step_dt: info.step_dt,
+                    level_t0: info.level_t0,
+                    levels: levels.clone(),
+                    schedule: schedule.as_ref().map(|s| s.position()),
+                    cfd: match &cfd {
+                        Some(c) => Some(c.save_state()?),
+                        None => None,
+                    },
+                    observers: watching
+                        .iter()
+                        .map(|&i| Ok((self.observer_names[i].clone(), self.observers[i].save()?)))
+                        .collect::<Result<_, RunError>>()?,
+                };
+                self.write_checkpoint(position)?;
+                written = true;
+            }
+            if let Some(signal) = signal {
+                // The engines stop in the caller.
+                return Err(RunError::Interrupted {
+                    signal,
+                    stage,
+                    time: t,
+                    checkpoint: written,
+                });
+            }
             if settle.is_none() && schedule.is_none() {
                 let done = match &cfd {
                     Some(_) => t >= end - 1e-12 * end,
@@ -354,14 +542,6 @@ impl Simulation<'_, '_> {
             }
             self.progress
                 .set_fluid(progress_base + t, self.fluid_steps.max(n));
-            if let Some(signal) = crate::signals::requested() {
-                // Every row of this step is written; the engines stop in the caller.
-                return Err(RunError::Interrupted {
-                    signal,
-                    stage,
-                    time: t,
-                });
-            }
             if let Some(s) = &settle {
                 let fluid_ratio = self.step.as_ref().map_or(0.0, |s| s.fluid_force_ratio());
                 if t >= s.min_time
@@ -452,6 +632,28 @@ impl Simulation<'_, '_> {
             c.finish()?;
         }
         Ok(end_state)
+    }
+
+    /// Write a checkpoint at `position` of the current stage.
+    fn write_checkpoint(&mut self, position: StagePosition) -> Result<(), RunError> {
+        let Some(ck) = self.checkpoints.as_mut() else {
+            return Ok(());
+        };
+        let cp = Checkpoint {
+            program: checkpoint::program(),
+            parameters: ck.parameters.clone(),
+            invocation: ck.invocation.clone(),
+            wall_time_s: ck.wall_before + ck.start.elapsed().as_secs_f64(),
+            results: self.results.clone(),
+            fluid_steps: self.fluid_steps,
+            position,
+            dem: self.dem.save_state()?,
+            step: self.step.as_ref().map(|s| s.save()),
+            files: checkpoint::record_files(&self.out.path)?,
+        };
+        checkpoint::write(&self.out.path, &cp)?;
+        ck.clock.written(self.dem.time());
+        Ok(())
     }
 
     /// Puts the external processes of the engines on their cores per the run's waiting

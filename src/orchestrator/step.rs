@@ -10,9 +10,10 @@
 //! forces held ([`DryStep`]).
 
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 
 use super::error::RunError;
-use super::exchange::Exchange;
+use super::exchange::{Exchange, ExchangeState};
 use crate::backends::{CfdBackend, DemBackend, FluidInput};
 use crate::case::CoupledCase;
 use crate::dem::setup::DemSetup;
@@ -31,10 +32,19 @@ impl ParticleLoads for NoLoads {
 }
 
 /// Diagnostics of a fluid step.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct FluidStepInfo {
     pub continuity_error: f64,
     pub max_courant: f64,
+}
+
+/// What a [`CoupledStep`] carries from one step to the next (a checkpoint).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CoupledStepState {
+    exchange: ExchangeState,
+    forces: Vec<Vector3<f64>>,
+    step: u64,
+    info: FluidStepInfo,
 }
 
 /// The coupled step and its scratch: the exchange fields and the particle forces.
@@ -105,6 +115,33 @@ impl CoupledStep {
     pub fn resync(&mut self, dem: &dyn DemBackend) {
         self.ex.bin(dem.positions(), dem.velocities(), dem.radii());
         self.ex.roll();
+    }
+
+    /// The state between two steps, for a checkpoint.
+    pub fn save(&self) -> CoupledStepState {
+        CoupledStepState {
+            exchange: self.ex.save(),
+            forces: self.forces.clone(),
+            step: self.step,
+            info: self.info,
+        }
+    }
+
+    /// Continue from what [`CoupledStep::save`] returned (instead of
+    /// [`CoupledStep::begin_stage`] on a resumed stage).
+    pub fn restore(&mut self, s: CoupledStepState) -> Result<(), String> {
+        if s.forces.len() != self.forces.len() {
+            return Err(format!(
+                "the checkpoint holds {} particle forces for {} particles",
+                s.forces.len(),
+                self.forces.len()
+            ));
+        }
+        self.ex.restore(s.exchange)?;
+        self.forces = s.forces;
+        self.step = s.step;
+        self.info = s.info;
+        Ok(())
     }
 
     /// One coupled step at stage time `t` (the start of the step), with `loads` added to the

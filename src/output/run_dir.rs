@@ -30,6 +30,9 @@ pub enum Reuse {
     /// Remove its entries and run there (`--force`; verification runs into their own
     /// folders).
     Replace,
+    /// Keep its entries: the run there continues from its checkpoint (`yadefoam resume`).
+    /// The folder must hold a run.
+    Resume,
 }
 
 /// Why a run folder cannot be used.
@@ -124,6 +127,12 @@ impl RunDir {
             .filter(|e| e.file_name() != LOCK_FILE)
             .collect();
         entries.sort_by_key(|e| e.file_name());
+        if entries.is_empty() && reuse == Reuse::Resume {
+            return Err(RunDirError::NotRunFolder {
+                path: shown,
+                first: "nothing".into(),
+            });
+        }
         if !entries.is_empty() {
             let summary = path.join("summary.json");
             if !summary.exists() {
@@ -132,11 +141,15 @@ impl RunDir {
                     first: entries[0].file_name().to_string_lossy().into_owned(),
                 });
             }
-            if reuse == Reuse::Refuse {
-                return Err(RunDirError::HoldsRun {
-                    path: shown,
-                    what: describe_run(&summary),
-                });
+            match reuse {
+                Reuse::Refuse => {
+                    return Err(RunDirError::HoldsRun {
+                        path: shown,
+                        what: describe_run(&summary),
+                    })
+                }
+                Reuse::Resume => entries.clear(),
+                Reuse::Replace => {}
             }
             for e in entries {
                 let p = e.path();
@@ -176,6 +189,31 @@ fn describe_run(summary: &Path) -> String {
         ),
         None => "its summary.json is unreadable".into(),
     }
+}
+
+/// Open an existing file of the run for appending, without following a symlink at `path`
+/// (a resumed run continuing its files).
+pub fn append_file(path: &Path) -> std::io::Result<File> {
+    OpenOptions::new()
+        .append(true)
+        .custom_flags(nix::libc::O_NOFOLLOW)
+        .open(path)
+        .map_err(|e| {
+            if e.raw_os_error() == Some(nix::libc::ELOOP) {
+                std::io::Error::other(format!(
+                    "{} is a symbolic link: a run writes only its own files",
+                    path.display()
+                ))
+            } else {
+                std::io::Error::new(
+                    e.kind(),
+                    format!(
+                        "{} (to continue it after a checkpoint): {e}",
+                        path.display()
+                    ),
+                )
+            }
+        })
 }
 
 /// Create (or truncate) a file for writing without following a symlink at `path`: a link

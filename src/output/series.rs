@@ -21,6 +21,20 @@ impl SeriesWriter {
         })
     }
 
+    /// Create `path` with `header`, or, when `resumed` (a stage continued from a
+    /// checkpoint, the file truncated to its checkpointed length), open it for appending:
+    /// its header and rows so far are already there.
+    pub fn start(path: &Path, header: &[&str], resumed: bool) -> std::io::Result<Self> {
+        if !resumed {
+            return Self::create(path, header);
+        }
+        let file = super::run_dir::append_file(path)?;
+        Ok(SeriesWriter {
+            inner: csv::Writer::from_writer(file),
+            columns: header.len(),
+        })
+    }
+
     /// Append one row (numbers written with full precision) and flush it.
     pub fn row(&mut self, values: &[f64]) -> std::io::Result<()> {
         debug_assert_eq!(values.len(), self.columns);

@@ -421,6 +421,30 @@ pub fn consolidation_profile_times(duration: f64) -> String {
     format!("observe.pressure_profiles.times=[{}]", t.join(", "))
 }
 
+/// The `--set`s of the CI seepage runs: [`SEEPAGE_CI_DURATION`] of loading and the profile
+/// times of `reference` within it.
+pub fn seepage_ci_sets(reference: &column::SeepageReference) -> Vec<String> {
+    let times: Vec<String> = reference
+        .times()
+        .iter()
+        .filter(|t| **t <= SEEPAGE_CI_DURATION)
+        .map(|t| t.to_string())
+        .collect();
+    vec![
+        format!("run.duration={SEEPAGE_CI_DURATION}"),
+        format!("observe.pressure_profiles.times=[{}]", times.join(", ")),
+    ]
+}
+
+/// The `--set`s of the CI consolidation run: [`CONSOLIDATION_CI_DURATION`] of loading and
+/// its profile times.
+pub fn consolidation_ci_sets() -> Vec<String> {
+    vec![
+        format!("run.duration={CONSOLIDATION_CI_DURATION}"),
+        consolidation_profile_times(CONSOLIDATION_CI_DURATION),
+    ]
+}
+
 /// SPEC §4.3(a) verification: native coupled runs at the superficial velocities of Table 6.2
 /// (two steady runs and one above the critical 0.0165 m/s: quick condition).
 fn upward_seepage(ctx: &Ctx) -> Result<Vec<Report>> {
@@ -431,17 +455,7 @@ fn upward_seepage(ctx: &Ctx) -> Result<Vec<Report>> {
         let dir = ctx.out.join(&tag);
         let mut sets = vec![format!("inlet.superficial_velocity={u}")];
         if !ctx.full {
-            sets.push(format!("run.duration={SEEPAGE_CI_DURATION}"));
-            let times: Vec<String> = reference
-                .times()
-                .iter()
-                .filter(|t| **t <= SEEPAGE_CI_DURATION)
-                .map(|t| t.to_string())
-                .collect();
-            sets.push(format!(
-                "observe.pressure_profiles.times=[{}]",
-                times.join(", ")
-            ));
+            sets.extend(seepage_ci_sets(&reference));
         }
         let case = run_reference_native("upward_seepage", &ctx.with(sets), &dir)?;
         reports.push(column::verify_seepage(&dir, &case)?);
@@ -453,15 +467,15 @@ fn upward_seepage(ctx: &Ctx) -> Result<Vec<Report>> {
 /// SPEC §4.3(b) verification: a native coupled consolidation run.
 fn consolidation(ctx: &Ctx) -> Result<Vec<Report>> {
     let dir = ctx.out.join("run");
-    let duration = if ctx.full {
-        load_reference("consolidation", &[])?.case.run.duration
+    let sets = if ctx.full {
+        let duration = load_reference("consolidation", &[])?.case.run.duration;
+        vec![
+            format!("run.duration={duration}"),
+            consolidation_profile_times(duration),
+        ]
     } else {
-        CONSOLIDATION_CI_DURATION
+        consolidation_ci_sets()
     };
-    let sets = vec![
-        format!("run.duration={duration}"),
-        consolidation_profile_times(duration),
-    ];
     let case = run_reference_native("consolidation", &ctx.with(sets), &dir)?;
     let report = column::verify_consolidation(&dir, &case)?;
     column::plot_consolidation(&dir, &case, &ctx.out, "consolidation_")?;

@@ -42,6 +42,10 @@ pub enum VtkError {
     /// A fluid grid or wall polygon that does not describe a valid geometry.
     #[error("{what}: {why}")]
     Geometry { what: String, why: String },
+    /// The frames given to continue a stream after a checkpoint do not belong to it (a
+    /// file it would not have written, times out of order) or are missing on disk.
+    #[error("{}: cannot continue the series: {why}", path.display())]
+    Resume { path: PathBuf, why: String },
     /// A stage or stream name that cannot be part of a file name.
     #[error("stream name `{name}`: {why}")]
     Name { name: String, why: &'static str },

@@ -27,5 +27,5 @@ mod walls;
 pub use error::VtkError;
 pub use fluid::{write_fluid, FluidFrame, FluidGrid};
 pub use particles::{write_particles, ParticleFrame};
-pub use series::{stream_name, FluidSeries, ParticleSeries, SeriesSummary};
+pub use series::{stream_name, FluidSeries, ParticleSeries, SeriesSummary, StreamState};
 pub use walls::{box_polygons, plane_polygon, write_walls, WallPolygon};

@@ -35,6 +35,28 @@ impl Pvd {
         self.frames.last().map(|f| f.0)
     }
 
+    /// (time [s], file) of every frame listed so far.
+    pub(super) fn frames(&self) -> &[(f64, String)] {
+        &self.frames
+    }
+
+    /// List `frames` (those of a stream continued after a checkpoint) in place of the
+    /// current ones and rewrite the file atomically, byte for byte what [`Pvd::push`] wrote
+    /// after the last of them; with no frames nothing is written (as before a first frame).
+    /// Their times must increase as [`Pvd::check_time`] asks, else nothing changes.
+    pub(super) fn restore(&mut self, frames: Vec<(f64, String)>) -> Result<(), VtkError> {
+        let mut listed = Pvd::new(self.path.clone());
+        for (time, file) in frames {
+            listed.check_time(time)?;
+            listed.frames.push((time, file));
+        }
+        if !listed.frames.is_empty() {
+            write_atomic(&listed.path, listed.render().as_bytes())?;
+        }
+        *self = listed;
+        Ok(())
+    }
+
     /// A frame at `time` must be finite and after the last one (ParaView orders and
     /// selects frames by time; two frames at one time would hide one of them).
     pub(super) fn check_time(&self, time: f64) -> Result<(), VtkError> {
@@ -118,6 +140,30 @@ mod tests {
             text.contains("timestep=\"1e-7\" part=\"0\" file=\"b\""),
             "{text}"
         );
+    }
+
+    #[test]
+    fn restored_frames_rewrite_the_file_as_pushed() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut p = Pvd::new(dir.path().join("s.pvd"));
+        for (t, f) in [(0.0, "a"), (1e-7, "b&c"), (f64::MAX, "d")] {
+            p.push(t, f.into()).unwrap();
+        }
+        let text = std::fs::read(p.path()).unwrap();
+        std::fs::write(p.path(), b"<?xml trunc").unwrap();
+        let mut q = Pvd::new(p.path().to_path_buf());
+        q.restore(p.frames().to_vec()).unwrap();
+        assert_eq!(std::fs::read(q.path()).unwrap(), text);
+        assert_eq!(q.frames(), p.frames());
+        // Times out of order: refused, the file and the frames unchanged.
+        let bad = vec![(1.0, "x".to_string()), (1.0, "y".to_string())];
+        assert!(q.restore(bad).is_err());
+        assert_eq!(q.len(), 3);
+        assert_eq!(std::fs::read(q.path()).unwrap(), text);
+        // No frames: no file.
+        let mut e = Pvd::new(dir.path().join("e.pvd"));
+        e.restore(Vec::new()).unwrap();
+        assert!(!e.path().exists());
     }
 
     #[test]

@@ -12,6 +12,10 @@
 //! Each frame file is written whole (temporary file, then rename) before the `.pvd` is
 //! rewritten the same way to list it, so a run interrupted at any point leaves a `.pvd`
 //! that ParaView opens, with every frame completed so far; no closing call is needed.
+//!
+//! A run continued from a checkpoint continues its streams from the frames listed then
+//! ([`StreamState`], [`ParticleSeries::resume`], [`FluidSeries::resume`]): the `.pvd` is
+//! rewritten as it was and the next frame takes the next number.
 
 use std::path::{Path, PathBuf};
 
@@ -55,6 +59,15 @@ pub struct SeriesSummary {
     pub last_time: Option<f64>,
 }
 
+/// The frames a stream has listed, saved with a checkpoint to continue it after a
+/// restart as if it had never stopped.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct StreamState {
+    /// (time [s], file relative to the `.pvd`'s folder, `/`-separated) of every frame, in
+    /// the order written.
+    pub frames: Vec<(f64, String)>,
+}
+
 /// The naming and `.pvd` bookkeeping shared by the streams.
 #[derive(Debug)]
 struct Stream {
@@ -82,6 +95,38 @@ impl Stream {
         })
     }
 
+    /// The file name of frame `k` (in `frames_dir`).
+    fn frame_file(&self, k: usize) -> String {
+        format!("{}_{k:06}.{}", self.name, self.extension)
+    }
+
+    /// List the frames of `state` (written before a checkpoint, in `dir`) and rewrite the
+    /// `.pvd` as it was then. Each must be the file this stream names its frame of that
+    /// number, present on disk; their times must increase.
+    fn resume(&mut self, dir: &Path, state: StreamState) -> Result<(), VtkError> {
+        for (k, (_, file)) in state.frames.iter().enumerate() {
+            let expected = format!("{}/{}", self.name, self.frame_file(k));
+            let why = if *file != expected {
+                format!("frame {k} is `{file}`, this stream writes `{expected}`")
+            } else if !dir.join(file).is_file() {
+                format!("frame {k} (`{file}`) is missing")
+            } else {
+                continue;
+            };
+            return Err(VtkError::Resume {
+                path: self.pvd.path().to_path_buf(),
+                why,
+            });
+        }
+        self.pvd.restore(state.frames)
+    }
+
+    fn state(&self) -> StreamState {
+        StreamState {
+            frames: self.pvd.frames().to_vec(),
+        }
+    }
+
     /// Write the next frame's file from `bytes` (made for the path it gets) and list it.
     fn write(
         &mut self,
@@ -89,7 +134,7 @@ impl Stream {
         bytes: impl FnOnce(&Path) -> Result<Vec<u8>, VtkError>,
     ) -> Result<PathBuf, VtkError> {
         self.pvd.check_time(time)?;
-        let file = format!("{}_{:06}.{}", self.name, self.pvd.len(), self.extension);
+        let file = self.frame_file(self.pvd.len());
         let path = self.frames_dir.join(&file);
         write_atomic(&path, &bytes(&path)?)?;
         self.pvd.push(time, format!("{}/{file}", self.name))?;
@@ -118,6 +163,19 @@ impl ParticleSeries {
         Ok(ParticleSeries {
             stream: Stream::create(dir, stage, "particles", "vtp")?,
         })
+    }
+
+    /// Continue the stream `<stage>_particles` in `dir` after a checkpoint from the frames
+    /// of `state` ([`ParticleSeries::state`] then), rewriting its `.pvd` as it was.
+    pub fn resume(dir: &Path, stage: Option<&str>, state: StreamState) -> Result<Self, VtkError> {
+        let mut s = ParticleSeries::create(dir, stage)?;
+        s.stream.resume(dir, state)?;
+        Ok(s)
+    }
+
+    /// The frames listed so far, for a checkpoint.
+    pub fn state(&self) -> StreamState {
+        self.stream.state()
     }
 
     /// Write a frame at simulated time `time` [s] (after the previous frame's) and list it
@@ -158,6 +216,24 @@ impl FluidSeries {
             grid,
             stream: Stream::create(dir, stage, "fluid", "vtr")?,
         })
+    }
+
+    /// Continue the stream `<stage>_fluid` in `dir` on `grid` after a checkpoint from the
+    /// frames of `state` ([`FluidSeries::state`] then), rewriting its `.pvd` as it was.
+    pub fn resume(
+        dir: &Path,
+        stage: Option<&str>,
+        grid: FluidGrid,
+        state: StreamState,
+    ) -> Result<Self, VtkError> {
+        let mut s = FluidSeries::create(dir, stage, grid)?;
+        s.stream.resume(dir, state)?;
+        Ok(s)
+    }
+
+    /// The frames listed so far, for a checkpoint.
+    pub fn state(&self) -> StreamState {
+        self.stream.state()
     }
 
     /// The grid every frame is written on.
@@ -268,6 +344,57 @@ mod tests {
                 assert!(!name.ends_with(".tmp"), "{name}");
             }
         }
+    }
+
+    /// A stream resumed from the frames listed at a checkpoint rewrites its `.pvd` as it
+    /// was and goes on as the stream that never stopped.
+    #[test]
+    fn a_resumed_series_continues_the_uninterrupted_one() {
+        let (whole, cut) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let pos = [[0.0, 0.0, 0.1]];
+        let f = |k: usize| [0.05 + k as f64 * 1e-3];
+        let mut s = ParticleSeries::create(whole.path(), Some("run")).unwrap();
+        let mut c = ParticleSeries::create(cut.path(), Some("run")).unwrap();
+        for k in 0..3 {
+            s.write(k as f64, &frame(&pos, &f(k), &[0])).unwrap();
+            c.write(k as f64, &frame(&pos, &f(k), &[0])).unwrap();
+        }
+        let state = c.state();
+        let pvd = std::fs::read(c.pvd_path()).unwrap();
+        // A frame after the checkpoint, lost with the run.
+        c.write(3.0, &frame(&pos, &f(3), &[0])).unwrap();
+        drop(c);
+        std::fs::remove_file(cut.path().join("run_particles/run_particles_000003.vtp")).unwrap();
+        let mut c = ParticleSeries::resume(cut.path(), Some("run"), state.clone()).unwrap();
+        assert_eq!(std::fs::read(c.pvd_path()).unwrap(), pvd);
+        for k in 3..5 {
+            s.write(k as f64, &frame(&pos, &f(k), &[0])).unwrap();
+            c.write(k as f64, &frame(&pos, &f(k), &[0])).unwrap();
+        }
+        for file in [
+            "run_particles.pvd",
+            "run_particles/run_particles_000003.vtp",
+            "run_particles/run_particles_000004.vtp",
+        ] {
+            assert_eq!(
+                std::fs::read(cut.path().join(file)).unwrap(),
+                std::fs::read(whole.path().join(file)).unwrap(),
+                "{file}"
+            );
+        }
+        // Frames of another stream, or missing on disk: refused.
+        let e = ParticleSeries::resume(cut.path(), Some("settle"), state.clone())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("this stream writes `settle_particles/"), "{e}");
+        std::fs::remove_file(cut.path().join("run_particles/run_particles_000001.vtp")).unwrap();
+        let e = ParticleSeries::resume(cut.path(), Some("run"), state)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("frame 1 (`run_particles/run_particles_000001.vtp`) is missing"),
+            "{e}"
+        );
     }
 
     #[test]

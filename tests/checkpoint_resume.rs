@@ -1,0 +1,389 @@
+//! Checkpoints and `yadefoam resume` on the native engines: a run stopped (SIGINT, or
+//! SIGKILL after a periodic checkpoint) and resumed writes byte for byte the files and the
+//! `summary.json` results of the same run never stopped; a checkpoint that is corrupt, of
+//! another format or of a changed case is refused; a checkpoint cadence on YADE or
+//! OpenFOAM is refused before anything starts.
+//!
+//! Tolerance: none. The native engines are deterministic and a checkpoint keeps every
+//! f64 bit, so anything but identical bytes is a defect.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use nix::sys::signal::{kill, Signal};
+use nix::unistd::Pid;
+
+fn yadefoam() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_yadefoam"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+/// Kills the child if the test fails half-way.
+struct Guard(Child);
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn run_args(case: &str, sets: &[&str], out: &Path, extra: &[&str]) -> Vec<String> {
+    let mut a: Vec<String> = vec!["run".into(), case.into()];
+    for s in sets {
+        a.push("--set".into());
+        a.push((*s).into());
+    }
+    a.push("--out".into());
+    a.push(out.display().to_string());
+    a.extend(extra.iter().map(|s| s.to_string()));
+    a
+}
+
+fn output(args: &[String]) -> Output {
+    yadefoam()
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("start yadefoam")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "exit {:?}\n--- stdout\n{}\n--- stderr\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// Start `args` and stop it with `signal` after `delay`; its exit status code and stderr
+/// (`None` if it had finished before the signal).
+fn stop_after(args: &[String], delay: Duration, signal: Signal) -> (Option<i32>, String, bool) {
+    let err = tempfile::NamedTempFile::new().unwrap();
+    let child = yadefoam()
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(err.reopen().unwrap())
+        .spawn()
+        .expect("start yadefoam");
+    let mut g = Guard(child);
+    let t0 = Instant::now();
+    let mut finished = false;
+    while t0.elapsed() < delay {
+        if g.0.try_wait().unwrap().is_some() {
+            finished = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    if !finished {
+        kill(Pid::from_raw(g.0.id() as i32), signal).unwrap();
+    }
+    let status = g.0.wait().unwrap();
+    let stderr = std::fs::read_to_string(err.path()).unwrap_or_default();
+    (status.code(), stderr, finished)
+}
+
+/// Every file of a run folder but the lock, the summary and the checkpoint, with its bytes.
+fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    fn walk(root: &Path, d: &Path, out: &mut Vec<(PathBuf, Vec<u8>)>) {
+        let mut entries: Vec<_> = std::fs::read_dir(d).unwrap().map(|e| e.unwrap()).collect();
+        entries.sort_by_key(|e| e.file_name());
+        for e in entries {
+            let p = e.path();
+            let name = e.file_name().to_string_lossy().into_owned();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else if ![".yadefoam.lock", "summary.json", "checkpoint.bin"].contains(&&*name) {
+                out.push((
+                    p.strip_prefix(root).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                ));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    let p = dir.join("summary.json");
+    serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap()
+}
+
+/// `b` holds exactly the files of `a`, byte for byte, and the same results and step counts.
+fn assert_same_run(a: &Path, b: &Path) {
+    let (fa, fb) = (files(a), files(b));
+    let names = |f: &[(PathBuf, Vec<u8>)]| f.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&fa), names(&fb), "the two runs wrote different files");
+    for ((name, x), (_, y)) in fa.iter().zip(&fb) {
+        if x != y {
+            let first = x
+                .iter()
+                .zip(y)
+                .position(|(p, q)| p != q)
+                .unwrap_or(x.len().min(y.len()));
+            panic!(
+                "{} differs from byte {first} ({} vs {} bytes):\n{}\nvs\n{}",
+                name.display(),
+                x.len(),
+                y.len(),
+                String::from_utf8_lossy(&x[first.saturating_sub(200)..(first + 200).min(x.len())]),
+                String::from_utf8_lossy(&y[first.saturating_sub(200)..(first + 200).min(y.len())]),
+            );
+        }
+    }
+    let (sa, sb) = (summary(a), summary(b));
+    assert_eq!(sb["status"], "completed", "{sb}");
+    for key in [
+        "results",
+        "dem_steps",
+        "fluid_steps",
+        "parameters",
+        "derived",
+    ] {
+        assert_eq!(sa[key], sb[key], "summary.json `{key}` differs");
+    }
+    assert!(
+        !b.join("checkpoint.bin").exists(),
+        "a completed run keeps no checkpoint"
+    );
+}
+
+/// The acceptance of checkpoint/resume: the native seepage column interrupted with SIGINT
+/// and resumed three times, then to its end, equals the run never interrupted.
+#[test]
+fn seepage_interrupted_three_times_equals_an_uninterrupted_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let sets = ["run.duration=0.15"];
+    let whole = dir.path().join("whole");
+    let t0 = Instant::now();
+    let o = output(&run_args("upward_seepage", &sets, &whole, &[]));
+    assert!(o.status.success(), "{}", text(&o));
+    let took = t0.elapsed();
+    let parts = dir.path().join("parts");
+    let mut args = run_args("upward_seepage", &sets, &parts, &[]);
+    let mut interrupts = 0;
+    for k in 0..3 {
+        // A fifth of a whole run each time: the stops fall in settling and loading.
+        let (code, stderr, finished) = stop_after(&args, took / 5, Signal::SIGINT);
+        if finished {
+            assert_eq!(code, Some(0), "attempt {k}: {stderr}");
+            break;
+        }
+        assert_eq!(
+            code,
+            Some(130),
+            "attempt {k}: SIGINT is exit 130:\n{stderr}"
+        );
+        assert!(
+            stderr.contains("checkpoint written") && stderr.contains("yadefoam resume"),
+            "attempt {k}: the message says how to go on:\n{stderr}"
+        );
+        assert_eq!(summary(&parts)["status"], "interrupted");
+        interrupts += 1;
+        args = vec!["resume".into(), parts.display().to_string()];
+    }
+    assert!(interrupts >= 2, "only {interrupts} interrupts landed");
+    if summary(&parts)["status"] != "completed" {
+        let o = output(&args);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    assert_same_run(&whole, &parts);
+}
+
+/// Start `args` with a simulated-time cadence, SIGKILL it once its first checkpoint is on
+/// disk (a crash: no final checkpoint, `summary.json` left "running", rows beyond the
+/// checkpoint on disk), resume it and compare with the run never stopped.
+fn killed_after_a_checkpoint_equals_whole(case: &str, sets: &[&str], cadence: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    let o = output(&run_args(case, sets, &whole, &[]));
+    assert!(o.status.success(), "{}", text(&o));
+    let parts = dir.path().join("parts");
+    let args = run_args(case, sets, &parts, &["--checkpoint-every", cadence]);
+    let child = yadefoam()
+        .args(&args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut g = Guard(child);
+    let cp = parts.join("checkpoint.bin");
+    let t0 = Instant::now();
+    loop {
+        if cp.exists() {
+            // Past the first checkpoint by a few more steps.
+            std::thread::sleep(Duration::from_millis(30));
+            break;
+        }
+        if let Some(s) = g.0.try_wait().unwrap() {
+            panic!("{case}: the run ended ({s}) before its first checkpoint");
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(300),
+            "{case}: no checkpoint"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let finished = g.0.try_wait().unwrap().is_some();
+    let _ = g.0.kill();
+    let _ = g.0.wait();
+    if !finished {
+        assert_eq!(summary(&parts)["status"], "running");
+    }
+    if summary(&parts)["status"] != "completed" {
+        let o = output(&["resume".into(), parts.display().to_string()]);
+        assert!(o.status.success(), "{case}: {}", text(&o));
+    }
+    assert_same_run(&whole, &parts);
+}
+
+/// A head schedule (levels, the steadiness history), the exit-gradient, discharge,
+/// series and ParaView observers.
+#[test]
+fn sheet_pile_killed_after_a_checkpoint_resumes_exactly() {
+    killed_after_a_checkpoint_equals_whole(
+        "sheet_pile",
+        &[
+            "head.pressures=[200.0, 300.0]",
+            "head.min_time=0.002",
+            "head.max_time=0.004",
+            "observe.vtk.interval=100",
+        ],
+        "0.003s-sim",
+    );
+}
+
+/// The fluidization curve (`bed`) with an inlet ramp.
+#[test]
+fn fluidized_bed_killed_after_a_checkpoint_resumes_exactly() {
+    let mut sets = yadefoam::verify::fluidized_bed::ci_sets();
+    sets.retain(|s| !s.starts_with("inlet.ramp.duration") && !s.starts_with("run.duration"));
+    sets.push("inlet.ramp.duration=0.05".into());
+    sets.push("run.duration=0.06".into());
+    let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+    killed_after_a_checkpoint_equals_whole("fluidized_bed", &sets, "0.02s-sim");
+}
+
+/// Dry DEM: trajectories and the bounce events of a falling sphere; contact forces of two
+/// particles.
+#[test]
+fn dry_cases_killed_after_a_checkpoint_resume_exactly() {
+    killed_after_a_checkpoint_equals_whole("free_fall", &[], "0.05s-sim");
+    killed_after_a_checkpoint_equals_whole("two_particle", &[], "0.001s-sim");
+}
+
+fn interrupted_run(dir: &Path) -> PathBuf {
+    let run = dir.join("run");
+    let args = run_args("upward_seepage", &["run.duration=0.15"], &run, &[]);
+    let (code, stderr, finished) = stop_after(&args, Duration::from_millis(400), Signal::SIGINT);
+    assert!(!finished && code == Some(130), "{stderr}");
+    assert!(run.join("checkpoint.bin").is_file());
+    run
+}
+
+fn resume_refused(run: &Path, expect: &[&str]) {
+    let o = output(&["resume".into(), run.display().to_string()]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{t}");
+    for e in expect {
+        assert!(t.contains(e), "expected `{e}` in:\n{t}");
+    }
+    assert!(!t.contains("panicked"), "{t}");
+}
+
+#[test]
+fn damaged_or_foreign_checkpoints_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = interrupted_run(dir.path());
+    let cp = run.join("checkpoint.bin");
+    let good = std::fs::read(&cp).unwrap();
+    // One flipped bit in the payload.
+    let mut bad = good.clone();
+    let at = bad.len() - 100;
+    bad[at] ^= 0x10;
+    std::fs::write(&cp, &bad).unwrap();
+    resume_refused(&run, &["checkpoint.bin is corrupt", "CRC-32"]);
+    // Cut short.
+    std::fs::write(&cp, &good[..good.len() / 2]).unwrap();
+    resume_refused(&run, &["is corrupt"]);
+    // Another format.
+    let mut other = good.clone();
+    other[20] = 99;
+    std::fs::write(&cp, &other).unwrap();
+    resume_refused(&run, &["checkpoint format 99"]);
+    // Not a checkpoint.
+    std::fs::write(&cp, b"hello").unwrap();
+    resume_refused(&run, &["is not a yadefoam checkpoint"]);
+    // Gone.
+    std::fs::remove_file(&cp).unwrap();
+    resume_refused(&run, &["has no checkpoint"]);
+    // Back, and the run goes on.
+    std::fs::write(&cp, &good).unwrap();
+    let o = output(&["resume".into(), run.display().to_string()]);
+    assert!(o.status.success(), "{}", text(&o));
+    // A completed run has nothing to resume.
+    resume_refused(&run, &["completed"]);
+    // No such folder.
+    resume_refused(&dir.path().join("nowhere"), &["does not exist"]);
+}
+
+#[test]
+fn a_changed_case_or_truncated_output_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    // A copy of the case, so that it can be changed.
+    let case = dir.path().join("case.toml");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/upward_seepage/case.toml");
+    std::fs::copy(&src, &case).unwrap();
+    let run = dir.path().join("run");
+    let args = run_args(case.to_str().unwrap(), &["run.duration=0.15"], &run, &[]);
+    let (code, stderr, _) = stop_after(&args, Duration::from_millis(400), Signal::SIGINT);
+    assert_eq!(code, Some(130), "{stderr}");
+    let original = std::fs::read_to_string(&case).unwrap();
+    std::fs::write(&case, original.replace("dt = 1.0e-5", "dt = 0.9e-5")).unwrap();
+    resume_refused(&run, &["belongs to another case", "dem.dt"]);
+    std::fs::write(&case, &original).unwrap();
+    // An output file shorter than at the checkpoint.
+    let series = run.join("settling.csv");
+    let len = std::fs::metadata(&series).unwrap().len();
+    let f = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&series)
+        .unwrap();
+    f.set_len(len / 2).unwrap();
+    resume_refused(&run, &["settling.csv", "fewer than"]);
+}
+
+#[test]
+fn cadences_are_checked_before_anything_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    for (extra, expect) in [
+        (
+            vec!["--checkpoint-every", "30"],
+            "give a duration with its unit",
+        ),
+        (vec!["--checkpoint-every", "-5s"], "positive and finite"),
+        (
+            vec!["--checkpoint-every", "30s", "--dem", "yade"],
+            "needs the native engines",
+        ),
+        (
+            vec!["--checkpoint-every", "1m", "--cfd", "openfoam"],
+            "needs the native engines",
+        ),
+    ] {
+        let out = dir.path().join("never");
+        let o = output(&run_args("upward_seepage", &[], &out, &extra));
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {t}");
+        assert!(t.contains(expect), "{extra:?}: {t}");
+        assert!(!out.exists(), "{extra:?}: a refused run created its folder");
+    }
+}
