@@ -1,15 +1,20 @@
-//! Checkpoints and `yadefoam resume` on the native engines: a run stopped (SIGINT, or
-//! SIGKILL after a periodic checkpoint) and resumed writes byte for byte the files and the
-//! `summary.json` results of the same run never stopped; a checkpoint that is corrupt, of
-//! another format or of a changed case is refused; a checkpoint cadence on YADE or
-//! OpenFOAM is refused before anything starts.
+//! Checkpoints and `yadefoam resume` on the native DEM with the native fluid solver or
+//! porousIcoFoam: a run stopped (SIGINT, or SIGKILL after a periodic checkpoint) and
+//! resumed writes byte for byte the files and the `summary.json` results of the same run
+//! never stopped; a checkpoint that is corrupt, of another format or of a changed case is
+//! refused; a checkpoint cadence on YADE is refused before anything starts. The
+//! porousIcoFoam test runs for real when CI=true (a failure if OpenFOAM is missing) and
+//! skips loudly without it otherwise.
 //!
-//! Tolerance: none. The native engines are deterministic and a checkpoint keeps every
-//! f64 bit, so anything but identical bytes is a defect.
+//! Tolerance: none. The engines are deterministic and a checkpoint keeps every f64 bit
+//! (porousIcoFoam's fields travel as binary f64 too), so anything but identical bytes is a
+//! defect.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
+
+mod common;
 
 use nix::sys::signal::{kill, Signal};
 use nix::unistd::Pid;
@@ -96,6 +101,11 @@ fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
         for e in entries {
             let p = e.path();
             let name = e.file_name().to_string_lossy().into_owned();
+            // The fluid solver's case folders are its own (a resumed stage continues in a
+            // fresh one); its fields come back to the run through the compared files.
+            if p.is_dir() && name.starts_with("openfoam-") {
+                continue;
+            }
             if p.is_dir() {
                 walk(root, &p, out);
             } else if ![".yadefoam.lock", "summary.json", "checkpoint.bin"].contains(&&*name) {
@@ -138,8 +148,15 @@ fn assert_same_run(a: &Path, b: &Path) {
             );
         }
     }
-    let (sa, sb) = (summary(a), summary(b));
+    let (mut sa, mut sb) = (summary(a), summary(b));
     assert_eq!(sb["status"], "completed", "{sb}");
+    // Where the engines ran (`results.lock_step`: their CPUs) is not a result of the
+    // physics; `yadefoam compare` leaves it out too.
+    for s in [&mut sa, &mut sb] {
+        if let Some(r) = s["results"].as_object_mut() {
+            r.remove("lock_step");
+        }
+    }
     for key in [
         "results",
         "dem_steps",
@@ -159,15 +176,31 @@ fn assert_same_run(a: &Path, b: &Path) {
 /// and resumed three times, then to its end, equals the run never interrupted.
 #[test]
 fn seepage_interrupted_three_times_equals_an_uninterrupted_run() {
+    interrupted_three_times(&["run.duration=0.15"], &[]);
+}
+
+/// The same with porousIcoFoam as the fluid engine: its state between two steps (U, p and
+/// φ with their patch values, its time and time index) comes back through the SAVE/SNAP
+/// and LOAD frames as binary f64, so the tolerance is again none: the same bytes.
+#[test]
+fn native_openfoam_seepage_interrupted_three_times_equals_an_uninterrupted_run() {
+    if !common::openfoam() {
+        return;
+    }
+    interrupted_three_times(&["run.duration=0.03"], &["--cfd", "openfoam"]);
+}
+
+/// Run the seepage column with `sets` and `engines` once whole and once stopped by SIGINT
+/// and resumed up to three times; the two must be the same.
+fn interrupted_three_times(sets: &[&str], engines: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
-    let sets = ["run.duration=0.15"];
     let whole = dir.path().join("whole");
     let t0 = Instant::now();
-    let o = output(&run_args("upward_seepage", &sets, &whole, &[]));
+    let o = output(&run_args("upward_seepage", sets, &whole, engines));
     assert!(o.status.success(), "{}", text(&o));
     let took = t0.elapsed();
     let parts = dir.path().join("parts");
-    let mut args = run_args("upward_seepage", &sets, &parts, &[]);
+    let mut args = run_args("upward_seepage", sets, &parts, engines);
     let mut interrupts = 0;
     for k in 0..3 {
         // A fifth of a whole run each time: the stops fall in settling and loading.
@@ -201,12 +234,24 @@ fn seepage_interrupted_three_times_equals_an_uninterrupted_run() {
 /// disk (a crash: no final checkpoint, `summary.json` left "running", rows beyond the
 /// checkpoint on disk), resume it and compare with the run never stopped.
 fn killed_after_a_checkpoint_equals_whole(case: &str, sets: &[&str], cadence: &str) {
+    killed_after_a_checkpoint_equals_whole_on(case, sets, cadence, &[]);
+}
+
+/// [`killed_after_a_checkpoint_equals_whole`] on the engines `engines` (`--cfd openfoam`).
+fn killed_after_a_checkpoint_equals_whole_on(
+    case: &str,
+    sets: &[&str],
+    cadence: &str,
+    engines: &[&str],
+) {
     let dir = tempfile::tempdir().unwrap();
     let whole = dir.path().join("whole");
-    let o = output(&run_args(case, sets, &whole, &[]));
+    let o = output(&run_args(case, sets, &whole, engines));
     assert!(o.status.success(), "{}", text(&o));
     let parts = dir.path().join("parts");
-    let args = run_args(case, sets, &parts, &["--checkpoint-every", cadence]);
+    let mut extra = vec!["--checkpoint-every", cadence];
+    extra.extend_from_slice(engines);
+    let args = run_args(case, sets, &parts, &extra);
     let child = yadefoam()
         .args(&args)
         .stdin(Stdio::null())
@@ -270,6 +315,27 @@ fn fluidized_bed_killed_after_a_checkpoint_resumes_exactly() {
     sets.push("run.duration=0.06".into());
     let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
     killed_after_a_checkpoint_equals_whole("fluidized_bed", &sets, "0.02s-sim");
+}
+
+/// porousIcoFoam killed with `yadefoam` after a periodic checkpoint: the resumed run starts
+/// a fresh solver, hands it the checkpointed fields (LOAD) and continues exactly.
+#[test]
+fn native_openfoam_killed_after_a_checkpoint_resumes_exactly() {
+    if !common::openfoam() {
+        return;
+    }
+    killed_after_a_checkpoint_equals_whole_on(
+        "upward_seepage",
+        &["run.duration=0.03"],
+        "0.15s-sim",
+        &["--cfd", "openfoam"],
+    );
+}
+
+/// The wall-clock cadence, on the seepage column at its full length (a few seconds).
+#[test]
+fn seepage_killed_after_a_wall_clock_checkpoint_resumes_exactly() {
+    killed_after_a_checkpoint_equals_whole("upward_seepage", &[], "0.5s");
 }
 
 /// Dry DEM: trajectories and the bounce events of a falling sphere; contact forces of two
@@ -372,11 +438,18 @@ fn cadences_are_checked_before_anything_starts() {
         (vec!["--checkpoint-every", "-5s"], "positive and finite"),
         (
             vec!["--checkpoint-every", "30s", "--dem", "yade"],
-            "needs the native engines",
+            "needs the native DEM",
         ),
         (
-            vec!["--checkpoint-every", "1m", "--cfd", "openfoam"],
-            "needs the native engines",
+            vec![
+                "--checkpoint-every",
+                "1m",
+                "--dem",
+                "yade",
+                "--cfd",
+                "openfoam",
+            ],
+            "needs the native DEM",
         ),
     ] {
         let out = dir.path().join("never");

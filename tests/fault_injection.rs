@@ -310,34 +310,6 @@ impl fmt::Display for Engines {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-enum Victim {
-    YadeWorker,
-    PorousIcoFoam,
-}
-
-impl Victim {
-    /// The program name `yadefoam` reports.
-    fn program(self) -> &'static str {
-        match self {
-            Victim::YadeWorker => "yade-worker",
-            Victim::PorousIcoFoam => "porousIcoFoam",
-        }
-    }
-
-    /// `p`, a child of `yadefoam`, is the victim (the real program or its stand-in).
-    fn matches(self, p: &Proc) -> bool {
-        match self {
-            Victim::YadeWorker => p.cmdline.contains("yade_worker.py"),
-            // The settling stage's solver.
-            Victim::PorousIcoFoam => {
-                (p.comm == "porousIcoFoam" || p.cmdline.contains("fault_foam_proxy.py"))
-                    && p.cmdline.contains("openfoam-settle")
-            }
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 enum Fault {
     Kill,
     Stall,
@@ -695,7 +667,7 @@ fn run_trial(trial: &Trial, stand_ins: &StandIns, dir: &Path) -> Outcome {
     let tree = descendants(yadefoam);
     let victim = tree
         .iter()
-        .find(|p| p.ppid == yadefoam && trial.victim.matches(p))
+        .find(|p| p.ppid == yadefoam && trial.victim.matches(p, "openfoam-settle"))
         .unwrap_or_else(|| panic!("no {:?} below yadefoam {yadefoam}: {tree:#?}", trial.victim))
         .clone();
     // The real solver below the proxy, in a corruption trial of porousIcoFoam.

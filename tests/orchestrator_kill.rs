@@ -17,7 +17,6 @@
 mod common;
 mod orchestrator_common;
 
-use std::path::Path;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -35,40 +34,6 @@ const ROWS_BEFORE_KILL: usize = 200;
 const START_TIMEOUT: Duration = Duration::from_secs(900);
 /// The acceptance limit from the kill to the exit of `yadefoam`.
 const EXIT_LIMIT: Duration = Duration::from_secs(5);
-
-#[derive(Debug, Clone, Copy)]
-enum Victim {
-    YadeWorker,
-    PorousIcoFoam,
-}
-
-impl Victim {
-    /// The program name `yadefoam` reports.
-    fn program(self) -> &'static str {
-        match self {
-            Victim::YadeWorker => "yade-worker",
-            Victim::PorousIcoFoam => "porousIcoFoam",
-        }
-    }
-
-    fn matches(self, p: &Proc) -> bool {
-        match self {
-            Victim::YadeWorker => p.cmdline.contains("yade_worker.py"),
-            // The loading stage's solver (the settling one has ended).
-            Victim::PorousIcoFoam => {
-                p.comm == "porousIcoFoam" && p.cmdline.contains("openfoam-load")
-            }
-        }
-    }
-
-    /// The victim's full log in the run folder.
-    fn log(self, run: &Path) -> std::path::PathBuf {
-        match self {
-            Victim::YadeWorker => run.join("yade.log"),
-            Victim::PorousIcoFoam => run.join("openfoam-load/log.porousIcoFoam"),
-        }
-    }
-}
 
 fn available(test: &str) -> bool {
     let ok = common::yade_and_openfoam();
@@ -101,7 +66,7 @@ fn kill_during_loading(test: &str, victim: Victim) {
     let tree = descendants(yadefoam);
     let target = tree
         .iter()
-        .find(|p| victim.matches(p))
+        .find(|p| victim.matches(p, "openfoam-load"))
         .unwrap_or_else(|| panic!("no {victim:?} below yadefoam {yadefoam}: {tree:#?}"))
         .pid;
     let others: Vec<Proc> = tree.iter().filter(|p| p.pid != target).cloned().collect();
@@ -150,7 +115,7 @@ fn kill_during_loading(test: &str, victim: Victim) {
         .split_once(&marker)
         .unwrap_or_else(|| panic!("no `{marker}` in stderr:\n{err}"))
         .1;
-    let log = std::fs::read_to_string(victim.log(&run)).unwrap();
+    let log = std::fs::read_to_string(victim.log(&run, "openfoam-load")).unwrap();
     let last_logged: Vec<&str> = log.lines().filter(|l| !l.trim().is_empty()).collect();
     assert!(!last_logged.is_empty(), "empty log of {program}");
     for line in &last_logged[last_logged.len().saturating_sub(3)..] {

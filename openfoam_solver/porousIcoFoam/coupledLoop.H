@@ -2,6 +2,8 @@
 //
 //   MESH   -> once, after the output pipe is open
 //   loop:  INPUT <- (n, nOld, Ksl, Up, time, dt); one PISO step; OUTPUT -> (U, p, grad p, ...)
+//          SAVE  <- between steps: SNAP -> (time index, time, U, p, phi with their patch values)
+//          LOAD  <- before the first step of a resumed run: the SNAP payload, put back
 //   END    <- final time folder written, exit 0
 //
 // The frame's dt is the step's time step and its time the end-of-step time (they override
@@ -48,6 +50,42 @@
     while (true)
     {
         const std::uint32_t magic = channel.readMagic();
+        if (magic == magicSave)
+        {
+            // The state a step leaves for the next: U (with U.oldTime() taken from it at
+            // the next time increment), p (the next solve's initial guess and boundary
+            // values) and the superficial flux phi (phi.oldTime() of the next step).
+            channel.begin(magicSnapshot);
+            channel.put(std::uint64_t(runTime.timeIndex()));
+            channel.put(double(runTime.value()));
+            putField(channel, U);
+            putField(channel, p);
+            putField(channel, phi);
+            channel.flush();
+            continue;
+        }
+        if (magic == magicLoad)
+        {
+            const std::uint64_t index = channel.read<std::uint64_t>("LOAD time index");
+            const double time = channel.read<double>("LOAD time");
+            if (!std::isfinite(time))
+            {
+                fail("LOAD frame: invalid time " + std::to_string(time), exitFrame);
+            }
+            runTime.setTime(time, label(index));
+            getField(channel, U, "U");
+            getField(channel, p, "p");
+            getField(channel, phi, "phi");
+            // The old-time fields exist from here on, as in a run that never stopped: the
+            // next time increment stores U, phi and n as they are now, before the step
+            // touches them (its superficial inlets set U's boundary values first).
+            U.oldTime();
+            phi.oldTime();
+            n.oldTime();
+            Info<< "LOAD frame: continuing from time " << runTime.timeName()
+                << " (time index " << runTime.timeIndex() << ")" << nl << endl;
+            continue;
+        }
         if (magic == magicEnd)
         {
             messageStream::level = infoLevel;
@@ -63,7 +101,8 @@
             fail
             (
                 "bad frame magic " + hex32(magic) + " (expected INPUT "
-              + hex32(magicInput) + " or END " + hex32(magicEnd) + ")",
+              + hex32(magicInput) + ", SAVE " + hex32(magicSave) + ", LOAD "
+              + hex32(magicLoad) + " or END " + hex32(magicEnd) + ")",
                 exitFrame
             );
         }

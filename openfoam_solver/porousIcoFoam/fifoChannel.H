@@ -44,6 +44,9 @@ constexpr std::uint32_t magicMesh = 0x4853454D;    // "MESH"
 constexpr std::uint32_t magicInput = 0x54555049;   // "IPUT"
 constexpr std::uint32_t magicOutput = 0x5054554F;  // "OUTP"
 constexpr std::uint32_t magicEnd = 0x21444E45;     // "END!"
+constexpr std::uint32_t magicSave = 0x45564153;    // "SAVE"
+constexpr std::uint32_t magicSnapshot = 0x50414E53;  // "SNAP"
+constexpr std::uint32_t magicLoad = 0x44414F4C;    // "LOAD"
 
 constexpr int exitPipe = 2;
 constexpr int exitFrame = 3;

@@ -44,6 +44,7 @@ Description
 #include "zeroGradientFvPatchFields.H"
 #include "pisoControl.H"
 #include "fifoChannel.H"
+#include "fieldFrames.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 

@@ -125,7 +125,7 @@ pub trait DemBackend {
 pub fn not_checkpointable(engine: &str) -> BackendError {
     BackendError::Other(format!(
         "the {engine} engine cannot be checkpointed (checkpoints and resume need the native \
-         engines: --dem native --cfd native)"
+         DEM: --dem native, with --cfd native or openfoam)"
     ))
 }
 
@@ -188,8 +188,9 @@ pub trait CfdBackend {
         Vec::new()
     }
     /// The engine's evolving state (the flow fields and whatever a step carries to the
-    /// next), serialised for a checkpoint.
-    fn save_state(&self) -> Result<Vec<u8>, BackendError> {
+    /// next), serialised for a checkpoint (an external engine is asked for it, hence
+    /// `&mut`).
+    fn save_state(&mut self) -> Result<Vec<u8>, BackendError> {
         Err(not_checkpointable(self.name()))
     }
     /// Put back what [`CfdBackend::save_state`] returned.

@@ -104,7 +104,7 @@ impl CfdBackend for NativeCfd {
         Ok(())
     }
 
-    fn save_state(&self) -> Result<Vec<u8>, BackendError> {
+    fn save_state(&mut self) -> Result<Vec<u8>, BackendError> {
         rmp_serde::to_vec(&(&self.state, self.solver.carried()))
             .map_err(|e| BackendError::Other(format!("native fluid state: {e}")))
     }

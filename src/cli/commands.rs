@@ -94,10 +94,10 @@ pub fn run(
     let cadence = Cadence::parse_all(checkpoint_every).map_err(anyhow::Error::msg)?;
     let path = resolve_case_path(case)?;
     let loaded = Case::load(&path, sets)?;
-    if cadence != Cadence::default() && (dem != DemKind::Native || cfd != CfdKind::Native) {
+    if cadence != Cadence::default() && dem != DemKind::Native {
         bail!(
-            "--checkpoint-every needs the native engines (--dem native --cfd native): YADE and \
-             OpenFOAM runs cannot be checkpointed or resumed yet"
+            "--checkpoint-every needs the native DEM (--dem native, with --cfd native or \
+             openfoam): YADE runs cannot be checkpointed or resumed yet"
         );
     }
     let reuse = if force { Reuse::Replace } else { Reuse::Refuse };
@@ -149,10 +149,10 @@ pub fn resume(dir: &Path) -> Result<i32> {
         )
     })?;
     eprintln!(
-        "resuming {} from its checkpoint ({} stage, t = {:.6e} s, {} fluid steps)",
+        "resuming {} from its checkpoint ({} stage, t = {:.6e} s of the stage, {} fluid steps)",
         run_dir.path.display(),
         cp.position.stage,
-        cp.position.t0,
+        cp.dem_time_s - cp.position.t0,
         cp.fluid_steps
     );
     let options = RunOptions {
@@ -215,8 +215,8 @@ fn execute(
             )
         } else {
             format!(
-                "its engines cannot be checkpointed (only the native ones can): run it again \
-                 with --out {} --force",
+                "no checkpoint was written (YADE runs cannot be checkpointed yet, and a second \
+                 signal stops a run at once, without one): run it again with --out {} --force",
                 run_dir.path.display()
             )
         };

@@ -204,6 +204,8 @@ pub struct Checkpoint {
     pub invocation: Invocation,
     /// Wall-clock time of the run before this checkpoint [s].
     pub wall_time_s: f64,
+    /// DEM time at the checkpoint [s].
+    pub dem_time_s: f64,
     /// Results so far (`summary.json` `results`).
     pub results: Map<String, Value>,
     /// Fluid steps done so far in the run.
@@ -354,7 +356,8 @@ pub fn first_difference(was: &Value, now: &Value, at: &str) -> Option<String> {
 }
 
 /// Files of the run folder a checkpoint covers: every regular file but the lock, the
-/// summary and the checkpoint itself (symlinks are not followed and not covered).
+/// summary, the checkpoint itself and the fluid solver's case folders (symlinks are not
+/// followed and not covered).
 fn covered(dir: &Path) -> std::io::Result<Vec<(String, PathBuf)>> {
     fn walk(root: &Path, rel: &str, out: &mut Vec<(String, PathBuf)>) -> std::io::Result<()> {
         let here = if rel.is_empty() {
@@ -372,6 +375,11 @@ fn covered(dir: &Path) -> std::io::Result<Vec<(String, PathBuf)>> {
                 format!("{rel}/{name}")
             };
             let t = e.file_type()?;
+            // The fluid solver's own case folders (time folders, logs) are its working
+            // files: a resumed stage continues in a fresh one (`orchestrator::engines`).
+            if t.is_dir() && rel.is_empty() && name.starts_with("openfoam-") {
+                continue;
+            }
             if t.is_dir() {
                 walk(root, &r, out)?;
             } else if t.is_file()

@@ -113,6 +113,20 @@ impl CfdFactory for OpenFoamCfdFactory<'_> {
             (StageName::Run, None) => "openfoam-load".to_string(),
             (StageName::Run, Some(l)) => format!("openfoam-load-{}", l.index),
         });
+        // The folder of a stage continued after a resume: the first part stays beside the
+        // new one, so that ParaView still finds every time folder written.
+        if std::fs::read_dir(&dir).is_ok_and(|mut d| d.next().is_some()) {
+            let name = dir
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+            let mut k = 1;
+            let mut part = dir.with_file_name(format!("{name}.part-{k}"));
+            while part.exists() {
+                k += 1;
+                part = dir.with_file_name(format!("{name}.part-{k}"));
+            }
+            std::fs::rename(&dir, &part)?;
+        }
         let opts = crate::backends::openfoam::OpenFoamOptions {
             stall_timeout: self.stall_timeout,
         };

@@ -137,6 +137,8 @@ pub fn run_case_with(
             wall_before,
             start,
         });
+    // A run that checkpoints lets the step under way finish on SIGINT/SIGTERM.
+    crate::signals::finish_step_on_first_signal(checkpoints.is_some());
     let (results, fluid_steps) = match &options.resume {
         Some(cp) => (cp.results.clone(), cp.fluid_steps),
         None => (Map::new(), 0),
@@ -456,37 +458,49 @@ impl Simulation<'_, '_> {
             let t = self.dem.time() - info.t0;
             // Between two steps: the checkpoint and interrupt point (every row of the last
             // step written, every verdict acted on).
-            let signal = crate::signals::requested();
+            // Taken while the last checkpoint is written (an external engine is asked for its
+            // state), put back before the run ends.
+            let signal = crate::signals::take();
             let mut written = false;
             if self
                 .checkpoints
                 .as_ref()
                 .is_some_and(|c| signal.is_some() || c.clock.due(self.dem.time()))
             {
-                let position = StagePosition {
-                    stage,
-                    n,
-                    dem_steps_done,
-                    top_particle: info.top_particle,
-                    top_z0: info.top_z0,
-                    t0: info.t0,
-                    step_dt: info.step_dt,
-                    level_t0: info.level_t0,
-                    levels: levels.clone(),
-                    schedule: schedule.as_ref().map(|s| s.position()),
-                    cfd: match &cfd {
-                        Some(c) => Some(c.save_state()?),
-                        None => None,
-                    },
-                    observers: watching
-                        .iter()
-                        .map(|&i| Ok((self.observer_names[i].clone(), self.observers[i].save()?)))
-                        .collect::<Result<_, RunError>>()?,
+                let mut checkpoint = || -> Result<(), RunError> {
+                    let position = StagePosition {
+                        stage,
+                        n,
+                        dem_steps_done,
+                        top_particle: info.top_particle,
+                        top_z0: info.top_z0,
+                        t0: info.t0,
+                        step_dt: info.step_dt,
+                        level_t0: info.level_t0,
+                        levels: levels.clone(),
+                        schedule: schedule.as_ref().map(|s| s.position()),
+                        cfd: match cfd.as_mut() {
+                            Some(c) => Some(c.save_state()?),
+                            None => None,
+                        },
+                        observers: watching
+                            .iter()
+                            .map(|&i| {
+                                Ok((self.observer_names[i].clone(), self.observers[i].save()?))
+                            })
+                            .collect::<Result<_, RunError>>()?,
+                    };
+                    self.write_checkpoint(position)
                 };
-                self.write_checkpoint(position)?;
+                let outcome = checkpoint();
+                if let Some(s) = signal {
+                    crate::signals::raise(s);
+                }
+                outcome?;
                 written = true;
             }
             if let Some(signal) = signal {
+                crate::signals::raise(signal);
                 // The engines stop in the caller.
                 return Err(RunError::Interrupted {
                     signal,
@@ -644,6 +658,7 @@ impl Simulation<'_, '_> {
             parameters: ck.parameters.clone(),
             invocation: ck.invocation.clone(),
             wall_time_s: ck.wall_before + ck.start.elapsed().as_secs_f64(),
+            dem_time_s: self.dem.time(),
             results: self.results.clone(),
             fluid_steps: self.fluid_steps,
             position,

@@ -196,6 +196,44 @@ pub fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
+/// The child of `yadefoam` a test kills, stops or corrupts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Victim {
+    YadeWorker,
+    PorousIcoFoam,
+}
+
+impl Victim {
+    /// The program name `yadefoam` reports.
+    pub fn program(self) -> &'static str {
+        match self {
+            Victim::YadeWorker => "yade-worker",
+            Victim::PorousIcoFoam => "porousIcoFoam",
+        }
+    }
+
+    /// `p` is the victim: the YADE worker, or the porousIcoFoam (the real solver or its
+    /// stand-in `fault_foam_proxy.py`) of the stage folder `stage` (`openfoam-settle`,
+    /// `openfoam-load`).
+    pub fn matches(self, p: &Proc, stage: &str) -> bool {
+        match self {
+            Victim::YadeWorker => p.cmdline.contains("yade_worker.py"),
+            Victim::PorousIcoFoam => {
+                (p.comm == "porousIcoFoam" || p.cmdline.contains("fault_foam_proxy.py"))
+                    && p.cmdline.contains(stage)
+            }
+        }
+    }
+
+    /// The victim's full log in the run folder `run` (porousIcoFoam: of `stage`).
+    pub fn log(self, run: &Path, stage: &str) -> std::path::PathBuf {
+        match self {
+            Victim::YadeWorker => run.join("yade.log"),
+            Victim::PorousIcoFoam => run.join(stage).join("log.porousIcoFoam"),
+        }
+    }
+}
+
 /// `yadefoam run upward_seepage ARGS --out RUN` started by a test, its stderr in a file,
 /// ended with everything it started if the test fails half-way.
 pub struct StartedRun {

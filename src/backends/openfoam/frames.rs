@@ -25,6 +25,14 @@ pub const MAGIC_INPUT: u32 = 0x5455_5049;
 pub const MAGIC_OUTPUT: u32 = 0x5054_554F;
 /// "END!": driver → solver, last.
 pub const MAGIC_END: u32 = 0x2144_4E45;
+/// "SAVE": driver → solver, between two steps: asks for a SNAP frame.
+pub const MAGIC_SAVE: u32 = 0x4556_4153;
+/// "SNAP": solver → driver, the reply to SAVE.
+pub const MAGIC_SNAP: u32 = 0x5041_4E53;
+/// "LOAD": driver → solver, before the first INPUT of a resumed run: a SNAP payload.
+pub const MAGIC_LOAD: u32 = 0x4441_4F4C;
+/// Most patches a SNAP frame may announce for a field.
+pub const MAX_PATCHES: u64 = 1 << 16;
 
 /// Upper bound on the cell count accepted from a frame header, so that a corrupt header cannot
 /// trigger a huge allocation (2²⁸ cells ≈ 15 GB of MESH frame).
@@ -111,6 +119,112 @@ pub struct OutputFrame {
     pub continuity_error: f64,
     /// Largest interstitial Courant number of the step.
     pub max_courant: f64,
+}
+
+/// A field of a SNAP or LOAD frame: its internal values and each patch's, every component
+/// (3 per vector) as f64 in OpenFOAM's order.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FieldValues {
+    pub internal: Vec<f64>,
+    pub patches: Vec<Vec<f64>>,
+}
+
+/// The solver's state between two steps (SNAP; sent back in LOAD on resume): what a step
+/// leaves for the next (FRAMES.md).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Snapshot {
+    /// The solver's time index (its time folders' cadence counts it).
+    pub time_index: u64,
+    /// Its time [s].
+    pub time: f64,
+    /// Interstitial velocity U [m/s] (3 components per value).
+    pub u: FieldValues,
+    /// Kinematic excess pressure p/ρ_f [m²/s²].
+    pub p: FieldValues,
+    /// Superficial face flux φ [m³/s] (internal faces, then patches).
+    pub phi: FieldValues,
+}
+
+fn read_field<R: Read>(r: &mut R, components: usize, max: u64) -> Result<FieldValues, FrameError> {
+    let count = |r: &mut R, what: &'static str| -> Result<usize, FrameError> {
+        let n = read_u64(r, what)?;
+        if n > max {
+            return Err(FrameError::TooManyCells(n));
+        }
+        Ok(n as usize)
+    };
+    let n = count(r, "SNAP field count")?;
+    let internal = read_f64s(r, components * n, "SNAP field")?;
+    let np = read_u64(r, "SNAP patch count")?;
+    if np > MAX_PATCHES {
+        return Err(FrameError::TooManyCells(np));
+    }
+    let mut patches = Vec::with_capacity(np as usize);
+    for _ in 0..np {
+        let k = count(r, "SNAP patch size")?;
+        patches.push(read_f64s(r, components * k, "SNAP patch")?);
+    }
+    Ok(FieldValues { internal, patches })
+}
+
+fn put_field(b: &mut Buf, f: &FieldValues, components: usize) {
+    b.u64((f.internal.len() / components) as u64);
+    b.f64s(&f.internal);
+    b.u64(f.patches.len() as u64);
+    for p in &f.patches {
+        b.u64((p.len() / components) as u64);
+        b.f64s(p);
+    }
+}
+
+/// Write a SAVE frame.
+pub fn write_save<W: Write>(w: &mut W) -> io::Result<()> {
+    w.write_all(&MAGIC_SAVE.to_le_bytes())?;
+    w.flush()
+}
+
+/// Read a SNAP frame of a mesh of `cells` cells (counts beyond 6 faces per cell are refused
+/// before anything is allocated).
+pub fn read_snapshot<R: Read>(r: &mut R, cells: usize) -> Result<Snapshot, FrameError> {
+    expect_magic(r, MAGIC_SNAP, "SNAP")?;
+    let time_index = read_u64(r, "SNAP time index")?;
+    let time = read_f64(r, "SNAP time")?;
+    let max = 6 * cells as u64 + 6;
+    Ok(Snapshot {
+        time_index,
+        time,
+        u: read_field(r, 3, max)?,
+        p: read_field(r, 1, max)?,
+        phi: read_field(r, 1, max)?,
+    })
+}
+
+/// The bytes of a SNAP or LOAD frame (`magic`) of `s`.
+fn snapshot_bytes(magic: u32, s: &Snapshot) -> Buf {
+    let values: usize = [&s.u, &s.p, &s.phi]
+        .iter()
+        .map(|f| f.internal.len() + f.patches.iter().map(Vec::len).sum::<usize>())
+        .sum();
+    let mut b = Buf::with_capacity(8 * values + 4096);
+    b.u32(magic);
+    b.u64(s.time_index);
+    b.f64(s.time);
+    put_field(&mut b, &s.u, 3);
+    put_field(&mut b, &s.p, 1);
+    put_field(&mut b, &s.phi, 1);
+    b
+}
+
+/// Write a LOAD frame putting `s` back.
+pub fn write_load<W: Write>(w: &mut W, s: &Snapshot) -> io::Result<()> {
+    w.write_all(&snapshot_bytes(MAGIC_LOAD, s).0)?;
+    w.flush()
+}
+
+/// Write a SNAP frame (tests play the solver).
+pub fn write_snapshot<W: Write>(w: &mut W, s: &Snapshot) -> io::Result<()> {
+    w.write_all(&snapshot_bytes(MAGIC_SNAP, s).0)?;
+    w.flush()
 }
 
 fn io_err(what: &'static str) -> impl FnOnce(io::Error) -> FrameError {
@@ -421,6 +535,39 @@ mod tests {
         write_output(&mut o, &output(1)).unwrap();
         assert_eq!(&o[0..4], b"OUTP");
         assert_eq!(o.len(), output_frame_len(1));
+    }
+
+    #[test]
+    fn snapshots_round_trip_and_refuse_absurd_counts() {
+        let s = Snapshot {
+            time_index: 12,
+            time: 1.5e-3,
+            u: FieldValues {
+                internal: vec![1.0, -0.0, f64::MIN_POSITIVE, 4.0, 5.0, 6.0],
+                patches: vec![vec![], vec![7.0, 8.0, 9.0]],
+            },
+            p: FieldValues {
+                internal: vec![0.1, 0.2],
+                patches: vec![vec![0.3]],
+            },
+            phi: FieldValues {
+                internal: vec![1e-9],
+                patches: vec![vec![2e-9, 3e-9], vec![]],
+            },
+        };
+        let mut b = Vec::new();
+        write_snapshot(&mut b, &s).unwrap();
+        assert_eq!(read_snapshot(&mut &b[..], 2).unwrap(), s);
+        let mut l = Vec::new();
+        write_load(&mut l, &s).unwrap();
+        assert_eq!(&l[..4], &MAGIC_LOAD.to_le_bytes());
+        assert_eq!(&l[4..], &b[4..], "LOAD carries the SNAP payload");
+        // A field count beyond 6 faces per cell is refused before it is read.
+        let mut bad = b.clone();
+        bad[20..28].copy_from_slice(&u64::MAX.to_le_bytes());
+        assert!(read_snapshot(&mut &bad[..], 2).is_err());
+        // Cut short.
+        assert!(read_snapshot(&mut &b[..b.len() - 3], 2).is_err());
     }
 
     #[test]

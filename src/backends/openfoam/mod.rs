@@ -633,6 +633,67 @@ impl CfdBackend for OpenFoamBackend {
         Ok(&self.output)
     }
 
+    fn save_state(&mut self) -> Result<Vec<u8>, BackendError> {
+        if self.finished {
+            return Err(BackendError::Other(format!(
+                "{PROGRAM} has already finished"
+            )));
+        }
+        if let Err(e) = self.send(|mut w| frames::write_save(&mut w)) {
+            if e.kind() == io::ErrorKind::TimedOut {
+                return Err(self.stalled(Some("it to take the SAVE frame")));
+            }
+            return Err(self.child_failed(format!("sending the SAVE frame: {e}")));
+        }
+        let deadline = self.child.begin_wait(Wait::Startup(Self::STARTUP_TIMEOUT));
+        let snap = {
+            let mut r = ChildPipeReader {
+                file: &mut self.from_solver,
+                child: &mut self.child,
+                deadline,
+            };
+            frames::read_snapshot(&mut r, self.n_cells)
+        };
+        let snap = match snap {
+            Ok(s) => s,
+            Err(e) if timed_out(&e) => return Err(self.stalled(Some("its SNAP frame"))),
+            Err(e @ (FrameError::Io { .. } | FrameError::Closed { .. })) => {
+                return Err(self.child_failed(format!("waiting for the SNAP frame: {e}")))
+            }
+            Err(e) => return Err(self.corrupt(format!("SNAP frame: {e}"))),
+        };
+        if snap.u.internal.len() != 3 * self.n_cells || snap.p.internal.len() != self.n_cells {
+            return Err(self.corrupt(format!(
+                "SNAP frame with {} velocity and {} pressure values for {} cells",
+                snap.u.internal.len(),
+                snap.p.internal.len(),
+                self.n_cells
+            )));
+        }
+        rmp_serde::to_vec(&snap).map_err(|e| BackendError::Other(format!("{PROGRAM} state: {e}")))
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), BackendError> {
+        let snap: frames::Snapshot = rmp_serde::from_slice(state)
+            .map_err(|e| BackendError::Other(format!("{PROGRAM} state: {e}")))?;
+        if snap.u.internal.len() != 3 * self.n_cells || snap.p.internal.len() != self.n_cells {
+            return Err(BackendError::Other(format!(
+                "the checkpointed {PROGRAM} state has {} velocity and {} pressure values; the \
+                 mesh has {} cells",
+                snap.u.internal.len(),
+                snap.p.internal.len(),
+                self.n_cells
+            )));
+        }
+        if let Err(e) = self.send(|mut w| frames::write_load(&mut w, &snap)) {
+            if e.kind() == io::ErrorKind::TimedOut {
+                return Err(self.stalled(Some("it to take the LOAD frame")));
+            }
+            return Err(self.child_failed(format!("sending the LOAD frame: {e}")));
+        }
+        Ok(())
+    }
+
     fn finish(&mut self) -> Result<(), BackendError> {
         if self.finished {
             return Ok(());

@@ -89,26 +89,56 @@ pub fn wait_readable<L: Liveness + ?Sized>(
     if !spin.is_zero() && spin_until_readable(fd, Instant::now() + spin) {
         return Ok(());
     }
-    loop {
-        let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
-        match poll(&mut fds, poll_timeout(deadline)) {
-            Ok(n) if n > 0 => return Ok(()),
-            Ok(_) | Err(Errno::EINTR) => {}
-            Err(e) => return Err(e.into()),
-        }
-        if crate::signals::requested().is_some() {
-            return Err(io::Error::other(INTERRUPTED));
-        }
-        if writer.exited() {
+    match wait_ready(fd, PollFlags::POLLIN, writer, deadline) {
+        Ok(()) => Ok(()),
+        Err(NotReady::Failed(e)) => Err(e),
+        Err(NotReady::Interrupted) => Err(io::Error::other(INTERRUPTED)),
+        Err(NotReady::Exited) => {
             // Data written just before the exit is still delivered.
             let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
             if poll(&mut fds, PollTimeout::ZERO).is_ok_and(|n| n > 0) {
                 return Ok(());
             }
-            return Err(NotReadable::Exited.into());
+            Err(NotReadable::Exited.into())
+        }
+        Err(NotReady::TimedOut) => Err(NotReadable::TimedOut.into()),
+    }
+}
+
+/// Why [`wait_ready`] gave up.
+enum NotReady {
+    Failed(io::Error),
+    /// SIGINT/SIGTERM is pending (`crate::signals`).
+    Interrupted,
+    /// The process at the other end has exited.
+    Exited,
+    TimedOut,
+}
+
+/// Poll `fd` for `flags` in slices of at most [`LIVENESS_POLL`] until it is ready,
+/// checking between slices for a pending SIGINT/SIGTERM, that `peer` (the process at the
+/// other end) is alive, and that `deadline` has not passed.
+fn wait_ready<L: Liveness + ?Sized>(
+    fd: BorrowedFd<'_>,
+    flags: PollFlags,
+    peer: &mut L,
+    deadline: Option<Instant>,
+) -> Result<(), NotReady> {
+    loop {
+        let mut fds = [PollFd::new(fd, flags)];
+        match poll(&mut fds, poll_timeout(deadline)) {
+            Ok(n) if n > 0 => return Ok(()),
+            Ok(_) | Err(Errno::EINTR) => {}
+            Err(e) => return Err(NotReady::Failed(e.into())),
+        }
+        if crate::signals::waits_give_up() {
+            return Err(NotReady::Interrupted);
+        }
+        if peer.exited() {
+            return Err(NotReady::Exited);
         }
         if deadline.is_some_and(|d| Instant::now() >= d) {
-            return Err(NotReadable::TimedOut.into());
+            return Err(NotReady::TimedOut);
         }
     }
 }
@@ -149,29 +179,18 @@ pub fn wait_writable<L: Liveness + ?Sized>(
     reader: &mut L,
     deadline: Option<Instant>,
 ) -> io::Result<()> {
-    loop {
-        let mut fds = [PollFd::new(fd, PollFlags::POLLOUT)];
-        match poll(&mut fds, poll_timeout(deadline)) {
-            Ok(n) if n > 0 => return Ok(()),
-            Ok(_) | Err(Errno::EINTR) => {}
-            Err(e) => return Err(e.into()),
-        }
-        if crate::signals::requested().is_some() {
-            return Err(io::Error::other(INTERRUPTED));
-        }
-        if reader.exited() {
-            return Err(io::Error::new(
-                io::ErrorKind::BrokenPipe,
-                "the process exited while its input was being written",
-            ));
-        }
-        if deadline.is_some_and(|d| Instant::now() >= d) {
-            return Err(io::Error::new(
-                io::ErrorKind::TimedOut,
-                "the process took no input before the deadline",
-            ));
-        }
-    }
+    wait_ready(fd, PollFlags::POLLOUT, reader, deadline).map_err(|why| match why {
+        NotReady::Failed(e) => e,
+        NotReady::Interrupted => io::Error::other(INTERRUPTED),
+        NotReady::Exited => io::Error::new(
+            io::ErrorKind::BrokenPipe,
+            "the process exited while its input was being written",
+        ),
+        NotReady::TimedOut => io::Error::new(
+            io::ErrorKind::TimedOut,
+            "the process took no input before the deadline",
+        ),
+    })
 }
 
 /// Make the writes (and reads) of `fd` non-blocking or blocking. Only this end of a pipe

@@ -59,6 +59,11 @@ pub const MAX_STATIC_CLASSES: usize = 200;
 pub const READY_TIMEOUT: Duration = Duration::from_secs(120);
 
 /// Worker exit status: YADE cannot be imported.
+/// Most contact records a STATE frame may announce per particle (a sphere among equal
+/// spheres touches at most 12, and walls and polydispersity add a few tens): more is a
+/// damaged frame.
+pub const MAX_CONTACTS_PER_PARTICLE: u64 = 1000;
+
 const EXIT_UNAVAILABLE: i32 = 3;
 /// Worker exit status: the scene uses something YADE cannot represent.
 const EXIT_UNSUPPORTED: i32 = 4;
@@ -766,7 +771,16 @@ impl YadeDem {
         let contacts = if want_contacts {
             let mut k = [0u8; 8];
             child.read_exact(&mut k)?;
-            let nc = u64::from_le_bytes(k) as usize;
+            let nc = u64::from_le_bytes(k);
+            // A count no packing reaches is a damaged frame: refused before its records
+            // are allocated.
+            if nc > MAX_CONTACTS_PER_PARTICLE * n.max(1) as u64 {
+                return Err(child.corrupt(format!(
+                    "{nc} contact records for {n} particles (more than \
+                     {MAX_CONTACTS_PER_PARTICLE} per particle)"
+                )));
+            }
+            let nc = nc as usize;
             if nc != stats.contacts {
                 return Err(child.corrupt(format!(
                     "{nc} contact records for {} contacts",
