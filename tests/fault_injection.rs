@@ -24,8 +24,8 @@
 //! stand-in arms `garbage`, SIGUSR2 arms `torn`; both act on the next STAT (YADE) or
 //! OUTPUT (porousIcoFoam) frame. Kill and crash trials run the real programs directly.
 //!
-//! Trials: each (victim, fault) pair occurs [`ROUNDS`] times (2 victims × 6 faults × 3 =
-//! 36 trials); a ChaCha8 stream seeded with [`DEFAULT_SEED`] (or `$YADEFOAM_FAULT_SEED`,
+//! Trials: each (victim, fault) pair occurs [`ROUNDS`] times (2 victims × 6 faults × 2 =
+//! 24 trials); a ChaCha8 stream seeded with [`DEFAULT_SEED`] (or `$YADEFOAM_FAULT_SEED`,
 //! decimal or 0x-hex) draws for each the engine combination among those that run the
 //! victim (`--dem yade --cfd native` or `--dem yade --cfd openfoam` for the YADE worker,
 //! `--dem native --cfd openfoam` or `--dem yade --cfd openfoam` for porousIcoFoam, the
@@ -53,8 +53,16 @@
 //!   complete rows of `settling.csv` read at the moment of the fault are unchanged at the
 //!   end (no row before the fault lost or rewritten).
 //!
-//! Not covered: resuming a failed run (not implemented yet); corrupting the driver's
-//! frames to the engines (the engines' own checks, not the harness's supervision).
+//! Resume: a trial on the native DEM (`--dem native --cfd openfoam`; in the first round
+//! every fault of porousIcoFoam is drawn there, at [`RESUME_ROWS`] rows or later)
+//! checkpoints every 50 fluid steps ([`CADENCE`]); after the checks above `yadefoam resume` continues it from
+//! its last checkpoint with the real solver, and the completed run must hold byte for byte
+//! the CSV files and results of a clean run of the same command (run once, without
+//! faults). A fault before the first checkpoint (fewer than [`RESUME_ROWS`] rows) leaves
+//! none, and `resume` must refuse with that reason. YADE runs cannot be checkpointed.
+//!
+//! Not covered: resuming a YADE run (not implemented); corrupting the driver's frames to
+//! the engines (the engines' own checks, not the harness's supervision).
 //!
 //! The trials run one after another in one test (the descendant checks must not see
 //! another trial's processes, and the 2-core machine must not be oversubscribed); a summary
@@ -88,9 +96,20 @@ const DEFAULT_SEED: u64 = 0x00FA_0175_EED5;
 const SEED_VAR: &str = "YADEFOAM_FAULT_SEED";
 /// Environment variable selecting one trial (its number, from 1) to replay alone.
 const TRIAL_VAR: &str = "YADEFOAM_FAULT_TRIAL";
-/// Each (victim, fault) pair occurs this often: 2 × 6 × 3 = 36 trials (about 1 min on
-/// an idle 2-core machine, so that a loaded CI runner stays within ~3 min).
-const ROUNDS: usize = 3;
+/// Each (victim, fault) pair occurs this often: 2 × 6 × 2 = 24 trials (under a minute on
+/// an idle 2-core machine, plus the resumed runs, so that a loaded CI runner stays within
+/// ~3 min).
+const ROUNDS: usize = 2;
+/// Checkpoint cadence of the trials on the native DEM (`--checkpoint-every`): every 50
+/// fluid steps, so that a fault after [`RESUME_ROWS`] settling rows has a checkpoint
+/// before it.
+const CADENCE: &str = "0.0005s-sim";
+/// A trial on the native DEM faulted after this many settling rows is resumed from its
+/// last checkpoint; one faulted earlier must be refused ("no checkpoint").
+const RESUME_ROWS: usize = 60;
+/// Loading-stage length of every trial [s] (the faults fall in settling; the resumed runs
+/// go to the end).
+const LOADING: &str = "run.duration=0.01";
 /// Rows of `settling.csv` before the fault (the settling stage writes several hundred).
 const ROWS: RangeInclusive<usize> = 5..=150;
 /// `run.stall_timeout` of the runs [s]: the floor of every deadline.
@@ -222,6 +241,25 @@ def write_all(fd, data):
         view = view[os.write(fd, view):]
 
 
+def read_snapshot(fd):
+    """The rest of a SNAP frame (FRAMES.md): time index, time, then U, p, phi."""
+    out = bytearray(read_upto(fd, 16))
+    for comps in (3, 1, 1):
+        head = read_upto(fd, 8)
+        out += head
+        (k,) = struct.unpack("<Q", head)
+        out += read_upto(fd, 8 * comps * k)
+        head = read_upto(fd, 8)
+        out += head
+        (patches,) = struct.unpack("<Q", head)
+        for _ in range(patches):
+            head = read_upto(fd, 8)
+            out += head
+            (k,) = struct.unpack("<Q", head)
+            out += read_upto(fd, 8 * comps * k)
+    return bytes(out)
+
+
 def to_solver():
     src = os.open(os.path.join(outer, "input"), os.O_RDONLY)
     dst = os.open(os.path.join(inner, "input"), os.O_WRONLY)
@@ -247,7 +285,12 @@ def to_driver():
         return
     size = 44 + 56 * n
     while True:
-        frame = read_upto(src, size)
+        magic = read_upto(src, 4)
+        if magic == b"SNAP":
+            # The reply to a checkpoint's SAVE frame: forwarded whole, never corrupted.
+            write_all(dst, magic + read_snapshot(src))
+            continue
+        frame = magic + read_upto(src, size - 4) if len(magic) == 4 else magic
         if len(frame) == size and armed:
             how = armed.pop(0)
             if how == "garbage":
@@ -413,11 +456,17 @@ impl fmt::Display for Trial {
 fn plan(seed: u64) -> Vec<Trial> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut trials = Vec::new();
-    for _ in 0..ROUNDS {
+    for round in 0..ROUNDS {
         for victim in [Victim::YadeWorker, Victim::PorousIcoFoam] {
             for fault in FAULTS {
-                let engines = *Engines::running(victim).choose(&mut rng).expect("two");
-                let rows = rng.gen_range(ROWS);
+                let mut engines = *Engines::running(victim).choose(&mut rng).expect("two");
+                let mut rows = rng.gen_range(ROWS);
+                // Every fault of porousIcoFoam once on the native DEM late enough to be
+                // resumed from a checkpoint.
+                if round == 0 && victim == Victim::PorousIcoFoam {
+                    engines = Engines::NativeOpenfoam;
+                    rows = rows.max(RESUME_ROWS);
+                }
                 trials.push(Trial {
                     number: 0,
                     engines,
@@ -494,6 +543,9 @@ struct Outcome {
     total: Duration,
     /// The first line of the error (for the report).
     error_head: String,
+    /// Resumed to the clean run's result (`Some(true)`), refused for want of a checkpoint
+    /// (`Some(false)`), or not a run that checkpoints (`None`).
+    resumed: Option<bool>,
 }
 
 /// The error line of `yadefoam`'s stderr (`error: run failed; …: <cause>`).
@@ -621,24 +673,133 @@ fn wait_exit(guard: &mut KillOnDrop, t_fault: Instant, limit: Duration) -> Optio
 }
 
 /// Runs one trial; panics with the reason when a check fails.
-fn run_trial(trial: &Trial, stand_ins: &StandIns, dir: &Path) -> Outcome {
+/// The command of a trial (or of its clean reference run) on `engines` into `run`.
+fn trial_command(engines: Engines, run: &Path, checkpoints: bool) -> Command {
+    let (dem, cfd) = engines.dem_cfd();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_yadefoam"));
+    cmd.current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["run", "upward_seepage", "--dem", dem, "--cfd", cfd, "--set"])
+        .arg(format!("run.stall_timeout={FLOOR_S}"))
+        .args(["--set", LOADING])
+        .arg("--out")
+        .arg(run)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null());
+    if checkpoints {
+        cmd.args(["--checkpoint-every", CADENCE]);
+    }
+    cmd
+}
+
+/// Every CSV file of run folder `dir` with its bytes, and its results (but where the
+/// engines ran).
+fn run_outputs(dir: &Path) -> (Vec<(PathBuf, Vec<u8>)>, serde_json::Value) {
+    let mut files: Vec<(PathBuf, Vec<u8>)> = csv_files(dir)
+        .into_iter()
+        .map(|p| {
+            (
+                p.strip_prefix(dir).unwrap().to_path_buf(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    let mut results = summary(dir)["results"].clone();
+    if let Some(r) = results.as_object_mut() {
+        r.remove("lock_step");
+    }
+    (files, results)
+}
+
+/// The clean run every resumed trial must reach (native DEM, porousIcoFoam), run once.
+fn clean_run(dir: &Path) -> PathBuf {
+    let run = dir.join("clean-native-openfoam");
+    if !run.join("summary.json").is_file() {
+        let o = trial_command(Engines::NativeOpenfoam, &run, false)
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "the clean run failed:\n{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    run
+}
+
+/// Resume the faulted run `run` of `trial` (no stand-in: the real solver) and check what
+/// it reaches against the clean run; `Some(true)` when it resumed, `Some(false)` when it
+/// had no checkpoint (and `resume` said so).
+fn resume_trial(trial: &Trial, rows_at_fault: usize, run: &Path, clean: &Path) -> Option<bool> {
+    if trial.engines != Engines::NativeOpenfoam {
+        return None;
+    }
+    let had = run.join("checkpoint.bin").is_file();
+    let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .arg("resume")
+        .arg(run)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    if !had {
+        assert!(
+            rows_at_fault < RESUME_ROWS,
+            "no checkpoint after {rows_at_fault} rows (cadence {CADENCE})"
+        );
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "resume without a checkpoint:\n{err}"
+        );
+        assert!(err.contains("has no checkpoint"), "{err}");
+        return Some(false);
+    }
+    assert!(o.status.success(), "resume failed:\n{err}");
+    let me = std::process::id() as i32;
+    let left = descendants(me);
+    assert!(
+        left.is_empty(),
+        "processes left after the resume: {left:#?}"
+    );
+    let (files, results) = run_outputs(run);
+    let (want_files, want_results) = run_outputs(clean);
+    let names = |f: &[(PathBuf, Vec<u8>)]| f.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+    assert_eq!(
+        names(&files),
+        names(&want_files),
+        "the resumed run wrote other files"
+    );
+    for ((name, got), (_, want)) in files.iter().zip(&want_files) {
+        assert!(
+            got == want,
+            "{}: the resumed run differs from the clean run",
+            name.display()
+        );
+    }
+    assert_eq!(
+        results, want_results,
+        "summary.json results differ from the clean run"
+    );
+    Some(true)
+}
+
+fn run_trial(trial: &Trial, stand_ins: &StandIns, dir: &Path, clean: &Path) -> Outcome {
     let t_start = Instant::now();
     let me = std::process::id() as i32;
     let left = descendants(me);
     assert!(left.is_empty(), "processes left from before: {left:#?}");
     let run = dir.join("run");
     let stderr_path = dir.join("stderr.txt");
-    let (dem, cfd) = trial.engines.dem_cfd();
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_yadefoam"));
-    cmd.current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["run", "upward_seepage", "--dem", dem, "--cfd", cfd, "--set"])
-        .arg(format!("run.stall_timeout={FLOOR_S}"))
-        .arg("--out")
-        .arg(&run)
-        .env("YADEFOAM_FAULT_REAL_PYTHON", &stand_ins.real_python)
+    let mut cmd = trial_command(
+        trial.engines,
+        &run,
+        trial.engines == Engines::NativeOpenfoam,
+    );
+    cmd.env("YADEFOAM_FAULT_REAL_PYTHON", &stand_ins.real_python)
         .env("YADEFOAM_FAULT_REAL_SOLVER", &stand_ins.real_solver)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
         .stderr(File::create(&stderr_path).unwrap());
     if trial.fault.corrupts() {
         match trial.victim {
@@ -783,12 +944,14 @@ fn run_trial(trial: &Trial, stand_ins: &StandIns, dir: &Path) -> Outcome {
         after.get(before.len().saturating_sub(300)..before.len().min(after.len()))
     );
     drop(guard);
+    let resumed = resume_trial(trial, rows_at_fault, &run, clean);
     Outcome {
         rows_at_fault,
         to_fault,
         to_exit,
         total: t_start.elapsed(),
         error_head: line.chars().take(200).collect(),
+        resumed,
     }
 }
 
@@ -836,7 +999,12 @@ fn seeded_faults_in_the_engine_processes_fail_the_run_cleanly() {
         let dir = tmp.path().join(format!("trial-{:02}", trial.number));
         std::fs::create_dir_all(&dir).unwrap();
         match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            run_trial(trial, &stand_ins, &dir)
+            let clean = if trial.engines == Engines::NativeOpenfoam {
+                clean_run(tmp.path())
+            } else {
+                PathBuf::new()
+            };
+            run_trial(trial, &stand_ins, &dir, &clean)
         })) {
             Ok(outcome) => {
                 std::fs::remove_dir_all(&dir).ok();
@@ -860,10 +1028,10 @@ fn seeded_faults_in_the_engine_processes_fail_the_run_cleanly() {
         done.len() + failed.len(),
         total.as_secs_f64()
     );
-    eprintln!(" #  fault    victim         engines                      rows  fault@   exit    trial  error");
+    eprintln!(" #  fault    victim         engines                      rows  fault@   exit    trial  resume   error");
     for (t, o) in &done {
         eprintln!(
-            "{:2}  {:<7}  {:<13}  {:<27} {:4}  {:5.2}s  {:5.3}s  {:5.1}s  {}",
+            "{:2}  {:<7}  {:<13}  {:<27} {:4}  {:5.2}s  {:5.3}s  {:5.1}s  {:<7}  {}",
             t.number,
             t.fault,
             t.victim.program(),
@@ -872,9 +1040,16 @@ fn seeded_faults_in_the_engine_processes_fail_the_run_cleanly() {
             o.to_fault.as_secs_f64(),
             o.to_exit.as_secs_f64(),
             o.total.as_secs_f64(),
+            match o.resumed {
+                Some(true) => "exact",
+                Some(false) => "no cp",
+                None => "-",
+            },
             o.error_head
         );
     }
+    let resumed = done.iter().filter(|(_, o)| o.resumed == Some(true)).count();
+    eprintln!("{resumed} trials resumed from their last checkpoint to the clean run's result");
     let mut kinds: BTreeMap<(Fault, Victim), Vec<&Outcome>> = BTreeMap::new();
     for (t, o) in &done {
         kinds.entry((t.fault, t.victim)).or_default().push(o);
