@@ -40,9 +40,9 @@ pub enum Command {
         #[arg(long)]
         force: bool,
         /// Write a checkpoint (RUN_DIR/checkpoint.bin) every DURATION of wall-clock time
-        /// (`30s`, `10m`, `2h`) or of simulated time (`0.05s-sim`); both may be given. A
-        /// run on the native engines also writes one when SIGINT/SIGTERM stops it.
-        /// Continue with `yadefoam resume RUN_DIR`.
+        /// (`30s`, `10m`, `2h`) or of simulated time (`0.05s-sim`); both may be given.
+        /// Needs the native DEM (either fluid engine), which also writes one when
+        /// SIGINT/SIGTERM stops a run. Continue with `yadefoam resume RUN_DIR`.
         #[arg(
             long = "checkpoint-every",
             value_name = "DURATION",

@@ -194,35 +194,29 @@ fn describe_run(summary: &Path) -> String {
 /// Open an existing file of the run for appending, without following a symlink at `path`
 /// (a resumed run continuing its files).
 pub fn append_file(path: &Path) -> std::io::Result<File> {
-    OpenOptions::new()
-        .append(true)
-        .custom_flags(nix::libc::O_NOFOLLOW)
-        .open(path)
-        .map_err(|e| {
-            if e.raw_os_error() == Some(nix::libc::ELOOP) {
-                std::io::Error::other(format!(
-                    "{} is a symbolic link: a run writes only its own files",
-                    path.display()
-                ))
-            } else {
-                std::io::Error::new(
-                    e.kind(),
-                    format!(
-                        "{} (to continue it after a checkpoint): {e}",
-                        path.display()
-                    ),
-                )
-            }
-        })
+    open_own(path, OpenOptions::new().append(true)).map_err(|e| {
+        std::io::Error::new(
+            e.kind(),
+            format!(
+                "{} (to continue it after a checkpoint): {e}",
+                path.display()
+            ),
+        )
+    })
 }
 
 /// Create (or truncate) a file for writing without following a symlink at `path`: a link
 /// there is an error (`ELOOP`), never a write elsewhere.
 pub fn create_file(path: &Path) -> std::io::Result<File> {
-    OpenOptions::new()
-        .write(true)
-        .create(true)
-        .truncate(true)
+    open_own(
+        path,
+        OpenOptions::new().write(true).create(true).truncate(true),
+    )
+}
+
+/// Open `path` with `options` and `O_NOFOLLOW`: a symbolic link there is an error naming it.
+fn open_own(path: &Path, options: &mut OpenOptions) -> std::io::Result<File> {
+    options
         .custom_flags(nix::libc::O_NOFOLLOW)
         .open(path)
         .map_err(|e| {
