@@ -10,6 +10,7 @@
 //! * [`verify`]: analytical references and verification of the reference cases.
 //! * [`compare`]: run-to-run comparison.
 //! * [`reference`]: where the reference cases and the installed external programs are.
+//! * [`stats`]: statistics of run ensembles (logistic regression of stability).
 //! * [`bench`], [`bench_coupling`]: `yadefoam bench dem` and `yadefoam bench coupling`.
 
 // `!(x > 0.0)` is used on purpose: it rejects NaN together with the out-of-range values.
@@ -31,4 +32,5 @@ pub mod orchestrator;
 pub mod output;
 pub mod reference;
 pub mod signals;
+pub mod stats;
 pub mod verify;
