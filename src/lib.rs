@@ -11,6 +11,7 @@
 //! * [`compare`]: run-to-run comparison.
 //! * [`reference`]: where the reference cases and the installed external programs are.
 //! * [`stats`]: statistics of run ensembles (logistic regression of stability).
+//! * [`sweep`]: `yadefoam sweep`, ensembles of runs over a case key.
 //! * [`bench`], [`bench_coupling`]: `yadefoam bench dem` and `yadefoam bench coupling`.
 
 // `!(x > 0.0)` is used on purpose: it rejects NaN together with the out-of-range values.
@@ -33,4 +34,5 @@ pub mod output;
 pub mod reference;
 pub mod signals;
 pub mod stats;
+pub mod sweep;
 pub mod verify;

@@ -255,6 +255,79 @@ fn execute(
     Ok(0)
 }
 
+/// The arguments of `yadefoam sweep`.
+pub struct SweepArgs {
+    pub case: String,
+    pub param: String,
+    pub repeats: usize,
+    pub seed_key: Option<String>,
+    pub jobs: usize,
+    pub out: PathBuf,
+    pub sets: Vec<String>,
+    pub dem: DemKind,
+    pub cfd: CfdKind,
+    pub fit: Option<String>,
+}
+
+/// `yadefoam sweep`: exit 0 when every run completed, 1 when some failed or were refused
+/// (recorded in runs.csv), 128 + the signal when interrupted.
+pub fn sweep(a: SweepArgs) -> Result<i32> {
+    use crate::sweep::{run_sweep, Param, SweepOptions};
+    let param = Param::parse(&a.param).map_err(anyhow::Error::msg)?;
+    let path = resolve_case_path(&a.case)?;
+    let path = std::fs::canonicalize(&path).unwrap_or(path);
+    use clap::ValueEnum;
+    let name = |v: Option<clap::builder::PossibleValue>| {
+        v.map_or(String::new(), |p| p.get_name().to_string())
+    };
+    let options = SweepOptions {
+        case: path.clone(),
+        param,
+        repeats: a.repeats,
+        seed_key: a.seed_key,
+        jobs: a.jobs,
+        out: a.out,
+        sets: a.sets,
+        dem: name(a.dem.to_possible_value()),
+        cfd: name(a.cfd.to_possible_value()),
+        fit: a.fit,
+    };
+    // Every run's case must load: the first and the last value, before anything runs.
+    for (value, seed) in [
+        (options.param.values[0], 1u64),
+        (*options.param.values.last().expect("a value"), 1),
+    ] {
+        let mut sets = options.sets.clone();
+        sets.push(format!("{}={value}", options.param.key));
+        if let Some(k) = &options.seed_key {
+            sets.push(format!("{k}={seed}"));
+        }
+        Case::load(&path, &sets).with_context(|| {
+            format!(
+                "the sweep's case with {}={value} cannot be run",
+                options.param.key
+            )
+        })?;
+    }
+    crate::signals::install().context("cannot install the SIGINT/SIGTERM handlers")?;
+    let records = run_sweep(&options).map_err(anyhow::Error::msg)?;
+    let done = records.iter().filter(|r| r.status == "completed").count();
+    let skipped = records.iter().filter(|r| r.skipped).count();
+    eprintln!(
+        "sweep of {} over {} values × {} repeats: {done} of {} runs completed ({skipped} \
+         from an earlier sweep); {}",
+        options.param.key,
+        options.param.values.len(),
+        options.repeats,
+        records.len(),
+        options.out.join("runs.csv").display()
+    );
+    if let Some(signal) = crate::signals::requested() {
+        return Ok(crate::signals::exit_code(signal));
+    }
+    Ok(if done == records.len() { 0 } else { 1 })
+}
+
 /// `yadefoam verify`.
 pub fn verify(cases: &[String], full: bool, out: Option<&Path>, sets: &[String]) -> Result<i32> {
     crate::verify::cases::run_cli(cases, full, out, sets)

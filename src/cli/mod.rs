@@ -50,6 +50,44 @@ pub enum Command {
         )]
         checkpoint_every: Vec<String>,
     },
+    /// Independent runs of a case over the values of a case key, each repeated with its own
+    /// seed, in parallel: DIR/runs.csv (index, value, repeat, seed, status, wall time,
+    /// outcome) and DIR/summary.json (with --fit: the logistic regression of a 0/1 result
+    /// against the key, its x50 and x95 with 95 % intervals). Started again on the same DIR,
+    /// finished runs are skipped and checkpointed ones resumed.
+    Sweep {
+        /// Path to case.toml, or the name of a folder under reference/.
+        case: String,
+        /// The swept key and its values: KEY=START:STOP:STEP (STOP included).
+        #[arg(long, value_name = "KEY=START:STOP:STEP")]
+        param: String,
+        /// Runs per value.
+        #[arg(long, default_value_t = 1)]
+        repeats: usize,
+        /// The case key that takes each run's seed (1, 2, …: every run its own), e.g.
+        /// dem.particles.random.0.seed.
+        #[arg(long, value_name = "KEY")]
+        seed_key: Option<String>,
+        /// Runs at once.
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// The sweep folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Override a case key in every run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// DEM engine of the runs.
+        #[arg(long, value_enum, default_value = "native")]
+        dem: DemKind,
+        /// Fluid engine of the runs.
+        #[arg(long, value_enum, default_value = "native")]
+        cfd: CfdKind,
+        /// A result of the runs' summary.json (a path under `results`, true/false or 0/1)
+        /// to fit against the key by logistic regression.
+        #[arg(long, value_name = "RESULT")]
+        fit: Option<String>,
+    },
     /// Continue a run from its last checkpoint (RUN_DIR/checkpoint.bin), with the case,
     /// engines and checkpoint cadence it was started with; its files are rewound to the
     /// checkpoint first. Exit codes as `run`.

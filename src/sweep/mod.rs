@@ -1,0 +1,277 @@
+//! `yadefoam sweep`: independent runs of one case over the values of a case key, each
+//! repeated with its own seed, run in parallel, recorded in `runs.csv`, and — with
+//! `--fit RESULT` — the logistic regression of a 0/1 result against the key
+//! ([`crate::stats::logistic`]; the d_50 and d_95 of the sinkhole ensembles, SPEC §4.6).
+//!
+//! Layout of `DIR`: `runs/<index>/` (each a run folder of `yadefoam run`), `runs/<index>.log`
+//! (its output), `runs.csv` (`index,value,repeat,seed,status,wall_time_s,outcome`) and
+//! `summary.json` (the counts, and the fit). Each run is a child `yadefoam run` (a failed
+//! run is recorded, `failed` or `refused`, and the others go on). Started again on the same
+//! `DIR`, a sweep skips the runs that finished (completed or failed), continues those with
+//! a checkpoint (`yadefoam resume`) and starts the others afresh. SIGINT/SIGTERM reach the
+//! runs (they checkpoint when they can); the sweep starts no new run and records what it
+//! has.
+
+pub mod plan;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::Mutex;
+
+use serde_json::{json, Value};
+
+pub use plan::{Param, PlannedRun};
+
+/// What a sweep is asked to do.
+#[derive(Debug, Clone)]
+pub struct SweepOptions {
+    /// The case file.
+    pub case: PathBuf,
+    pub param: Param,
+    pub repeats: usize,
+    /// The case key each run's seed is given to (`--seed-key`), if any.
+    pub seed_key: Option<String>,
+    /// Runs at once.
+    pub jobs: usize,
+    pub out: PathBuf,
+    /// `--set`s of every run.
+    pub sets: Vec<String>,
+    /// `--dem`, `--cfd` of every run.
+    pub dem: String,
+    pub cfd: String,
+    /// A result of `summary.json` (`results.<path>`, bool or 0/1) to fit against the key.
+    pub fit: Option<String>,
+}
+
+/// One run as recorded in `runs.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRecord {
+    pub run: PlannedRun,
+    /// `completed`, `failed`, `interrupted`, `refused` (stopped before it started).
+    pub status: String,
+    pub wall_time_s: f64,
+    /// The `--fit` result, when present as a bool or 0/1.
+    pub outcome: Option<bool>,
+    /// Skipped: finished in an earlier sweep.
+    pub skipped: bool,
+}
+
+/// The `--set`s of run `r`.
+fn run_sets(o: &SweepOptions, r: &PlannedRun) -> Vec<String> {
+    let mut sets = o.sets.clone();
+    sets.push(format!("{}={}", o.param.key, r.value));
+    if let Some(k) = &o.seed_key {
+        sets.push(format!("{k}={}", r.seed));
+    }
+    sets
+}
+
+/// `summary.json` of a run folder, if readable.
+fn summary_of(dir: &Path) -> Option<Value> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// The `--fit` result `path` (dotted, under `results`) of `summary` as a 0/1 outcome.
+fn outcome(summary: &Value, path: &str) -> Option<bool> {
+    let mut v = &summary["results"];
+    for k in path.split('.') {
+        v = v.get(k)?;
+    }
+    match v {
+        Value::Bool(b) => Some(*b),
+        Value::Number(n) if n.as_f64() == Some(0.0) => Some(false),
+        Value::Number(n) if n.as_f64() == Some(1.0) => Some(true),
+        _ => None,
+    }
+}
+
+/// Run (or resume, or skip) `r`; its record.
+fn execute(o: &SweepOptions, r: &PlannedRun, program: &Path) -> std::io::Result<RunRecord> {
+    let record = |status: String, skipped: bool| {
+        let s = summary_of(&r.dir);
+        RunRecord {
+            run: r.clone(),
+            wall_time_s: s
+                .as_ref()
+                .and_then(|s| s["wall_time_s"].as_f64())
+                .unwrap_or(f64::NAN),
+            outcome: match (&s, &o.fit) {
+                (Some(s), Some(f)) => outcome(s, f),
+                _ => None,
+            },
+            status,
+            skipped,
+        }
+    };
+    let before = summary_of(&r.dir);
+    let status = before
+        .as_ref()
+        .and_then(|s| s["status"].as_str().map(str::to_string));
+    if let Some(s @ ("completed" | "failed")) = status.as_deref() {
+        return Ok(record(s.to_string(), true));
+    }
+    let mut cmd = Command::new(program);
+    if r.dir.join(crate::orchestrator::checkpoint::FILE).is_file() {
+        cmd.arg("resume").arg(&r.dir);
+    } else {
+        cmd.arg("run")
+            .arg(&o.case)
+            .args(["--dem", &o.dem, "--cfd", &o.cfd, "--out"])
+            .arg(&r.dir)
+            .arg("--force");
+        for s in run_sets(o, r) {
+            cmd.arg("--set").arg(s);
+        }
+    }
+    let log = std::fs::File::create(r.dir.with_extension("log"))?;
+    let status = cmd
+        .stdin(Stdio::null())
+        .stdout(log.try_clone()?)
+        .stderr(log)
+        .status()?;
+    let recorded = summary_of(&r.dir)
+        .and_then(|s| s["status"].as_str().map(str::to_string))
+        // Refused before the run started (exit 2 without a summary).
+        .unwrap_or_else(|| {
+            if status.success() {
+                "completed"
+            } else {
+                "refused"
+            }
+            .into()
+        });
+    Ok(record(recorded, false))
+}
+
+/// Run the sweep; the records of every run (in index order).
+pub fn run_sweep(o: &SweepOptions) -> Result<Vec<RunRecord>, String> {
+    let runs = plan::plan(&o.param, o.repeats, &o.out)?;
+    if o.jobs == 0 {
+        return Err("--jobs must be at least 1".into());
+    }
+    let io = |what: &Path| {
+        let p = what.display().to_string();
+        move |e: std::io::Error| format!("{p}: {e}")
+    };
+    std::fs::create_dir_all(o.out.join("runs")).map_err(io(&o.out))?;
+    let program = std::env::current_exe().map_err(|e| format!("this program's path: {e}"))?;
+    let next = Mutex::new(0usize);
+    let records: Mutex<Vec<RunRecord>> = Mutex::new(Vec::new());
+    let failure: Mutex<Option<String>> = Mutex::new(None);
+    std::thread::scope(|s| {
+        for _ in 0..o.jobs.min(runs.len()) {
+            s.spawn(|| loop {
+                if crate::signals::requested().is_some() {
+                    return;
+                }
+                let k = {
+                    let mut n = next.lock().expect("sweep queue");
+                    let k = *n;
+                    *n += 1;
+                    k
+                };
+                let Some(r) = runs.get(k) else { return };
+                match execute(o, r, &program) {
+                    Ok(rec) => records.lock().expect("records").push(rec),
+                    Err(e) => {
+                        failure
+                            .lock()
+                            .expect("failure")
+                            .get_or_insert(format!("run {}: {e}", r.dir.display()));
+                        return;
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().expect("failure") {
+        return Err(e);
+    }
+    let mut records = records.into_inner().expect("records");
+    records.sort_by_key(|r| r.run.index);
+    write_runs_csv(&o.out.join("runs.csv"), &records).map_err(io(&o.out))?;
+    let summary = summarize(o, &records, runs.len());
+    let path = o.out.join("summary.json");
+    std::fs::write(
+        &path,
+        serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n",
+    )
+    .map_err(io(&path))?;
+    Ok(records)
+}
+
+fn write_runs_csv(path: &Path, records: &[RunRecord]) -> std::io::Result<()> {
+    let mut w = csv::Writer::from_writer(crate::output::run_dir::create_file(path)?);
+    w.write_record([
+        "index",
+        "value",
+        "repeat",
+        "seed",
+        "status",
+        "wall_time_s",
+        "outcome",
+    ])?;
+    for r in records {
+        w.write_record([
+            r.run.index.to_string(),
+            format!("{:e}", r.run.value),
+            r.run.repeat.to_string(),
+            r.run.seed.to_string(),
+            r.status.clone(),
+            format!("{:e}", r.wall_time_s),
+            r.outcome.map_or(String::new(), |b| u8::from(b).to_string()),
+        ])?;
+    }
+    w.flush()?;
+    w.into_inner()
+        .map_err(|e| std::io::Error::other(e.to_string()))?
+        .sync_all()
+}
+
+/// `summary.json` of the sweep: the counts, and the fit of `--fit`.
+fn summarize(o: &SweepOptions, records: &[RunRecord], planned: usize) -> Value {
+    let count = |s: &str| records.iter().filter(|r| r.status == s).count();
+    let mut v = json!({
+        "case": o.case.display().to_string(),
+        "param": o.param.key,
+        "values": o.param.values,
+        "repeats": o.repeats,
+        "seed_key": o.seed_key,
+        "runs_planned": planned,
+        "runs_recorded": records.len(),
+        "completed": count("completed"),
+        "failed": count("failed"),
+        "refused": count("refused"),
+        "interrupted": count("interrupted"),
+    });
+    if let Some(f) = &o.fit {
+        let (x, y): (Vec<f64>, Vec<bool>) = records
+            .iter()
+            .filter(|r| r.status == "completed")
+            .filter_map(|r| r.outcome.map(|b| (r.run.value, b)))
+            .unzip();
+        let fit = match crate::stats::logistic::fit(&x, &y) {
+            Ok(m) => {
+                let (s0, s1) = m.standard_errors();
+                let (d, p) = m.likelihood_ratio_test();
+                let inv = |q: f64| {
+                    let ip = m.inverse_prediction(q, 0.95);
+                    json!({"x": ip.x, "standard_error": ip.standard_error,
+                           "interval_95": ip.interval.map(|(a, b)| vec![a, b])})
+                };
+                json!({
+                    "result": f,
+                    "observations": x.len(),
+                    "b0": m.b0, "b1": m.b1,
+                    "b0_standard_error": s0, "b1_standard_error": s1,
+                    "likelihood_ratio": d, "p_value": p,
+                    "x50": inv(0.5), "x95": inv(0.95),
+                })
+            }
+            Err(e) => json!({"result": f, "observations": x.len(), "error": e.to_string()}),
+        };
+        v["fit"] = fit;
+    }
+    v
+}

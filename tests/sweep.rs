@@ -1,0 +1,139 @@
+//! `yadefoam sweep` on the native seepage column: the quick condition against the
+//! superficial velocity (critical u* = 0.0165 m/s at the column's porosity, SPEC §4.3),
+//! runs in parallel, runs.csv, the fit of the 0/1 outcome (here separated: the column is
+//! a lattice, every run at a velocity is the same), a failed run recorded, a second sweep
+//! skipping what finished, and bad arguments refused before anything runs.
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+fn sweep(out: &Path, extra: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "sweep",
+            "upward_seepage",
+            "--set",
+            "run.duration=0.05",
+            "--out",
+        ])
+        .arg(out)
+        .args(extra)
+        .stdin(Stdio::null())
+        .output()
+        .expect("start yadefoam")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "exit {:?}\n{}\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn rows(out: &Path) -> Vec<Vec<String>> {
+    let mut r = csv::Reader::from_path(out.join("runs.csv")).unwrap();
+    assert_eq!(
+        r.headers().unwrap().iter().collect::<Vec<_>>(),
+        [
+            "index",
+            "value",
+            "repeat",
+            "seed",
+            "status",
+            "wall_time_s",
+            "outcome"
+        ]
+    );
+    r.records()
+        .map(|x| x.unwrap().iter().map(str::to_string).collect())
+        .collect()
+}
+
+const PARAM: &str = "inlet.superficial_velocity=0.012:0.018:0.002";
+
+#[test]
+fn the_quick_condition_is_bracketed_and_a_second_sweep_skips_finished_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let args = ["--param", PARAM, "--jobs", "2", "--fit", "quick_condition"];
+    let o = sweep(&out, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let r = rows(&out);
+    assert_eq!(r.len(), 4);
+    let values: Vec<&str> = r.iter().map(|x| x[1].as_str()).collect();
+    assert_eq!(values, ["1.2e-2", "1.4e-2", "1.6e-2", "1.8e-2"]);
+    assert!(r.iter().all(|x| x[4] == "completed"), "{r:?}");
+    // Quick above the critical 0.0165 m/s only.
+    let outcomes: Vec<&str> = r.iter().map(|x| x[6].as_str()).collect();
+    assert_eq!(outcomes, ["0", "0", "0", "1"]);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["completed"], 4);
+    let err = s["fit"]["error"].as_str().unwrap();
+    assert!(
+        err.contains("separated") && err.contains("0.016") && err.contains("0.018"),
+        "{s}"
+    );
+
+    // A second sweep on the same folder skips every finished run; a run recorded as
+    // failed stays failed and makes the exit code 1.
+    let summary = out.join("runs/00001/summary.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    v["status"] = "failed".into();
+    std::fs::write(&summary, v.to_string()).unwrap();
+    let stamp = std::fs::metadata(out.join("runs/00000/summary.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    let o = sweep(&out, &args);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        text(&o).contains("3 of 4 runs completed (4 from an earlier sweep)"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(rows(&out)[1][4], "failed");
+    let again = std::fs::metadata(out.join("runs/00000/summary.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    assert_eq!(stamp, again, "a finished run was run again");
+}
+
+#[test]
+fn bad_sweeps_are_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    for (extra, expect) in [
+        (
+            vec!["--param", "inlet.superficial_velocity=0.01:0.02"],
+            "START:STOP:STEP",
+        ),
+        (
+            vec!["--param", "inlet.superficial_velocity=0.02:0.01:0.01"],
+            "STOP",
+        ),
+        (
+            vec!["--param", "inlet.superficial_velocity=0.01:0.02:0"],
+            "STEP must be positive",
+        ),
+        (vec!["--param", "no.such.key=1:2:1"], "no.such.key"),
+        (vec!["--param", "fluid.viscosity=-1:1:1"], "fluid.viscosity"),
+        (vec!["--param", PARAM, "--repeats", "0"], "--repeats"),
+        (vec!["--param", PARAM, "--jobs", "0"], "--jobs"),
+    ] {
+        let out = dir.path().join("never");
+        let o = sweep(&out, &extra);
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {t}");
+        assert!(t.contains(expect), "{extra:?}: expected `{expect}` in {t}");
+        assert!(!t.contains("panicked"), "{t}");
+        assert!(
+            !out.join("runs.csv").exists(),
+            "{extra:?}: a refused sweep ran"
+        );
+    }
+}
