@@ -35,6 +35,8 @@ fn main() {
             dem,
             cfd,
             fit,
+            search,
+            search_rule,
         } => commands::sweep(commands::SweepArgs {
             case,
             param,
@@ -46,6 +48,8 @@ fn main() {
             dem,
             cfd,
             fit,
+            search,
+            search_rule,
         }),
         Command::Verify {
             cases,

@@ -137,3 +137,47 @@ fn bad_sweeps_are_refused_before_anything_runs() {
         );
     }
 }
+
+#[test]
+fn the_binary_search_brackets_the_critical_velocity() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let o = sweep(
+        &out,
+        &[
+            "--param",
+            "inlet.superficial_velocity=0.010:0.020:0.0025",
+            "--search",
+            "--repeats",
+            "1",
+            "--fit",
+            "quick_condition",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let probes: Vec<f64> = s["search"]["probes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["value"].as_f64().unwrap())
+        .collect();
+    // The ends, then two bisections down to a 0.0025 m/s bracket.
+    assert_eq!(probes, [0.010, 0.020, 0.015, 0.0175]);
+    let b = &s["search"]["bracket"];
+    let (lo, hi) = (b[0].as_f64().unwrap(), b[1].as_f64().unwrap());
+    assert!(lo < 0.0165 && 0.0165 < hi, "{s}");
+    assert_eq!(rows(&out).len(), 4);
+    // --search needs the outcome.
+    let o = sweep(
+        &dir.path().join("t"),
+        &[
+            "--param",
+            "inlet.superficial_velocity=0.01:0.02:0.005",
+            "--search",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--search needs --fit"), "{}", text(&o));
+}

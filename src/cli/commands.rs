@@ -259,7 +259,7 @@ fn execute(
 pub struct SweepArgs {
     pub case: String,
     pub param: String,
-    pub repeats: usize,
+    pub repeats: Option<usize>,
     pub seed_key: Option<String>,
     pub jobs: usize,
     pub out: PathBuf,
@@ -267,6 +267,8 @@ pub struct SweepArgs {
     pub dem: DemKind,
     pub cfd: CfdKind,
     pub fit: Option<String>,
+    pub search: bool,
+    pub search_rule: Option<usize>,
 }
 
 /// `yadefoam sweep`: exit 0 when every run completed, 1 when some failed or were refused
@@ -280,10 +282,21 @@ pub fn sweep(a: SweepArgs) -> Result<i32> {
     let name = |v: Option<clap::builder::PossibleValue>| {
         v.map_or(String::new(), |p| p.get_name().to_string())
     };
+    let repeats = a.repeats.unwrap_or(if a.search { 6 } else { 1 });
+    let search = a
+        .search
+        .then(|| a.search_rule.unwrap_or((5 * repeats).div_ceil(6)));
+    if let Some(k) = search {
+        if k == 0 || k > repeats {
+            bail!("--search-rule {k}: give 1 to --repeats = {repeats} outcomes");
+        }
+    } else if a.search_rule.is_some() {
+        bail!("--search-rule applies to --search only");
+    }
     let options = SweepOptions {
         case: path.clone(),
         param,
-        repeats: a.repeats,
+        repeats,
         seed_key: a.seed_key,
         jobs: a.jobs,
         out: a.out,
@@ -291,6 +304,7 @@ pub fn sweep(a: SweepArgs) -> Result<i32> {
         dem: name(a.dem.to_possible_value()),
         cfd: name(a.cfd.to_possible_value()),
         fit: a.fit,
+        search,
     };
     // Every run's case must load: the first and the last value, before anything runs.
     for (value, seed) in [

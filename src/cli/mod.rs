@@ -61,9 +61,9 @@ pub enum Command {
         /// The swept key and its values: KEY=START:STOP:STEP (STOP included).
         #[arg(long, value_name = "KEY=START:STOP:STEP")]
         param: String,
-        /// Runs per value.
-        #[arg(long, default_value_t = 1)]
-        repeats: usize,
+        /// Runs per value (default 1; 6 with --search).
+        #[arg(long)]
+        repeats: Option<usize>,
         /// The case key that takes each run's seed (1, 2, …: every run its own), e.g.
         /// dem.particles.random.0.seed.
         #[arg(long, value_name = "KEY")]
@@ -87,6 +87,15 @@ pub enum Command {
         /// to fit against the key by logistic regression.
         #[arg(long, value_name = "RESULT")]
         fit: Option<String>,
+        /// Binary search instead of the grid: from START (outcome 0) and STOP (outcome 1)
+        /// bisect until the bracket is STEP wide; a value with at least --search-rule
+        /// outcomes 1 of its repeats becomes the upper bound (the source's 5 of 6).
+        #[arg(long)]
+        search: bool,
+        /// Outcomes 1 a value needs to become the upper bound of --search (default: 5/6
+        /// of the repeats, rounded up).
+        #[arg(long, value_name = "K")]
+        search_rule: Option<usize>,
     },
     /// Continue a run from its last checkpoint (RUN_DIR/checkpoint.bin), with the case,
     /// engines and checkpoint cadence it was started with; its files are rewound to the

@@ -13,6 +13,7 @@
 //! has.
 
 pub mod plan;
+pub mod search;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -41,6 +42,10 @@ pub struct SweepOptions {
     pub cfd: String,
     /// A result of `summary.json` (`results.<path>`, bool or 0/1) to fit against the key.
     pub fit: Option<String>,
+    /// `--search`: bisect between the first and the last value of `param` (its step is the
+    /// bracket width to reach), a value with at least this many outcomes 1 among its
+    /// repeats becoming the upper bound.
+    pub search: Option<usize>,
 }
 
 /// One run as recorded in `runs.csv`.
@@ -144,18 +149,13 @@ fn execute(o: &SweepOptions, r: &PlannedRun, program: &Path) -> std::io::Result<
     Ok(record(recorded, false))
 }
 
-/// Run the sweep; the records of every run (in index order).
-pub fn run_sweep(o: &SweepOptions) -> Result<Vec<RunRecord>, String> {
-    let runs = plan::plan(&o.param, o.repeats, &o.out)?;
-    if o.jobs == 0 {
-        return Err("--jobs must be at least 1".into());
-    }
-    let io = |what: &Path| {
-        let p = what.display().to_string();
-        move |e: std::io::Error| format!("{p}: {e}")
-    };
-    std::fs::create_dir_all(o.out.join("runs")).map_err(io(&o.out))?;
-    let program = std::env::current_exe().map_err(|e| format!("this program's path: {e}"))?;
+/// Run the runs `runs`, `jobs` at once; their records, or the first error that stopped a
+/// run from being started. Stops taking runs on SIGINT/SIGTERM.
+fn run_batch(
+    o: &SweepOptions,
+    runs: &[PlannedRun],
+    program: &Path,
+) -> Result<Vec<RunRecord>, String> {
     let next = Mutex::new(0usize);
     let records: Mutex<Vec<RunRecord>> = Mutex::new(Vec::new());
     let failure: Mutex<Option<String>> = Mutex::new(None);
@@ -172,7 +172,7 @@ pub fn run_sweep(o: &SweepOptions) -> Result<Vec<RunRecord>, String> {
                     k
                 };
                 let Some(r) = runs.get(k) else { return };
-                match execute(o, r, &program) {
+                match execute(o, r, program) {
                     Ok(rec) => records.lock().expect("records").push(rec),
                     Err(e) => {
                         failure
@@ -190,8 +190,85 @@ pub fn run_sweep(o: &SweepOptions) -> Result<Vec<RunRecord>, String> {
     }
     let mut records = records.into_inner().expect("records");
     records.sort_by_key(|r| r.run.index);
+    Ok(records)
+}
+
+/// Run the sweep; the records of every run (in index order).
+pub fn run_sweep(o: &SweepOptions) -> Result<Vec<RunRecord>, String> {
+    if o.jobs == 0 {
+        return Err("--jobs must be at least 1".into());
+    }
+    if o.repeats == 0 {
+        return Err("--repeats must be at least 1".into());
+    }
+    let io = |what: &Path| {
+        let p = what.display().to_string();
+        move |e: std::io::Error| format!("{p}: {e}")
+    };
+    let program = std::env::current_exe().map_err(|e| format!("this program's path: {e}"))?;
+    let (records, planned, probes) = match o.search {
+        None => {
+            let runs = plan::plan(&o.param, o.repeats, &o.out)?;
+            std::fs::create_dir_all(o.out.join("runs")).map_err(io(&o.out))?;
+            (run_batch(o, &runs, &program)?, runs.len(), None)
+        }
+        Some(k) => {
+            if o.fit.is_none() {
+                return Err("--search needs --fit RESULT: the outcome it bisects on".into());
+            }
+            let (lo, hi) = (o.param.values[0], *o.param.values.last().expect("a value"));
+            let width = o.param.values.get(1).map_or(hi - lo, |v| v - lo);
+            if !(hi > lo) {
+                return Err("--search needs STOP above START".into());
+            }
+            let steps = ((hi - lo) / width).log2().ceil().max(0.0) as usize;
+            std::fs::create_dir_all(o.out.join("runs")).map_err(io(&o.out))?;
+            let mut all = Vec::new();
+            let mut failure = None;
+            let probes = search::bisect(lo, hi, steps, k, |value| {
+                let i = all.len() / o.repeats;
+                let single = Param {
+                    key: o.param.key.clone(),
+                    values: vec![value],
+                };
+                let mut runs = plan::plan(&single, o.repeats, &o.out).ok()?;
+                for (r, run) in runs.iter_mut().enumerate() {
+                    run.index = i * o.repeats + r;
+                    run.seed = (run.index + 1) as u64;
+                    run.dir = o.out.join("runs").join(format!("{:05}", run.index));
+                }
+                match run_batch(o, &runs, &program) {
+                    Ok(recs) => {
+                        let done =
+                            recs.len() == runs.len() && crate::signals::requested().is_none();
+                        let ones = recs.iter().filter(|r| r.outcome == Some(true)).count();
+                        let counted = recs.iter().filter(|r| r.outcome.is_some()).count();
+                        all.extend(recs);
+                        done.then_some((ones, counted))
+                    }
+                    Err(e) => {
+                        failure = Some(e);
+                        None
+                    }
+                }
+            });
+            if let Some(e) = failure {
+                return Err(e);
+            }
+            let planned = all.len();
+            (all, planned, Some((probes, k)))
+        }
+    };
     write_runs_csv(&o.out.join("runs.csv"), &records).map_err(io(&o.out))?;
-    let summary = summarize(o, &records, runs.len());
+    let mut summary = summarize(o, &records, planned);
+    if let Some((probes, k)) = probes {
+        summary["search"] = json!({
+            "rule": format!("at least {k} of {} outcomes 1: upper bound", o.repeats),
+            "probes": probes.iter().map(|p| json!({"value": p.value, "ones": p.ones, "runs": p.runs}))
+                .collect::<Vec<_>>(),
+            "bracket": search::bracket(&probes, k).map(|(a, b)| vec![a, b]),
+        });
+    }
     let path = o.out.join("summary.json");
     std::fs::write(
         &path,
