@@ -37,6 +37,8 @@ fn main() {
             fit,
             search,
             search_rule,
+            slurm,
+            collect,
         } => commands::sweep(commands::SweepArgs {
             case,
             param,
@@ -50,6 +52,8 @@ fn main() {
             fit,
             search,
             search_rule,
+            slurm,
+            collect,
         }),
         Command::Verify {
             cases,

@@ -181,3 +181,59 @@ fn the_binary_search_brackets_the_critical_velocity() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("--search needs --fit"), "{}", text(&o));
 }
+
+/// `--slurm` writes the array script and its task lines; every task is run here the way
+/// Slurm runs it (`SLURM_ARRAY_TASK_ID=k bash sweep.slurm`), and `--collect` gathers them
+/// into the runs.csv a local sweep writes. No Slurm daemon is started by this test.
+#[test]
+fn a_slurm_array_runs_task_by_task_and_collects_like_a_local_sweep() {
+    eprintln!(
+        "NOTE: ***** the Slurm array script is run task by task under bash; no slurmctld or \
+         slurmd is started by this test *****"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("array");
+    let args = ["--param", PARAM, "--fit", "quick_condition", "--slurm"];
+    let o = sweep(&out, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let script = std::fs::read_to_string(out.join("sweep.slurm")).unwrap();
+    assert!(script.contains("#SBATCH --array=0-3"), "{script}");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("sbatch "));
+    let tasks = std::fs::read_to_string(out.join("tasks.txt")).unwrap();
+    assert_eq!(tasks.lines().count(), 4);
+    assert!(!out.join("runs.csv").exists(), "--slurm runs nothing");
+    for k in 0..4 {
+        let o = Command::new("bash")
+            .arg(out.join("sweep.slurm"))
+            .env("SLURM_ARRAY_TASK_ID", k.to_string())
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "task {k}: {}", text(&o));
+    }
+    // A task beyond the array is an error, not a silent success.
+    let o = Command::new("bash")
+        .arg(out.join("sweep.slurm"))
+        .env("SLURM_ARRAY_TASK_ID", "9")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .args(["sweep", "--collect"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let r = rows(&out);
+    assert!(r.iter().all(|x| x[4] == "completed"), "{r:?}");
+    let outcomes: Vec<&str> = r.iter().map(|x| x[6].as_str()).collect();
+    assert_eq!(outcomes, ["0", "0", "0", "1"]);
+    // --collect of a folder that is not a sweep.
+    let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .args(["sweep", "--collect"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("sweep.json"), "{}", text(&o));
+}

@@ -257,26 +257,41 @@ fn execute(
 
 /// The arguments of `yadefoam sweep`.
 pub struct SweepArgs {
-    pub case: String,
-    pub param: String,
+    pub case: Option<String>,
+    pub param: Option<String>,
     pub repeats: Option<usize>,
     pub seed_key: Option<String>,
     pub jobs: usize,
-    pub out: PathBuf,
+    pub out: Option<PathBuf>,
     pub sets: Vec<String>,
     pub dem: DemKind,
     pub cfd: CfdKind,
     pub fit: Option<String>,
     pub search: bool,
     pub search_rule: Option<usize>,
+    pub slurm: bool,
+    pub collect: Option<PathBuf>,
 }
 
 /// `yadefoam sweep`: exit 0 when every run completed, 1 when some failed or were refused
 /// (recorded in runs.csv), 128 + the signal when interrupted.
 pub fn sweep(a: SweepArgs) -> Result<i32> {
     use crate::sweep::{run_sweep, Param, SweepOptions};
-    let param = Param::parse(&a.param).map_err(anyhow::Error::msg)?;
-    let path = resolve_case_path(&a.case)?;
+    if let Some(dir) = &a.collect {
+        let records = crate::sweep::collect(dir).map_err(anyhow::Error::msg)?;
+        let done = records.iter().filter(|r| r.status == "completed").count();
+        eprintln!(
+            "collected {done} completed of {} runs; {}",
+            records.len(),
+            dir.join("runs.csv").display()
+        );
+        return Ok(if done == records.len() { 0 } else { 1 });
+    }
+    let (Some(case), Some(param), Some(out)) = (&a.case, &a.param, &a.out) else {
+        bail!("sweep needs CASE, --param and --out (or --collect DIR)");
+    };
+    let param = Param::parse(param).map_err(anyhow::Error::msg)?;
+    let path = resolve_case_path(case)?;
     let path = std::fs::canonicalize(&path).unwrap_or(path);
     use clap::ValueEnum;
     let name = |v: Option<clap::builder::PossibleValue>| {
@@ -299,7 +314,7 @@ pub fn sweep(a: SweepArgs) -> Result<i32> {
         repeats,
         seed_key: a.seed_key,
         jobs: a.jobs,
-        out: a.out,
+        out: out.clone(),
         sets: a.sets,
         dem: name(a.dem.to_possible_value()),
         cfd: name(a.cfd.to_possible_value()),
@@ -322,6 +337,19 @@ pub fn sweep(a: SweepArgs) -> Result<i32> {
                 options.param.key
             )
         })?;
+    }
+    if a.slurm {
+        let program = std::env::current_exe().context("this program's path")?;
+        let (script, tasks) =
+            crate::sweep::slurm::write_array(&options, &program).map_err(anyhow::Error::msg)?;
+        println!("sbatch {}", script.display());
+        eprintln!(
+            "{tasks} array tasks in {}; submit with the line above, then: yadefoam sweep \
+             --collect {}",
+            script.display(),
+            options.out.display()
+        );
+        return Ok(0);
     }
     crate::signals::install().context("cannot install the SIGINT/SIGTERM handlers")?;
     let records = run_sweep(&options).map_err(anyhow::Error::msg)?;

@@ -57,10 +57,15 @@ pub enum Command {
     /// finished runs are skipped and checkpointed ones resumed.
     Sweep {
         /// Path to case.toml, or the name of a folder under reference/.
-        case: String,
+        #[arg(required_unless_present = "collect")]
+        case: Option<String>,
         /// The swept key and its values: KEY=START:STOP:STEP (STOP included).
-        #[arg(long, value_name = "KEY=START:STOP:STEP")]
-        param: String,
+        #[arg(
+            long,
+            value_name = "KEY=START:STOP:STEP",
+            required_unless_present = "collect"
+        )]
+        param: Option<String>,
         /// Runs per value (default 1; 6 with --search).
         #[arg(long)]
         repeats: Option<usize>,
@@ -72,8 +77,8 @@ pub enum Command {
         #[arg(long, default_value_t = 1)]
         jobs: usize,
         /// The sweep folder.
-        #[arg(long)]
-        out: PathBuf,
+        #[arg(long, required_unless_present = "collect")]
+        out: Option<PathBuf>,
         /// Override a case key in every run (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
@@ -96,6 +101,18 @@ pub enum Command {
         /// of the repeats, rounded up).
         #[arg(long, value_name = "K")]
         search_rule: Option<usize>,
+        /// Run nothing: write DIR/sweep.slurm, a Slurm job-array script with one task per
+        /// run (DIR/tasks.txt: the same command lines as a local sweep), for `sbatch`.
+        #[arg(long, conflicts_with = "search")]
+        slurm: bool,
+        /// Run nothing: gather the runs of the sweep folder DIR (run by a Slurm array or by
+        /// hand) into DIR/runs.csv and DIR/summary.json, with the fit.
+        #[arg(
+            long,
+            value_name = "DIR",
+            conflicts_with_all = ["case", "param", "out", "slurm", "search", "fit", "sets"]
+        )]
+        collect: Option<PathBuf>,
     },
     /// Continue a run from its last checkpoint (RUN_DIR/checkpoint.bin), with the case,
     /// engines and checkpoint cadence it was started with; its files are rewound to the

@@ -14,6 +14,7 @@
 
 pub mod plan;
 pub mod search;
+pub mod slurm;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -23,8 +24,8 @@ use serde_json::{json, Value};
 
 pub use plan::{Param, PlannedRun};
 
-/// What a sweep is asked to do.
-#[derive(Debug, Clone)]
+/// What a sweep is asked to do (saved as `DIR/sweep.json` for `--collect`).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SweepOptions {
     /// The case file.
     pub case: PathBuf,
@@ -91,23 +92,53 @@ fn outcome(summary: &Value, path: &str) -> Option<bool> {
     }
 }
 
+/// The record of `r` from its folder as it is (`missing` without a summary).
+fn record_of(o: &SweepOptions, r: &PlannedRun, skipped: bool) -> RunRecord {
+    let s = summary_of(&r.dir);
+    RunRecord {
+        run: r.clone(),
+        wall_time_s: s
+            .as_ref()
+            .and_then(|s| s["wall_time_s"].as_f64())
+            .unwrap_or(f64::NAN),
+        outcome: match (&s, &o.fit) {
+            (Some(s), Some(f)) => outcome(s, f),
+            _ => None,
+        },
+        status: s
+            .as_ref()
+            .and_then(|s| s["status"].as_str().map(str::to_string))
+            .unwrap_or_else(|| "missing".into()),
+        skipped,
+    }
+}
+
+/// The command line of run `r` (a fresh run; `--force` replaces a partial one).
+fn run_command(o: &SweepOptions, r: &PlannedRun, program: &Path) -> Vec<String> {
+    let mut a = vec![
+        program.display().to_string(),
+        "run".into(),
+        o.case.display().to_string(),
+        "--dem".into(),
+        o.dem.clone(),
+        "--cfd".into(),
+        o.cfd.clone(),
+        "--out".into(),
+        r.dir.display().to_string(),
+        "--force".into(),
+    ];
+    for s in run_sets(o, r) {
+        a.push("--set".into());
+        a.push(s);
+    }
+    a
+}
+
 /// Run (or resume, or skip) `r`; its record.
 fn execute(o: &SweepOptions, r: &PlannedRun, program: &Path) -> std::io::Result<RunRecord> {
-    let record = |status: String, skipped: bool| {
-        let s = summary_of(&r.dir);
-        RunRecord {
-            run: r.clone(),
-            wall_time_s: s
-                .as_ref()
-                .and_then(|s| s["wall_time_s"].as_f64())
-                .unwrap_or(f64::NAN),
-            outcome: match (&s, &o.fit) {
-                (Some(s), Some(f)) => outcome(s, f),
-                _ => None,
-            },
-            status,
-            skipped,
-        }
+    let record = |status: String, skipped: bool| RunRecord {
+        status,
+        ..record_of(o, r, skipped)
     };
     let before = summary_of(&r.dir);
     let status = before
@@ -120,14 +151,7 @@ fn execute(o: &SweepOptions, r: &PlannedRun, program: &Path) -> std::io::Result<
     if r.dir.join(crate::orchestrator::checkpoint::FILE).is_file() {
         cmd.arg("resume").arg(&r.dir);
     } else {
-        cmd.arg("run")
-            .arg(&o.case)
-            .args(["--dem", &o.dem, "--cfd", &o.cfd, "--out"])
-            .arg(&r.dir)
-            .arg("--force");
-        for s in run_sets(o, r) {
-            cmd.arg("--set").arg(s);
-        }
+        cmd.args(&run_command(o, r, program)[1..]);
     }
     let log = std::fs::File::create(r.dir.with_extension("log"))?;
     let status = cmd
@@ -210,6 +234,7 @@ pub fn run_sweep(o: &SweepOptions) -> Result<Vec<RunRecord>, String> {
         None => {
             let runs = plan::plan(&o.param, o.repeats, &o.out)?;
             std::fs::create_dir_all(o.out.join("runs")).map_err(io(&o.out))?;
+            save(o)?;
             (run_batch(o, &runs, &program)?, runs.len(), None)
         }
         Some(k) => {
@@ -275,6 +300,60 @@ pub fn run_sweep(o: &SweepOptions) -> Result<Vec<RunRecord>, String> {
         serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n",
     )
     .map_err(io(&path))?;
+    Ok(records)
+}
+
+/// Save `o` as `DIR/sweep.json` (read back by `--collect`).
+fn save(o: &SweepOptions) -> Result<(), String> {
+    let path = o.out.join(SWEEP_FILE);
+    std::fs::write(
+        &path,
+        serde_json::to_string_pretty(o).unwrap_or_default() + "\n",
+    )
+    .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The sweep of `DIR/sweep.json`.
+pub fn load(dir: &Path) -> Result<SweepOptions, String> {
+    let path = dir.join(SWEEP_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        format!(
+            "{}: {e} (a sweep folder written by `yadefoam sweep` or `sweep --slurm`)",
+            path.display()
+        )
+    })?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The file a sweep saves its options to.
+pub const SWEEP_FILE: &str = "sweep.json";
+
+/// `sweep --collect DIR`: the records of the runs of `DIR` as they are (run by a Slurm
+/// array, or by hand), `runs.csv` and `summary.json` with the fit, running nothing.
+pub fn collect(dir: &Path) -> Result<Vec<RunRecord>, String> {
+    let o = load(dir)?;
+    if o.search.is_some() {
+        return Err(
+            "a --search sweep runs its values one after another; it has nothing to \
+                    collect"
+                .into(),
+        );
+    }
+    let o = SweepOptions {
+        out: dir.to_path_buf(),
+        ..o
+    };
+    let runs = plan::plan(&o.param, o.repeats, &o.out)?;
+    let records: Vec<RunRecord> = runs.iter().map(|r| record_of(&o, r, true)).collect();
+    write_runs_csv(&o.out.join("runs.csv"), &records)
+        .map_err(|e| format!("{}: {e}", o.out.display()))?;
+    let summary = summarize(&o, &records, runs.len());
+    let path = o.out.join("summary.json");
+    std::fs::write(
+        &path,
+        serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n",
+    )
+    .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(records)
 }
 

@@ -8,7 +8,7 @@ pub const MAX_RUNS: usize = 100_000;
 
 /// `--param KEY=START:STOP:STEP`: the values START, START + STEP, … up to STOP (STOP
 /// included when the steps reach it to 1e-9 of STEP).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Param {
     pub key: String,
     pub values: Vec<f64>,
