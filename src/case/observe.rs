@@ -235,6 +235,38 @@ pub struct QuickSpec {
     pub line: LineSpec,
 }
 
+/// `kind = "throat"`: the outcome of a granular flow through an opening (SPEC §4.6): the
+/// particles that pass a throat — a disc of `radius` around `center`, normal to the
+/// vertical — downwards, and whether an arch holds: no particle has passed for `hold_time`
+/// and the convergence ratio R = max|F_unbal|/max|F_contact| is below `ratio_tolerance`
+/// (the stage stops, `stable = true`), or every particle above the throat has passed
+/// (`stable = false`, it stops too); the stage's end (`run.duration`) is the hard time
+/// limit (`stable = false`, `decided_by = "time limit"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThroatSpec {
+    /// A point of the throat's centre [m]; its vertical coordinate is the throat's height.
+    pub center: [f64; 3],
+    /// Radius of the opening [m] (a particle crossing the throat plane farther from the
+    /// axis falls beside the funnel and is not counted).
+    pub radius: f64,
+    /// [s] without a passing particle (with R below the tolerance) for an arch.
+    #[serde(default = "d_throat_hold")]
+    pub hold_time: f64,
+    #[serde(default = "d_throat_ratio")]
+    pub ratio_tolerance: f64,
+    /// End the stage once decided.
+    #[serde(default = "d_true")]
+    pub stop: bool,
+}
+
+fn d_throat_hold() -> f64 {
+    0.05
+}
+fn d_throat_ratio() -> f64 {
+    0.01
+}
+
 /// `kind = "trajectory"`: the vertical position of every particle every step
 /// (`trajectory.csv`: `t` and `z`, or `z1`, `z2`, …), and the final and time-averaged
 /// positions as results (`final_z_m`, `equilibrium_z_m`: mean over the second half).
@@ -434,6 +466,7 @@ pub enum ObserverSpec {
     CrossSection(CrossSectionSpec),
     Bed(BedSpec),
     ExitGradient(ExitGradientSpec),
+    Throat(ThroatSpec),
 }
 
 /// The observer kinds, for messages and for naming a table after its kind.
@@ -449,6 +482,7 @@ pub const OBSERVER_KINDS: &[&str] = &[
     "cross_section",
     "bed",
     "exit_gradient",
+    "throat",
 ];
 
 impl ObserverSpec {
@@ -464,7 +498,9 @@ impl ObserverSpec {
             ObserverSpec::CrossSection(s) => s.stage,
             ObserverSpec::Bed(s) => s.stage,
             ObserverSpec::ExitGradient(_) => StageName::Run,
-            ObserverSpec::Quick(_) | ObserverSpec::Bounce(_) => StageName::Run,
+            ObserverSpec::Quick(_) | ObserverSpec::Bounce(_) | ObserverSpec::Throat(_) => {
+                StageName::Run
+            }
         }
     }
 
@@ -568,6 +604,15 @@ impl ObserverSpec {
                 line(key, &s.line)
             }
             ObserverSpec::Trajectory(s) => file(&s.file),
+            ObserverSpec::Throat(s) => {
+                for a in 0..3 {
+                    check::finite(&format!("{key}.center[{a}]"), s.center[a])?;
+                }
+                check::positive(&format!("{key}.radius"), s.radius)?;
+                check::positive(&format!("{key}.hold_time"), s.hold_time)?;
+                check::positive(&format!("{key}.ratio_tolerance"), s.ratio_tolerance)?;
+                Ok(())
+            }
             ObserverSpec::Discharge(s) => {
                 file(&s.file)?;
                 if s.interval == 0 {

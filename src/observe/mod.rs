@@ -21,6 +21,7 @@
 //!   porosity (the fluidization curve);
 //! * [`exit_gradient`]: seepage under a structure, level by level of a head schedule:
 //!   discharge, exit gradient, lift of the grains beside it (`flow_vs_exit_gradient.csv`);
+//! * [`throat`]: whether an arch forms over an opening or the particles flow through;
 //! * [`vtk`]: ParaView files of the particles, the fluid cells and the walls.
 //!
 //! To add an observer: its spec in `crate::case::observe`, a file here implementing
@@ -36,6 +37,7 @@ pub mod line;
 pub mod profile;
 pub mod quick;
 pub mod series;
+pub mod throat;
 pub mod trajectory;
 pub mod vtk;
 
@@ -277,6 +279,7 @@ pub fn build(name: &str, spec: &ObserverSpec, run: &RunInfo, out: &RunDir) -> Bo
         ObserverSpec::ExitGradient(s) => {
             Box::new(exit_gradient::ExitGradient::new(name, s, run, out))
         }
+        ObserverSpec::Throat(s) => Box::new(throat::Throat::new(s, run)),
     }
 }
 
