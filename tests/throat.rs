@@ -2,7 +2,8 @@
 //! circumradius 4 mm): 1 mm spheres flow through the 8 mm opening (`stable = false`, every
 //! particle above it passed), 5 mm spheres (d/opening ≈ 0.6, SPEC §4.6: "≥ 0.6 always
 //! stable") arch over it (`stable = true`); the rule is recorded and the stage stops at
-//! the decision.
+//! the decision. A gate over the outlet holds the small grains while they settle, and
+//! `run.remove_walls` opens it when the run stage starts.
 
 use std::path::Path;
 use std::process::Command;
@@ -67,4 +68,56 @@ fn small_grains_flow_through_and_large_ones_arch() {
     // The stage stopped at the decision: the run is shorter than the limit.
     let loading = large["loading_time_s"].as_f64().unwrap();
     assert!(loading < 0.8 - 1e-9, "{large}");
+}
+
+#[test]
+fn a_gate_holds_the_grains_while_they_settle_and_opens_at_the_run_stage() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(case(dir.path())).unwrap();
+    let path = dir.path().join("gated.toml");
+    // Two triangles over the hexagonal outlet (circumradius 4 mm at z = 20 mm).
+    std::fs::write(
+        &path,
+        base.replace(
+            "[run]\n",
+            "[run]\nremove_walls = [\"gate_a\", \"gate_b\"]\n",
+        ) + r#"
+[settle]
+tolerance = 0.05
+min_time = 0.05
+max_time = 1.0
+
+[[dem.walls]]
+kind = "facet"
+name = "gate_a"
+vertices = [[0.014, 0.014, 0.0199], [0.026, 0.014, 0.0199], [0.026, 0.026, 0.0199]]
+
+[[dem.walls]]
+kind = "facet"
+name = "gate_b"
+vertices = [[0.014, 0.014, 0.0199], [0.026, 0.026, 0.0199], [0.014, 0.026, 0.0199]]
+"#,
+    )
+    .unwrap();
+    let out = dir.path().join("run");
+    let r = results(&path, &out, 600, "[0.8e-3, 1.2e-3]");
+    assert_eq!(r["stable"], false, "{r}");
+    assert_eq!(r["decided_by"], "all passed", "{r}");
+    // While settling, the gate held them: the grains above the outlet settled, then passed.
+    assert!(r["settling"]["time_s"].as_f64().unwrap() >= 0.05, "{r}");
+    assert!(r["particles_passed"].as_u64().unwrap() > 100, "{r}");
+    // A name that is no wall is refused before the run.
+    let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .arg("run")
+        .arg(&path)
+        .args(["--set", "run.remove_walls=[\"nope\"]", "--out"])
+        .arg(dir.path().join("never"))
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("run.remove_walls[0]") && e.contains("gate_a"),
+        "{e}"
+    );
 }

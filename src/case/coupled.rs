@@ -218,6 +218,10 @@ pub struct RunSection {
     /// (`backends::process`).
     #[serde(default = "d_stall_timeout")]
     pub stall_timeout: f64,
+    /// Walls (by `name` in `[[dem.walls]]`) removed when the stage starts, with their
+    /// contacts: a hopper's gate, a dumping bin's floor that opens after settling.
+    #[serde(default)]
+    pub remove_walls: Vec<String>,
 }
 
 fn d_spin_wait() -> f64 {

@@ -283,6 +283,36 @@ impl Case {
         )
         .map_err(|e| e.in_file(path))?;
         case.run.validate().map_err(|e| e.in_file(path))?;
+        for (i, name) in case.run.remove_walls.iter().enumerate() {
+            let named: Vec<&str> = dem.walls.iter().filter_map(|w| w.name.as_deref()).collect();
+            let Some(k) = dem
+                .walls
+                .iter()
+                .position(|w| w.name.as_deref() == Some(name))
+            else {
+                return Err(CaseError::invalid(
+                    format!("run.remove_walls[{i}]"),
+                    format!(
+                        "no wall is named `{name}` (named walls: {})",
+                        if named.is_empty() {
+                            "none".to_string()
+                        } else {
+                            named.join(", ")
+                        }
+                    ),
+                )
+                .in_file(path));
+            };
+            if let crate::dem::setup::WallShape::Spheres { .. } = dem.walls[k].shape {
+                return Err(CaseError::invalid(
+                    format!("run.remove_walls[{i}]"),
+                    format!(
+                        "`{name}` is a wall of fixed spheres (particles): it cannot be removed"
+                    ),
+                )
+                .in_file(path));
+            }
+        }
         let settle = match (&case.settle, coupled.is_some()) {
             (Some(s), _) => Some(s.clone()),
             (None, true) => Some(coupled::SettleSection::default()),

@@ -8,7 +8,7 @@
 //!    and buoyancy, the inlet closed, until R = max|F_unbal|/max|F_contact| <
 //!    `settle.tolerance` after `settle.min_time`, or an error at `settle.max_time`;
 //! 2. `run`: a fresh fluid at rest with p = 0, the loads of the case (inlet, surcharge)
-//!    switched on, time counted from here, for `run.duration` or until an observer stops
+//!    switched on, the walls of `run.remove_walls` removed, time counted from here, for `run.duration` or until an observer stops
 //!    it (a quick condition). With a head schedule (`[head]`) the stage holds its levels
 //!    in turn instead, each with a fresh fluid engine at the level's pressure, until each
 //!    is steady or at its maximum time ([`super::head`]); the observers see one stage and
@@ -394,6 +394,20 @@ impl Simulation<'_, '_> {
         };
         if stage == StageName::Run {
             self.run_t0 = info.t0;
+            // `run.remove_walls` opens the gates (a resumed stage has them removed in its
+            // checkpointed state already).
+            if resume.is_none() {
+                for name in &self.case.case.run.remove_walls {
+                    let k = self
+                        .case
+                        .dem
+                        .walls
+                        .iter()
+                        .position(|w| w.name.as_deref() == Some(name))
+                        .expect("run.remove_walls names are checked when the case loads");
+                    self.dem.set_wall_enabled(k, false)?;
+                }
+            }
         }
         let top = info.top_particle;
         let mut levels: Vec<Value> = pos.map_or_else(Vec::new, |p| p.levels.clone());
