@@ -7,6 +7,7 @@ use anyhow::{bail, Context, Result};
 use crate::backends::placement::{Plan, Schedule};
 use crate::backends::{CfdKind, DemBackend, DemKind};
 use crate::case::{Case, CoupledCase};
+use crate::cli::SweepArgs;
 use crate::dem::NativeDem;
 use crate::orchestrator::checkpoint::{self, Cadence, Invocation};
 use crate::orchestrator::engines::{cfd_factory, CfdFactory};
@@ -253,24 +254,6 @@ fn execute(
     );
     println!("{}", serde_json::to_string_pretty(&summary.results)?);
     Ok(0)
-}
-
-/// The arguments of `yadefoam sweep`.
-pub struct SweepArgs {
-    pub case: Option<String>,
-    pub param: Option<String>,
-    pub repeats: Option<usize>,
-    pub seed_key: Option<String>,
-    pub jobs: usize,
-    pub out: Option<PathBuf>,
-    pub sets: Vec<String>,
-    pub dem: DemKind,
-    pub cfd: CfdKind,
-    pub fit: Option<String>,
-    pub search: bool,
-    pub search_rule: Option<usize>,
-    pub slurm: bool,
-    pub collect: Option<PathBuf>,
 }
 
 /// `yadefoam sweep`: exit 0 when every run completed, 1 when some failed or were refused

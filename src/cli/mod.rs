@@ -55,65 +55,7 @@ pub enum Command {
     /// outcome) and DIR/summary.json (with --fit: the logistic regression of a 0/1 result
     /// against the key, its x50 and x95 with 95 % intervals). Started again on the same DIR,
     /// finished runs are skipped and checkpointed ones resumed.
-    Sweep {
-        /// Path to case.toml, or the name of a folder under reference/.
-        #[arg(required_unless_present = "collect")]
-        case: Option<String>,
-        /// The swept key and its values: KEY=START:STOP:STEP (STOP included).
-        #[arg(
-            long,
-            value_name = "KEY=START:STOP:STEP",
-            required_unless_present = "collect"
-        )]
-        param: Option<String>,
-        /// Runs per value (default 1; 6 with --search).
-        #[arg(long)]
-        repeats: Option<usize>,
-        /// The case key that takes each run's seed (1, 2, …: every run its own), e.g.
-        /// dem.particles.random.0.seed.
-        #[arg(long, value_name = "KEY")]
-        seed_key: Option<String>,
-        /// Runs at once.
-        #[arg(long, default_value_t = 1)]
-        jobs: usize,
-        /// The sweep folder.
-        #[arg(long, required_unless_present = "collect")]
-        out: Option<PathBuf>,
-        /// Override a case key in every run (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        sets: Vec<String>,
-        /// DEM engine of the runs.
-        #[arg(long, value_enum, default_value = "native")]
-        dem: DemKind,
-        /// Fluid engine of the runs.
-        #[arg(long, value_enum, default_value = "native")]
-        cfd: CfdKind,
-        /// A result of the runs' summary.json (a path under `results`, true/false or 0/1)
-        /// to fit against the key by logistic regression.
-        #[arg(long, value_name = "RESULT")]
-        fit: Option<String>,
-        /// Binary search instead of the grid: from START (outcome 0) and STOP (outcome 1)
-        /// bisect until the bracket is STEP wide; a value with at least --search-rule
-        /// outcomes 1 of its repeats becomes the upper bound (the source's 5 of 6).
-        #[arg(long)]
-        search: bool,
-        /// Outcomes 1 a value needs to become the upper bound of --search (default: 5/6
-        /// of the repeats, rounded up).
-        #[arg(long, value_name = "K")]
-        search_rule: Option<usize>,
-        /// Run nothing: write DIR/sweep.slurm, a Slurm job-array script with one task per
-        /// run (DIR/tasks.txt: the same command lines as a local sweep), for `sbatch`.
-        #[arg(long, conflicts_with = "search")]
-        slurm: bool,
-        /// Run nothing: gather the runs of the sweep folder DIR (run by a Slurm array or by
-        /// hand) into DIR/runs.csv and DIR/summary.json, with the fit.
-        #[arg(
-            long,
-            value_name = "DIR",
-            conflicts_with_all = ["case", "param", "out", "slurm", "search", "fit", "sets"]
-        )]
-        collect: Option<PathBuf>,
-    },
+    Sweep(SweepArgs),
     /// Continue a run from its last checkpoint (RUN_DIR/checkpoint.bin), with the case,
     /// engines and checkpoint cadence it was started with; its files are rewound to the
     /// checkpoint first. Exit codes as `run`.
@@ -171,4 +113,66 @@ pub enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+}
+
+/// The arguments of `yadefoam sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// Path to case.toml, or the name of a folder under reference/.
+    #[arg(required_unless_present = "collect")]
+    pub case: Option<String>,
+    /// The swept key and its values: KEY=START:STOP:STEP (STOP included).
+    #[arg(
+        long,
+        value_name = "KEY=START:STOP:STEP",
+        required_unless_present = "collect"
+    )]
+    pub param: Option<String>,
+    /// Runs per value (default 1; 6 with --search).
+    #[arg(long)]
+    pub repeats: Option<usize>,
+    /// The case key that takes each run's seed (1, 2, …: every run its own), e.g.
+    /// dem.particles.random.0.seed.
+    #[arg(long, value_name = "KEY")]
+    pub seed_key: Option<String>,
+    /// Runs at once.
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    /// The sweep folder.
+    #[arg(long, required_unless_present = "collect")]
+    pub out: Option<PathBuf>,
+    /// Override a case key in every run (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// DEM engine of the runs.
+    #[arg(long, value_enum, default_value = "native")]
+    pub dem: DemKind,
+    /// Fluid engine of the runs.
+    #[arg(long, value_enum, default_value = "native")]
+    pub cfd: CfdKind,
+    /// A result of the runs' summary.json (a path under `results`, true/false or 0/1)
+    /// to fit against the key by logistic regression.
+    #[arg(long, value_name = "RESULT")]
+    pub fit: Option<String>,
+    /// Binary search instead of the grid: from START (outcome 0) and STOP (outcome 1)
+    /// bisect until the bracket is STEP wide; a value with at least --search-rule
+    /// outcomes 1 of its repeats becomes the upper bound (the source's 5 of 6).
+    #[arg(long)]
+    pub search: bool,
+    /// Outcomes 1 a value needs to become the upper bound of --search (default: 5/6
+    /// of the repeats, rounded up).
+    #[arg(long, value_name = "K")]
+    pub search_rule: Option<usize>,
+    /// Run nothing: write DIR/sweep.slurm, a Slurm job-array script with one task per
+    /// run (DIR/tasks.txt: the same command lines as a local sweep), for `sbatch`.
+    #[arg(long, conflicts_with = "search")]
+    pub slurm: bool,
+    /// Run nothing: gather the runs of the sweep folder DIR (run by a Slurm array or by
+    /// hand) into DIR/runs.csv and DIR/summary.json, with the fit.
+    #[arg(
+        long,
+        value_name = "DIR",
+        conflicts_with_all = ["case", "param", "out", "slurm", "search", "fit", "sets"]
+    )]
+    pub collect: Option<PathBuf>,
 }
