@@ -429,3 +429,72 @@ fn the_random_box_reference_case_loads() {
     let phi = loaded.dem.generation[0].solid_fraction;
     assert!((0.26..0.28).contains(&phi), "solid fraction {phi}");
 }
+
+#[test]
+fn a_uniform_distribution_by_mean_and_ratio_is_the_one_of_spec_4_6() {
+    // SPEC §4.6: d in [2 d_m/(r + 1), 2 d_m r/(r + 1)] = [0.8, 1.2]·d_m for r = 1.5; the
+    // same assembly as `uniform = [0.8e-3, 1.2e-3]` from the same seed.
+    let fill = |size: &str| {
+        case_text(
+            SAND_DT,
+            SAND_KN,
+            &box_planes([0.0; 3], [0.02; 3]),
+            &format!(
+                r#"
+[[dem.particles.random]]
+region = {{ kind = "box", min = [0.0, 0.0, 0.0], max = [0.02, 0.02, 0.02] }}
+count = 500
+diameter = {size}
+seed = 5
+"#
+            ),
+        )
+    };
+    let a = load(
+        &fill("{ uniform_ratio = { mean = 1.0e-3, ratio = 1.5 } }"),
+        &[],
+    )
+    .unwrap()
+    .dem
+    .particles;
+    let b = load(&fill("{ uniform = [0.8e-3, 1.2e-3] }"), &[])
+        .unwrap()
+        .dem
+        .particles;
+    for (p, q) in a.iter().zip(&b) {
+        assert!(
+            (p.radius - q.radius).abs() <= 1e-15 * q.radius,
+            "{} vs {}",
+            p.radius,
+            q.radius
+        );
+    }
+    // The mean is one key for a sweep.
+    let c = load(
+        &fill("{ uniform_ratio = { mean = 1.0e-3, ratio = 1.5 } }"),
+        &["dem.particles.random.0.diameter.uniform_ratio.mean=0.9e-3"],
+    )
+    .unwrap()
+    .dem
+    .particles;
+    assert!(c
+        .iter()
+        .all(|p| (0.36e-3 - 1e-12..=0.54e-3 + 1e-12).contains(&p.radius)));
+    for (size, key) in [
+        (
+            "{ uniform_ratio = { mean = 1.0e-3, ratio = 0.5 } }",
+            "uniform_ratio.ratio",
+        ),
+        (
+            "{ uniform_ratio = { mean = -1.0, ratio = 1.5 } }",
+            "uniform_ratio.mean",
+        ),
+        (
+            "{ uniform_ratio = { mean = 1.0e-3, ratio = 1.5 }, uniform = [1e-3, 1e-3] }",
+            "exactly one",
+        ),
+    ] {
+        let e = load(&fill(size), &[]).unwrap_err().to_string();
+        assert!(e.contains(key), "{size}: {e}");
+    }
+}

@@ -190,6 +190,9 @@ pub enum FractionBasis {
 pub struct SizeSection {
     /// Uniform in [lo, hi] (lo = hi: equal spheres).
     pub uniform: Option<[f64; 2]>,
+    /// Uniform about a mean with a given max/min ratio r: [2·mean/(r + 1), 2·mean·r/(r + 1)]
+    /// (SPEC §4.6: r = 1.5 gives [0.8, 1.2]·d_m), so that a sweep moves the mean by one key.
+    pub uniform_ratio: Option<UniformRatioSection>,
     pub gaussian: Option<GaussianSection>,
     /// Given sizes, with `counts` or `fractions`.
     pub list: Option<Vec<f64>>,
@@ -198,6 +201,15 @@ pub struct SizeSection {
     /// What `fractions` count: "number" (default) or "volume".
     #[serde(default)]
     pub by: FractionBasis,
+}
+
+/// `uniform_ratio = { mean, ratio }`: a uniform distribution of mean `mean` whose largest
+/// size is `ratio` (>= 1) times its smallest.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UniformRatioSection {
+    pub mean: f64,
+    pub ratio: f64,
 }
 
 /// `bands = { count, axis }`: colour bands by initial position.
@@ -661,12 +673,32 @@ fn region(key: &str, r: &RegionSection) -> Result<Region, CaseError> {
 
 /// The size distribution of `s`, radii = `scale` × the given sizes.
 fn sizes(key: &str, s: &SizeSection, scale: f64) -> Result<SizeDistribution, CaseError> {
-    let given = [s.uniform.is_some(), s.gaussian.is_some(), s.list.is_some()];
+    let given = [
+        s.uniform.is_some(),
+        s.uniform_ratio.is_some(),
+        s.gaussian.is_some(),
+        s.list.is_some(),
+    ];
     if given.iter().filter(|&&b| b).count() != 1 {
         return Err(CaseError::invalid(
             key,
-            "give exactly one of `uniform = [lo, hi]`, `gaussian = { mean, sd, min, max }` and `list = [...]` (with `counts` or `fractions`)",
+            "give exactly one of `uniform = [lo, hi]`, `uniform_ratio = { mean, ratio }`, `gaussian = { mean, sd, min, max }` and `list = [...]` (with `counts` or `fractions`)",
         ));
+    }
+    if let Some(u) = s.uniform_ratio {
+        check::positive(&format!("{key}.uniform_ratio.mean"), u.mean)?;
+        if !(u.ratio >= 1.0 && u.ratio.is_finite()) {
+            return Err(CaseError::out_of_range(
+                format!("{key}.uniform_ratio.ratio"),
+                u.ratio,
+                ">= 1 (largest over smallest size)",
+            ));
+        }
+        let lo = 2.0 * u.mean / (u.ratio + 1.0);
+        return Ok(SizeDistribution::Uniform {
+            lo: lo * scale,
+            hi: lo * u.ratio * scale,
+        });
     }
     if s.list.is_none()
         && (s.counts.is_some() || s.fractions.is_some() || s.by != FractionBasis::Number)
