@@ -59,14 +59,35 @@ fn scene(n: usize, far: usize) -> NativeDem {
     dem
 }
 
+/// A scene built on first use, so that a run of one benchmark (`cargo bench -- NAME`, or
+/// the test runner's one process per benchmark) builds only the scene it times: criterion
+/// calls a benchmark's routine only when its name is selected.
+struct Lazy {
+    n: usize,
+    far: usize,
+    dem: Option<NativeDem>,
+}
+
+impl Lazy {
+    fn new(n: usize, far: usize) -> Lazy {
+        Lazy { n, far, dem: None }
+    }
+
+    fn get(&mut self) -> &mut NativeDem {
+        let (n, far) = (self.n, self.far);
+        self.dem.get_or_insert_with(|| scene(n, far))
+    }
+}
+
 fn wall_cost(c: &mut Criterion) {
     let n = 10_000;
     let mut g = c.benchmark_group("walls");
     g.throughput(Throughput::Elements(n as u64));
     g.sample_size(20);
     for far in [0usize, 12, 48, 192] {
-        let mut dem = scene(n, far);
+        let mut dem = Lazy::new(n, far);
         g.bench_with_input(BenchmarkId::new("far_facets", far), &far, |b, _| {
+            let dem = dem.get();
             b.iter(|| dem.step())
         });
     }
@@ -76,17 +97,21 @@ fn wall_cost(c: &mut Criterion) {
     g.throughput(Throughput::Elements(n as u64));
     g.sample_size(20);
     for far in [0usize, 12, 48, 192] {
-        let dem = scene(n, far);
-        let walls = WallSet::new(&dem.setup.walls);
-        let p = &dem.state.particles;
+        let mut dem = Lazy::new(n, far);
         let mut bp = WallBroadPhase::new(0.2e-3);
         g.bench_with_input(BenchmarkId::new("far_facets", far), &far, |b, _| {
+            let dem = dem.get();
+            let walls = WallSet::new(&dem.setup.walls);
+            let p = &dem.state.particles;
             b.iter(|| bp.build(&walls, &p.position, &p.radius, &p.fixed))
         });
         g.bench_with_input(
             BenchmarkId::new("brute_force_far_facets", far),
             &far,
             |b, _| {
+                let dem = dem.get();
+                let walls = WallSet::new(&dem.setup.walls);
+                let p = &dem.state.particles;
                 b.iter(|| {
                     let mut k = 0usize;
                     for (x, r) in p.position.iter().zip(&p.radius) {

@@ -1,7 +1,7 @@
 //! Seeded, reproducible fault injection into the engine processes of a coupled run.
 //!
 //! Every trial starts `yadefoam run upward_seepage --set run.stall_timeout=2` (a
-//! 100-sphere column; its settling stage runs several seconds) as a child of this test
+//! 100-sphere column, settled loosely: ~2,100 steps, a second or two) as a child of this test
 //! with one engine combination, waits until `settling.csv` of the run folder has a drawn
 //! number of rows, and then injects one fault into one engine process (the victim), found
 //! by PID among the children of `yadefoam` in /proc:
@@ -110,6 +110,11 @@ const RESUME_ROWS: usize = 60;
 /// Loading-stage length of every trial [s] (the faults fall in settling; the resumed runs
 /// go to the end).
 const LOADING: &str = "run.duration=0.01";
+/// Settling criteria of every trial: R < 1e-2 and the fluid force below half the buoyant
+/// weight end the settling stage after ~2,100 steps (the case's own criteria take ~13,500:
+/// the resumed runs and the clean run go through all of it).
+const SETTLE_R: &str = "settle.tolerance=1e-2";
+const SETTLE_FLUID: &str = "settle.fluid_force_tolerance=0.5";
 /// Rows of `settling.csv` before the fault (the settling stage writes several hundred).
 const ROWS: RangeInclusive<usize> = 5..=150;
 /// `run.stall_timeout` of the runs [s]: the floor of every deadline.
@@ -681,6 +686,7 @@ fn trial_command(engines: Engines, run: &Path, checkpoints: bool) -> Command {
         .args(["run", "upward_seepage", "--dem", dem, "--cfd", cfd, "--set"])
         .arg(format!("run.stall_timeout={FLOOR_S}"))
         .args(["--set", LOADING])
+        .args(["--set", SETTLE_R, "--set", SETTLE_FLUID])
         .arg("--out")
         .arg(run)
         .stdin(Stdio::null())

@@ -1,7 +1,7 @@
 //! `run.lock_step` decides how the orchestrator and its external engines wait for one
 //! another and where they run (`yadefoam::backends::placement`); it must never change a
-//! result. A short YADE/OpenFOAM upward-seepage run (settling to R < 1e-2, then 5 ms of
-//! inflow) under each policy writes byte-identical CSV files, and `summary.json` records the
+//! result. A short YADE/OpenFOAM upward-seepage run (settling to R < 1e-2 with the fluid
+//! force below half the buoyant weight, ~2,100 steps, then 5 ms of inflow) under each policy writes byte-identical CSV files, and `summary.json` records the
 //! policy and the CPUs used.
 
 mod common;
@@ -12,7 +12,11 @@ use std::path::Path;
 use serde_json::Value;
 use yadefoam::backends::placement::allowed_cpus;
 
-const SHORT: [&str; 2] = ["settle.tolerance=1e-2", "run.duration=0.005"];
+const SHORT: [&str; 3] = [
+    "settle.tolerance=1e-2",
+    "settle.fluid_force_tolerance=0.5",
+    "run.duration=0.005",
+];
 const OUTPUTS: [&str; 5] = [
     "series.csv",
     "settling.csv",
@@ -23,7 +27,7 @@ const OUTPUTS: [&str; 5] = [
 
 fn run(policy: &str, dem: &str, cfd: &str, out: &Path) -> Value {
     let lock = format!("run.lock_step={policy}");
-    let sets = [SHORT[0], SHORT[1], lock.as_str()];
+    let sets = [SHORT[0], SHORT[1], SHORT[2], lock.as_str()];
     let dir = common::run("upward_seepage", dem, cfd, &sets, out);
     let summary: Value =
         serde_json::from_slice(&fs::read(dir.join("summary.json")).unwrap()).unwrap();

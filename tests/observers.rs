@@ -39,8 +39,13 @@ fn csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     (header, rows)
 }
 
-/// Shortened coupled runs: settle loosely, load 2 ms.
-const SHORT: [&str; 2] = ["settle.tolerance=1e-2", "run.duration=0.002"];
+/// Shortened coupled runs: settle loosely (R < 1e-2, the fluid force below half the
+/// buoyant weight), load 2 ms.
+const SHORT: [&str; 3] = [
+    "settle.tolerance=1e-2",
+    "settle.fluid_force_tolerance=0.5",
+    "run.duration=0.002",
+];
 
 #[test]
 fn series_interval_columns_and_results_follow_the_case_file() {
@@ -157,8 +162,9 @@ fn two_and_three_dimensional_beds_need_only_a_case_file() {
             case,
             &[
                 "settle.tolerance=1e-3",
-                "run.duration=0.02",
-                "observe.pressure_profiles.times=[0.02]",
+                "settle.fluid_force_tolerance=0.5",
+                "run.duration=0.005",
+                "observe.pressure_profiles.times=[0.005]",
             ],
             &dir,
         );

@@ -56,7 +56,21 @@ fn kill_during_loading(test: &str, victim: Victim) {
         descendants(me)
     );
     let tmp = tempfile::tempdir().unwrap();
-    let mut started = StartedRun::start(tmp.path(), &["--dem", "yade", "--cfd", "openfoam"]);
+    // Loose settling criteria (R < 1e-2, the fluid force below half the buoyant weight):
+    // the loading stage starts after ~2,100 steps instead of the case's ~13,500.
+    let mut started = StartedRun::start(
+        tmp.path(),
+        &[
+            "--dem",
+            "yade",
+            "--cfd",
+            "openfoam",
+            "--set",
+            "settle.tolerance=1e-2",
+            "--set",
+            "settle.fluid_force_tolerance=0.5",
+        ],
+    );
     let yadefoam = started.pid;
     let run = started.run.clone();
     // Wait for the loading stage.
