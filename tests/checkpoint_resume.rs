@@ -1,14 +1,24 @@
-//! Checkpoints and `yadefoam resume` on the native DEM with the native fluid solver or
-//! porousIcoFoam: a run stopped (SIGINT, or SIGKILL after a periodic checkpoint) and
-//! resumed writes byte for byte the files and the `summary.json` results of the same run
-//! never stopped; a checkpoint that is corrupt, of another format or of a changed case is
-//! refused; a checkpoint cadence on YADE is refused before anything starts. The
-//! porousIcoFoam test runs for real when CI=true (a failure if OpenFOAM is missing) and
-//! skips loudly without it otherwise.
+//! Checkpoints and `yadefoam resume` on every engine combination: a run stopped (SIGINT,
+//! or SIGKILL after a periodic checkpoint) and resumed writes the files and the
+//! `summary.json` results of the same run never stopped; a checkpoint that is corrupt, of
+//! another format or of a changed case is refused. The porousIcoFoam and YADE tests run for
+//! real when CI=true (a failure if a program is missing) and skip loudly without them
+//! otherwise.
 //!
-//! Tolerance: none. The engines are deterministic and a checkpoint keeps every f64 bit
-//! (porousIcoFoam's fields travel as binary f64 too), so anything but identical bytes is a
-//! defect.
+//! Tolerance on the native DEM, with either fluid engine: none. The engines are
+//! deterministic and a checkpoint keeps every f64 bit (porousIcoFoam's fields travel as
+//! binary f64 too), so anything but identical bytes is a defect.
+//!
+//! On YADE the checkpoint is YADE's own binary scene (every f64 exact, the shear-force
+//! history of each contact included). What YADE does not save is its collider's sorted
+//! bounds and the pairs it has yet to confirm: after a load the collider rebuilds them and
+//! finds new contacts in another order, so the force sums of a sphere with three or more
+//! contacts may round differently (one ulp) and the runs part at rounding level. A single
+//! file column (at most two contacts per sphere: a sum of two is the same either way) stays
+//! byte-identical; a packed bed agrees to 1e-6 relative plus 1e-6 absolute (SI units: Pa,
+//! m, N; 1e-3 of a grain diameter, 1e-7 of the bed's pressure drop) — measured, the largest
+//! difference after 10 ms is 8e-9 relative (the pressure drop), while a lost contact
+//! history or a misplaced particle changes forces and pressures at the 1e-3 to 1 level.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -190,6 +200,117 @@ fn native_openfoam_seepage_interrupted_three_times_equals_an_uninterrupted_run()
     interrupted_three_times(&["run.duration=0.03"], &["--cfd", "openfoam"]);
 }
 
+/// YADE with porousIcoFoam: YADE's own binary scene and the worker's state (SAVE/LOAD),
+/// the fluid fields as above. The single-file column keeps at most two contacts per sphere,
+/// so YADE's force sums do not depend on the order in which a reloaded collider finds the
+/// contacts: the same bytes again (module documentation).
+#[test]
+fn yade_openfoam_seepage_interrupted_three_times_equals_an_uninterrupted_run() {
+    if !common::yade_and_openfoam() {
+        return;
+    }
+    interrupted_three_times(
+        &[
+            "settle.tolerance=1e-2",
+            "settle.fluid_force_tolerance=0.5",
+            "run.duration=0.01",
+        ],
+        &["--dem", "yade", "--cfd", "openfoam"],
+    );
+}
+
+/// A packed bed on YADE (240 frictional spheres, up to six contacts each), killed after a
+/// checkpoint of its loading stage and resumed: the same files, steps and results to the
+/// tolerance of the module documentation (1e-6 relative + 1e-6 absolute), checked by
+/// `yadefoam compare`.
+#[test]
+fn yade_packed_bed_killed_after_a_checkpoint_resumes_to_rounding() {
+    if !common::yade() {
+        return;
+    }
+    let sets = ["settle.tolerance=1e-3", "run.duration=0.01"];
+    let engines = ["--dem", "yade"];
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    let o = output(&run_args("packed_bed_2d", &sets, &whole, &engines));
+    assert!(o.status.success(), "{}", text(&o));
+    let parts = dir.path().join("parts");
+    let mut extra = vec!["--checkpoint-every", "0.004s-sim"];
+    extra.extend_from_slice(&engines);
+    kill_after_first_checkpoint(&run_args("packed_bed_2d", &sets, &parts, &extra), &parts);
+    let o = output(&["resume".into(), parts.display().to_string()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let names = |d: &Path| files(d).into_iter().map(|f| f.0).collect::<Vec<_>>();
+    assert_eq!(
+        names(&whole),
+        names(&parts),
+        "the two runs wrote different files"
+    );
+    let (a, b) = (summary(&whole), summary(&parts));
+    assert_eq!(b["status"], "completed", "{b}");
+    for key in ["dem_steps", "fluid_steps", "parameters"] {
+        assert_eq!(a[key], b[key], "summary.json `{key}` differs");
+    }
+    let args: Vec<String> = ["compare", "--rtol", "1e-6", "--atol", "1e-6"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([parts.display().to_string(), whole.display().to_string()])
+        .collect();
+    let o = output(&args);
+    assert!(o.status.success(), "resumed against whole:\n{}", text(&o));
+    // The comparison can fail: a run of another length does not pass it.
+    let short = dir.path().join("short");
+    let o = output(&run_args(
+        "packed_bed_2d",
+        &["settle.tolerance=1e-3", "run.duration=0.005"],
+        &short,
+        &["--dem", "native"],
+    ));
+    assert!(o.status.success(), "{}", text(&o));
+    let mut args = args;
+    args[6] = short.display().to_string();
+    assert_eq!(
+        output(&args).status.code(),
+        Some(1),
+        "a native run compared"
+    );
+}
+
+/// Start `args` (with a checkpoint cadence), SIGKILL it once its first checkpoint is on
+/// disk and a few more steps are done (a crash: no final checkpoint, `summary.json` left
+/// "running", rows beyond the checkpoint on disk).
+fn kill_after_first_checkpoint(args: &[String], run: &Path) {
+    let child = yadefoam()
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut g = Guard(child);
+    let cp = run.join("checkpoint.bin");
+    let t0 = Instant::now();
+    loop {
+        if cp.exists() {
+            std::thread::sleep(Duration::from_millis(30));
+            break;
+        }
+        if let Some(s) = g.0.try_wait().unwrap() {
+            panic!("the run ended ({s}) before its first checkpoint");
+        }
+        assert!(t0.elapsed() < Duration::from_secs(300), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let _ = g.0.kill();
+    let _ = g.0.wait();
+    // Killed mid-run, or (a short run) done just before the kill landed.
+    let status = summary(run)["status"].clone();
+    assert!(
+        status == "running" || status == "completed",
+        "status {status} after SIGKILL"
+    );
+}
+
 /// Run the seepage column with `sets` and `engines` once whole and once stopped by SIGINT
 /// and resumed up to three times; the two must be the same.
 fn interrupted_three_times(sets: &[&str], engines: &[&str]) {
@@ -251,38 +372,7 @@ fn killed_after_a_checkpoint_equals_whole_on(
     let parts = dir.path().join("parts");
     let mut extra = vec!["--checkpoint-every", cadence];
     extra.extend_from_slice(engines);
-    let args = run_args(case, sets, &parts, &extra);
-    let child = yadefoam()
-        .args(&args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut g = Guard(child);
-    let cp = parts.join("checkpoint.bin");
-    let t0 = Instant::now();
-    loop {
-        if cp.exists() {
-            // Past the first checkpoint by a few more steps.
-            std::thread::sleep(Duration::from_millis(30));
-            break;
-        }
-        if let Some(s) = g.0.try_wait().unwrap() {
-            panic!("{case}: the run ended ({s}) before its first checkpoint");
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(300),
-            "{case}: no checkpoint"
-        );
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    let finished = g.0.try_wait().unwrap().is_some();
-    let _ = g.0.kill();
-    let _ = g.0.wait();
-    if !finished {
-        assert_eq!(summary(&parts)["status"], "running");
-    }
+    kill_after_first_checkpoint(&run_args(case, sets, &parts, &extra), &parts);
     if summary(&parts)["status"] != "completed" {
         let o = output(&["resume".into(), parts.display().to_string()]);
         assert!(o.status.success(), "{case}: {}", text(&o));
@@ -437,19 +527,8 @@ fn cadences_are_checked_before_anything_starts() {
         ),
         (vec!["--checkpoint-every", "-5s"], "positive and finite"),
         (
-            vec!["--checkpoint-every", "30s", "--dem", "yade"],
-            "needs the native DEM",
-        ),
-        (
-            vec![
-                "--checkpoint-every",
-                "1m",
-                "--dem",
-                "yade",
-                "--cfd",
-                "openfoam",
-            ],
-            "needs the native DEM",
+            vec!["--checkpoint-every", "0s-sim", "--dem", "yade"],
+            "positive and finite",
         ),
     ] {
         let out = dir.path().join("never");

@@ -59,10 +59,12 @@
 //! its last checkpoint with the real solver, and the completed run must hold byte for byte
 //! the CSV files and results of a clean run of the same command (run once, without
 //! faults). A fault before the first checkpoint (fewer than [`RESUME_ROWS`] rows) leaves
-//! none, and `resume` must refuse with that reason. YADE runs cannot be checkpointed.
+//! none, and `resume` must refuse with that reason. Trials on YADE do not checkpoint:
+//! each would need a clean YADE run to reach, and tests/checkpoint_resume.rs resumes YADE
+//! runs (SIGINT and SIGKILL) already.
 //!
-//! Not covered: resuming a YADE run (not implemented); corrupting the driver's frames to
-//! the engines (the engines' own checks, not the harness's supervision).
+//! Not covered: corrupting the driver's frames to the engines (the engines' own checks,
+//! not the harness's supervision).
 //!
 //! The trials run one after another in one test (the descendant checks must not see
 //! another trial's processes, and the 2-core machine must not be oversubscribed); a summary

@@ -25,6 +25,13 @@ Frames (all little endian; a magic is the 4 ASCII bytes, i.e. a u32):
                     [u64 nc, nc x (u64 a, u64 b, f64 normal_force)]
   driver -> worker  WALL u64 wall u32 enabled                        (remove / restore)
   worker -> driver  WACK u32 status                                  (0 = done)
+  driver -> worker  SAVE                                             (checkpoint)
+  worker -> driver  SAVD u64 len_scene u64 len_extra scene extra     (YADE's own binary
+                                                                      scene, O.sceneToString;
+                                                                      the worker's state as
+                                                                      JSON)
+  driver -> worker  LOAD u64 len_scene u64 len_extra scene extra     (what SAVD sent)
+  worker -> driver  LDED u64 iter f64 time                           (scene loaded)
   driver -> worker  QUIT                                             (exit 0)
 EOF on stdin ends the worker with status 0; any exception prints a traceback on stderr
 and exits with status 1; a YADE import failure exits with status 3.
@@ -55,6 +62,12 @@ MAGIC_STATE = b"STAT"
 MAGIC_QUIT = b"QUIT"
 MAGIC_WALL = b"WALL"
 MAGIC_WALL_DONE = b"WACK"
+MAGIC_SAVE = b"SAVE"
+MAGIC_SAVED = b"SAVD"
+MAGIC_LOAD = b"LOAD"
+MAGIC_LOADED = b"LDED"
+# Format of the worker's part of a checkpoint (the JSON of `Driver.save`).
+CHECKPOINT_FORMAT = 1
 FLAG_FORCES = 1
 FLAG_CONTACTS = 2
 FLAG_ANGULAR = 4
@@ -298,6 +311,24 @@ class DynamicPairs:
         self.base = (list(map(tuple, self.mm_kn.matches)),
                      list(map(tuple, self.mm_second.matches)))
 
+    def save(self):
+        """The class pairs registered so far (JSON)."""
+        return {"known": self.known.tolist(), "all": [list(map(list, self.all[0])),
+                                                     list(map(list, self.all[1]))],
+                "runs": self.runs, "seconds": self.seconds}
+
+    def load(self, saved, ip2):
+        """Registered pairs of a checkpoint; `ip2` the loaded scene's physics functor,
+        whose MatchMakers already hold them (they are part of YADE's scene)."""
+        base = self.base
+        self.attach(ip2)
+        self.base = base
+        self.known = self.np.array(saved["known"], dtype=self.np.int64)
+        self.all = (list(map(tuple, saved["all"][0])), list(map(tuple, saved["all"][1])))
+        self.runs = int(saved["runs"])
+        self.seconds = float(saved["seconds"])
+        self.last_run = -1
+
     def params(self, a, b):
         """kn, ks of class pairs (a, b): SPEC Eq. 2.1-2.2 in the operation order of
         `StiffnessRule::pair` (src/dem/setup.rs)."""
@@ -509,6 +540,7 @@ class Driver:
                 b.groupMask = FIXED_MASK
         # Walls: one or more bodies each (the faces of a container), ids from N on.
         self.planes = {}
+        self.body_spec = {}
         self.body_wall = []
         self.wall_body_ids = [[] for _ in walls]
         for entry in res["wall_bodies"]:
@@ -516,6 +548,7 @@ class Driver:
             cls = int(res["wall_class"][k])
             for spec in entry["bodies"]:
                 body_id = n + len(self.body_wall)
+                self.body_spec[body_id] = (spec, cls)
                 bodies.append(self.make_wall_body(utils, spec, cls, body_id))
                 self.body_wall.append(k)
                 self.wall_body_ids[k].append(body_id)
@@ -690,6 +723,73 @@ class Driver:
             elif enabled and bid in self.removed:
                 O.bodies.insertAtId(self.removed.pop(bid), bid)
         self.dashpot = {}
+
+    # ------------------------------------------------------------- checkpoints
+
+    def save(self):
+        """The evolving state for a checkpoint: YADE's own serialisation of the scene
+        (binary, every f64 exact: bodies, real interactions with their geometry and
+        shear-force history, engines with the pair tables registered so far, iteration
+        and time) and, as JSON, what lives in this driver only (the removed wall bodies,
+        the registered class pairs)."""
+        scene = self.O.sceneToString()
+        extra = {"format": CHECKPOINT_FORMAT, "n": self.n,
+                 "bodies": len(self.states),
+                 "removed": sorted(self.removed)}
+        if self.dyn is not None:
+            extra["dynamic_pairs"] = self.dyn.save()
+        return scene, json.dumps(extra).encode()
+
+    def load(self, scene, extra):
+        """Put back what `save` returned, into a driver built from the same scene JSON:
+        the YADE scene replaces the one just built, and every reference this driver keeps
+        into it (body states, forces, engines, MatchMakers) is taken again."""
+        extra = json.loads(extra.decode())
+        if extra.get("format") != CHECKPOINT_FORMAT:
+            raise ValueError("checkpoint of worker format %r, this worker reads %d"
+                             % (extra.get("format"), CHECKPOINT_FORMAT))
+        if extra["n"] != self.n or extra["bodies"] != len(self.states):
+            raise ValueError("checkpoint of %d particles and %d bodies; the scene has %d and %d"
+                             % (extra["n"], extra["bodies"], self.n, len(self.states)))
+        if (extra.get("dynamic_pairs") is None) != (self.dyn is None):
+            raise ValueError("checkpoint and scene differ in their pair registration")
+        O = self.O
+        O.stringToScene(scene)
+        if len(O.bodies) != len(self.states):
+            raise ValueError("the loaded scene has %d bodies, not %d"
+                             % (len(O.bodies), len(self.states)))
+        from yade import utils
+        self.removed = {}
+        for bid in extra["removed"]:
+            if O.bodies[bid] is not None:
+                raise ValueError("body %d is removed in the checkpoint but in the scene" % bid)
+            spec, cls = self.body_spec[bid]
+            self.removed[bid] = self.make_wall_body(utils, spec, cls, bid)
+        for bid in range(len(self.states)):
+            b = O.bodies[bid]
+            if b is None and bid not in self.removed:
+                raise ValueError("body %d is missing from the loaded scene" % bid)
+            self.states[bid] = (b if b is not None else self.removed[bid]).state
+        self.particle_states = self.states[:self.n]
+        self.forces = O.forces
+        yade = self.yade
+        loops = [e for e in O.engines if isinstance(e, yade.InteractionLoop)]
+        newtons = [e for e in O.engines if isinstance(e, yade.NewtonIntegrator)]
+        colliders = [e for e in O.engines if isinstance(e, yade.InsertionSortCollider)]
+        if len(loops) != 1 or len(newtons) != 1 or len(colliders) != 1:
+            raise ValueError("the loaded scene's engines are not this worker's")
+        self.newton = newtons[0]
+        self.collider = colliders[0]
+        self.runner = next((e for e in O.engines if isinstance(e, yade.PyRunner)
+                            and e.label == "yadefoam_in_step"), None)
+        if self.dyn is not None:
+            self.dyn.load(extra["dynamic_pairs"], loops[0].physDispatcher.functors[0])
+        # Permanent forces are not part of YADE's scene: the next STEP sets or clears them.
+        self.forces_set = True
+        self.dashpot = {}
+        self.contact_stats = None
+        self.unbalanced_in_step = None
+        return O.iter, O.time
 
     # ------------------------------------------------------------- inside a step
 
@@ -1162,6 +1262,17 @@ def serve(driver):
             else:
                 log("WALL names wall %d of %d" % (wall, len(driver.wall_body_ids)))
             write_all(MAGIC_WALL_DONE + struct.pack("<I", 0 if ok else 1))
+        elif magic == MAGIC_SAVE:
+            scene, extra = driver.save()
+            write_all(MAGIC_SAVED + struct.pack("<QQ", len(scene), len(extra)) + scene + extra)
+        elif magic == MAGIC_LOAD:
+            ls, le = struct.unpack("<QQ", read_exact(16))
+            scene = read_exact(ls) if ls else b""
+            extra = read_exact(le) if le else b""
+            if scene is None or extra is None:
+                raise EOFError("stdin closed in the middle of a LOAD frame")
+            it, t = driver.load(scene, extra)
+            write_all(MAGIC_LOADED + struct.pack("<Qd", it, t))
         elif magic == MAGIC_QUIT:
             if driver.dyn is not None:
                 log(driver.dyn.summary())

@@ -95,12 +95,6 @@ pub fn run(
     let cadence = Cadence::parse_all(checkpoint_every).map_err(anyhow::Error::msg)?;
     let path = resolve_case_path(case)?;
     let loaded = Case::load(&path, sets)?;
-    if cadence != Cadence::default() && dem != DemKind::Native {
-        bail!(
-            "--checkpoint-every needs the native DEM (--dem native, with --cfd native or \
-             openfoam): YADE runs cannot be checkpointed or resumed yet"
-        );
-    }
     let reuse = if force { Reuse::Replace } else { Reuse::Refuse };
     // SIGINT/SIGTERM end the run at the end of a step, not the process in the middle of one.
     crate::signals::install().context("cannot install the SIGINT/SIGTERM handlers")?;
@@ -216,8 +210,8 @@ fn execute(
             )
         } else {
             format!(
-                "no checkpoint was written (YADE runs cannot be checkpointed yet, and a second \
-                 signal stops a run at once, without one): run it again with --out {} --force",
+                "no checkpoint was written (a second signal stops a run at once, without \
+                 one): run it again with --out {} --force",
                 run_dir.path.display()
             )
         };

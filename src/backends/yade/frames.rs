@@ -23,6 +23,15 @@ pub const MAGIC_WALL: [u8; 4] = *b"WALL";
 /// Worker → driver: the wall command was carried out (`u32 status`, 0 = done, follows).
 pub const MAGIC_WALL_DONE: [u8; 4] = *b"WACK";
 
+/// Driver → worker: send the state for a checkpoint.
+pub const MAGIC_SAVE: [u8; 4] = *b"SAVE";
+/// Worker → driver: the checkpoint (`u64 len_scene`, `u64 len_extra`, then the bytes).
+pub const MAGIC_SAVED: [u8; 4] = *b"SAVD";
+/// Driver → worker: load a checkpoint (`u64 len_scene`, `u64 len_extra`, the bytes).
+pub const MAGIC_LOAD: [u8; 4] = *b"LOAD";
+/// Worker → driver: the checkpoint is loaded (`u64 iter`, `f64 time` follow).
+pub const MAGIC_LOADED: [u8; 4] = *b"LDED";
+
 /// STEP flag: 3N f64 external forces follow the header.
 pub const FLAG_FORCES: u32 = 1;
 /// STEP flag: the STATE reply carries the contact list.
@@ -41,6 +50,10 @@ pub const STATE_STATS_LEN: usize = 32;
 pub const CONTACT_LEN: usize = 24;
 /// Bytes of the WACK frame.
 pub const WALL_DONE_LEN: usize = 8;
+/// Bytes of the SAVD header (magic and the two lengths).
+pub const SAVED_HEAD_LEN: usize = 20;
+/// Bytes of the LDED frame.
+pub const LOADED_LEN: usize = 20;
 
 /// A frame that does not match the protocol.
 #[derive(Debug, Clone, PartialEq)]
@@ -90,6 +103,34 @@ pub fn encode_wall(wall: u64, enabled: bool) -> Vec<u8> {
 pub fn decode_wall_done(b: &[u8; WALL_DONE_LEN]) -> Result<u32, FrameError> {
     check_magic(b, MAGIC_WALL_DONE)?;
     Ok(u32::from_le_bytes(b[4..8].try_into().expect("4 bytes")))
+}
+
+/// Encode the SAVE command.
+pub fn encode_save() -> Vec<u8> {
+    MAGIC_SAVE.to_vec()
+}
+
+/// Decode the SAVD header: the lengths of YADE's scene and of the worker's own state.
+pub fn decode_saved_head(b: &[u8; SAVED_HEAD_LEN]) -> Result<(u64, u64), FrameError> {
+    check_magic(b, MAGIC_SAVED)?;
+    Ok((u64_at(b, 4), u64_at(b, 12)))
+}
+
+/// Encode a LOAD command carrying what SAVD returned.
+pub fn encode_load(scene: &[u8], extra: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(20 + scene.len() + extra.len());
+    out.extend_from_slice(&MAGIC_LOAD);
+    out.extend_from_slice(&(scene.len() as u64).to_le_bytes());
+    out.extend_from_slice(&(extra.len() as u64).to_le_bytes());
+    out.extend_from_slice(scene);
+    out.extend_from_slice(extra);
+    out
+}
+
+/// Decode the LDED frame: the iteration and time of the loaded scene.
+pub fn decode_loaded(b: &[u8; LOADED_LEN]) -> Result<(u64, f64), FrameError> {
+    check_magic(b, MAGIC_LOADED)?;
+    Ok((u64_at(b, 4), f64_at(b, 12)))
 }
 
 /// Encode the QUIT command.

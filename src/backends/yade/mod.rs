@@ -29,7 +29,7 @@ use std::process::Command;
 use std::time::Duration;
 
 use nalgebra::Vector3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::process::{ChildProcess, SpawnOptions, StdoutUse, DEFAULT_STALL_TIMEOUT, INSTALL_HINT};
 use super::{BackendError, ContactForce, DemBackend, DemStats};
@@ -63,6 +63,14 @@ pub const READY_TIMEOUT: Duration = Duration::from_secs(120);
 /// spheres touches at most 12, and walls and polydispersity add a few tens): more is a
 /// damaged frame.
 pub const MAX_CONTACTS_PER_PARTICLE: u64 = 1000;
+
+/// Most bytes per particle (and per wall body) a SAVD frame may announce: a body and
+/// its share of the interactions take a few hundred bytes in YADE's binary scene.
+pub const MAX_CHECKPOINT_BYTES_PER_BODY: u64 = 1 << 16;
+/// Time allowed for the worker to serialise or load its scene (SAVE, LOAD).
+pub const CHECKPOINT_TIMEOUT: Duration = Duration::from_secs(120);
+/// Format of [`YadeCheckpoint`].
+const CHECKPOINT_FORMAT: u32 = 1;
 
 const EXIT_UNAVAILABLE: i32 = 3;
 /// Worker exit status: the scene uses something YADE cannot represent.
@@ -802,6 +810,26 @@ impl YadeDem {
     }
 }
 
+/// The checkpoint of the YADE engine: YADE's own binary serialisation of the scene and
+/// the worker's state (SAVE), with what this side keeps of the last STATE frame, so that
+/// a resumed run sees the same positions, velocities and statistics before its next step.
+#[derive(Serialize, Deserialize)]
+struct YadeCheckpoint {
+    format: u32,
+    iter: u64,
+    time: f64,
+    positions: Vec<Vector3<f64>>,
+    velocities: Vec<Vector3<f64>>,
+    angular: Option<Vec<Vector3<f64>>>,
+    stats: DemStats,
+    angular_every_exchange: bool,
+    contacts_every_exchange: bool,
+    #[serde(with = "serde_bytes")]
+    scene: Vec<u8>,
+    #[serde(with = "serde_bytes")]
+    worker: Vec<u8>,
+}
+
 /// What one STEP round trip brought back.
 struct Exchanged {
     head: frames::StateHead,
@@ -961,6 +989,94 @@ impl DemBackend for YadeDem {
             return Err(protocol(format!("the worker could not change wall {wall}")));
         }
         // The contacts of the current state changed (the wall's are dropped).
+        *self.contacts.get_mut() = None;
+        Ok(())
+    }
+
+    fn can_checkpoint(&self) -> bool {
+        true
+    }
+
+    fn save_state(&self) -> Result<Vec<u8>, BackendError> {
+        if self.finished {
+            return Err(protocol("save_state after finish".into()));
+        }
+        let mut child = self.child.borrow_mut();
+        child.write_all(&frames::encode_save())?;
+        let mut head = [0u8; frames::SAVED_HEAD_LEN];
+        child.read_exact_within(&mut head, CHECKPOINT_TIMEOUT)?;
+        let (ls, le) = frames::decode_saved_head(&head).map_err(|e| child.corrupt(e.0))?;
+        let bound = MAX_CHECKPOINT_BYTES_PER_BODY * (self.n + self.wall_kinds.len() + 1) as u64;
+        if ls.saturating_add(le) > bound {
+            return Err(child.corrupt(format!(
+                "a checkpoint of {ls} + {le} bytes for {} particles (more than {bound})",
+                self.n
+            )));
+        }
+        let mut scene = vec![0u8; ls as usize];
+        child.read_exact_within(&mut scene, CHECKPOINT_TIMEOUT)?;
+        let mut worker = vec![0u8; le as usize];
+        child.read_exact_within(&mut worker, CHECKPOINT_TIMEOUT)?;
+        drop(child);
+        let cp = YadeCheckpoint {
+            format: CHECKPOINT_FORMAT,
+            iter: self.iter,
+            time: self.time,
+            positions: self.positions.clone(),
+            velocities: self.velocities.clone(),
+            angular: self.angular.get().cloned(),
+            stats: self.stats,
+            angular_every_exchange: self.angular_every_exchange.get(),
+            contacts_every_exchange: self.contacts_every_exchange.get(),
+            scene,
+            worker,
+        };
+        rmp_serde::to_vec(&cp).map_err(|e| BackendError::Other(format!("YADE state: {e}")))
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), BackendError> {
+        let cp: YadeCheckpoint = rmp_serde::from_slice(state)
+            .map_err(|e| BackendError::Other(format!("the checkpointed YADE state: {e}")))?;
+        if cp.format != CHECKPOINT_FORMAT {
+            return Err(BackendError::Other(format!(
+                "the checkpointed YADE state is of format {}, this program reads {}",
+                cp.format, CHECKPOINT_FORMAT
+            )));
+        }
+        if cp.positions.len() != self.n || cp.velocities.len() != self.n {
+            return Err(BackendError::Other(format!(
+                "the checkpointed YADE state has {} particles; the scene has {}",
+                cp.positions.len(),
+                self.n
+            )));
+        }
+        if self.finished {
+            return Err(protocol("restore_state after finish".into()));
+        }
+        let child = self.child.get_mut();
+        child.write_all(&frames::encode_load(&cp.scene, &cp.worker))?;
+        let mut b = [0u8; frames::LOADED_LEN];
+        // A worker that cannot load it exits with its traceback, in the error's last lines.
+        child.read_exact_within(&mut b, CHECKPOINT_TIMEOUT)?;
+        let (iter, time) = frames::decode_loaded(&b).map_err(|e| child.corrupt(e.0))?;
+        if iter != cp.iter || time.to_bits() != cp.time.to_bits() {
+            return Err(child.corrupt(format!(
+                "the loaded scene is at step {iter}, t = {time:e} s; the checkpoint at step {}, \
+                 t = {:e} s",
+                cp.iter, cp.time
+            )));
+        }
+        self.iter = cp.iter;
+        self.time = cp.time;
+        self.positions = cp.positions;
+        self.velocities = cp.velocities;
+        self.stats = cp.stats;
+        self.angular = OnceCell::new();
+        if let Some(w) = cp.angular {
+            let _ = self.angular.set(w);
+        }
+        self.angular_every_exchange.set(cp.angular_every_exchange);
+        self.contacts_every_exchange.set(cp.contacts_every_exchange);
         *self.contacts.get_mut() = None;
         Ok(())
     }
