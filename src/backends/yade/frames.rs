@@ -238,6 +238,29 @@ mod tests {
     }
 
     #[test]
+    fn checkpoint_frames_layout_and_bad_magic() {
+        assert_eq!(encode_save(), b"SAVE");
+        let l = encode_load(b"scene", b"{}");
+        assert_eq!(&l[..4], b"LOAD");
+        assert_eq!((u64_at(&l, 4), u64_at(&l, 12)), (5, 2));
+        assert_eq!(&l[20..], b"scene{}");
+        let mut h = [0u8; SAVED_HEAD_LEN];
+        h[..4].copy_from_slice(b"SAVD");
+        h[4..12].copy_from_slice(&7u64.to_le_bytes());
+        h[12..20].copy_from_slice(&9u64.to_le_bytes());
+        assert_eq!(decode_saved_head(&h), Ok((7, 9)));
+        h[..4].copy_from_slice(b"STAT");
+        assert!(decode_saved_head(&h).is_err());
+        let mut d = [0u8; LOADED_LEN];
+        d[..4].copy_from_slice(b"LDED");
+        d[4..12].copy_from_slice(&42u64.to_le_bytes());
+        d[12..20].copy_from_slice(&0.25f64.to_le_bytes());
+        assert_eq!(decode_loaded(&d), Ok((42, 0.25)));
+        d[0] = b'X';
+        assert!(decode_loaded(&d).is_err());
+    }
+
+    #[test]
     fn state_head_roundtrip_and_bad_magic() {
         let mut b = [0u8; STATE_HEAD_LEN];
         b[..4].copy_from_slice(b"STAT");
