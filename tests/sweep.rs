@@ -228,6 +228,28 @@ fn a_slurm_array_runs_task_by_task_and_collects_like_a_local_sweep() {
     assert!(r.iter().all(|x| x[4] == "completed"), "{r:?}");
     let outcomes: Vec<&str> = r.iter().map(|x| x[6].as_str()).collect();
     assert_eq!(outcomes, ["0", "0", "0", "1"]);
+    // Separated outcomes have no fit and no plot; with the second run's outcome flipped
+    // (0, 1, 0, 1: overlapping) the collected sweep has both.
+    let summary = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    assert!(summary(&out.join("summary.json"))["fit"]["error"].is_string());
+    assert!(!out.join("fit.png").exists());
+    let run1 = out.join("runs").join("00001").join("summary.json");
+    let mut s1 = summary(&run1);
+    s1["results"]["quick_condition"] = serde_json::Value::Bool(true);
+    std::fs::write(&run1, serde_json::to_string(&s1).unwrap()).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .args(["sweep", "--collect"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let fit = summary(&out.join("summary.json"))["fit"].clone();
+    assert!(fit["b1"].as_f64().is_some_and(f64::is_finite), "{fit}");
+    assert_eq!(fit["plot"], "fit.png", "{fit}");
+    let png = std::fs::read(out.join("fit.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     // --collect of a folder that is not a sweep.
     let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
         .args(["sweep", "--collect"])

@@ -5,13 +5,15 @@
 //!
 //! Layout of `DIR`: `runs/<index>/` (each a run folder of `yadefoam run`), `runs/<index>.log`
 //! (its output), `runs.csv` (`index,value,repeat,seed,status,wall_time_s,outcome`) and
-//! `summary.json` (the counts, and the fit). Each run is a child `yadefoam run` (a failed
+//! `summary.json` (the counts, and the fit), `fit.png` (the fitted curve over the outcomes,
+//! [`fit_plot`]). Each run is a child `yadefoam run` (a failed
 //! run is recorded, `failed` or `refused`, and the others go on). Started again on the same
 //! `DIR`, a sweep skips the runs that finished (completed or failed), continues those with
 //! a checkpoint (`yadefoam resume`) and starts the others afresh. SIGINT/SIGTERM reach the
 //! runs (they checkpoint when they can); the sweep starts no new run and records what it
 //! has.
 
+pub mod fit_plot;
 pub mod plan;
 pub mod search;
 pub mod slurm;
@@ -385,7 +387,10 @@ fn write_runs_csv(path: &Path, records: &[RunRecord]) -> std::io::Result<()> {
         .sync_all()
 }
 
-/// `summary.json` of the sweep: the counts, and the fit of `--fit`.
+/// The PNG of the fit in `DIR`.
+pub const FIT_PLOT: &str = "fit.png";
+
+/// `summary.json` of the sweep: the counts, and the fit of `--fit` (drawn as [`FIT_PLOT`]).
 fn summarize(o: &SweepOptions, records: &[RunRecord], planned: usize) -> Value {
     let count = |s: &str| records.iter().filter(|r| r.status == s).count();
     let mut v = json!({
@@ -416,6 +421,14 @@ fn summarize(o: &SweepOptions, records: &[RunRecord], planned: usize) -> Value {
                     json!({"x": ip.x, "standard_error": ip.standard_error,
                            "interval_95": ip.interval.map(|(a, b)| vec![a, b])})
                 };
+                let png = o.out.join(FIT_PLOT);
+                let plot = match fit_plot::plot_fit(&png, &o.param.key, f, &x, &y, &m) {
+                    Ok(()) => json!(FIT_PLOT),
+                    Err(e) => {
+                        eprintln!("sweep: {} not drawn: {e}", png.display());
+                        Value::Null
+                    }
+                };
                 json!({
                     "result": f,
                     "observations": x.len(),
@@ -423,6 +436,7 @@ fn summarize(o: &SweepOptions, records: &[RunRecord], planned: usize) -> Value {
                     "b0_standard_error": s0, "b1_standard_error": s1,
                     "likelihood_ratio": d, "p_value": p,
                     "x50": inv(0.5), "x95": inv(0.95),
+                    "plot": plot,
                 })
             }
             Err(e) => json!({"result": f, "observations": x.len(), "error": e.to_string()}),
