@@ -5,14 +5,14 @@
 //! * `centre`: each sphere's whole volume goes to the cell containing its centre (the
 //!   dissertation's method; SPEC §1.1 evidence from Tables 6.1 and 7.4).
 //! * `divided`: each sphere's volume is split across the cells it overlaps by the exact volume
-//!   of the sphere–box intersection. The volume is ∫ A(z) dz, where A is the closed-form area of
-//!   a disk ∩ rectangle (inclusion–exclusion of quadrant areas). The integrand is analytic
-//!   between the heights where the disk radius passes an edge or a corner of the rectangle; the
-//!   integral is split there and each piece is integrated by 20-point Gauss–Legendre after the
-//!   substitution z = a + (b − a)(3u² − 2u³), which turns the (z − z_b)^{3/2} behaviour at the
-//!   breakpoints into an analytic integrand. Measured accuracy: relative error ≤ 1e-13 of the
-//!   sphere volume (tests: cap volumes, octants, conservation over random placements). The part
-//!   of a sphere outside the grid is not counted.
+//!   of the sphere–box intersection, in closed form: a box cutting the sphere along one axis
+//!   is a slab, π [r² (z1 − z0) − (z1³ − z0³)/3]; otherwise the volume is ∫ A(z) dz with A the
+//!   area of a disk ∩ rectangle by inclusion–exclusion of quadrant areas, and each quadrant's
+//!   integral over z has an antiderivative of elementary functions ([`Slices`], written so
+//!   that no digits are lost where a face touches the sphere). Tests: caps, octants, the
+//!   pieces of random partitions summing to the sphere (1e-13), invariance under permuted and
+//!   reflected axes (1e-14), and boxes checked to 40 digits. The part of a sphere outside the
+//!   grid is not counted.
 //!
 //! Outputs per cell (SPEC §1.1): porosity n = 1 − V_s/V_cell clamped to [n_floor, 1] (n = 1 in
 //! empty cells), volume-weighted mean particle velocity Ū_p = Σ V u / Σ V and volume-weighted
@@ -20,8 +20,6 @@
 //! caller-owned [`CellFields`]; nothing is allocated per call.
 //!
 //! To add a model: a new variant and its per-sphere volume distribution in [`PorosityModel::compute`].
-
-use std::sync::OnceLock;
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -182,7 +180,7 @@ fn deposit(out: &mut CellFields, c: usize, v: f64, u: &Vector3<f64>, d: f64) {
 }
 
 /// Exact volume of the intersection of the sphere (centre, r) with the box [lo, hi] [m³]
-/// (quadrature as described in the module header; relative accuracy ≈ 1e-13).
+/// (closed form, module header; within ~1e-15 of the sphere volume).
 pub fn sphere_box_volume(
     centre: &Vector3<f64>,
     r: f64,
@@ -213,129 +211,246 @@ pub fn sphere_box_volume(
     let (x0, x1, y0, y1) = (a.x, b.x, a.y, b.y);
     let z0 = a.z.max(-r);
     let z1 = b.z.min(r);
-    // Breakpoints: heights where ρ(z) = √(r² − z²) equals an edge or corner distance.
-    let mut bps = [0.0f64; 18];
-    let mut nb = 0;
-    let r2 = r * r;
-    let mut push = |q2: f64| {
-        if q2 < r2 {
-            let z = (r2 - q2).sqrt();
-            for zz in [z, -z] {
-                if zz > z0 && zz < z1 && nb < bps.len() {
-                    bps[nb] = zz;
-                    nb += 1;
-                }
-            }
-        }
-    };
-    for xe in [x0, x1] {
-        push(xe * xe);
-    }
-    for ye in [y0, y1] {
-        push(ye * ye);
-    }
-    for xe in [x0, x1] {
-        for ye in [y0, y1] {
-            push(xe * xe + ye * ye);
-        }
-    }
-    let bps = &mut bps[..nb];
-    bps.sort_by(f64::total_cmp);
-    let (nodes, weights) = gauss_legendre_20();
-    let mut total = 0.0;
-    let mut za = z0;
-    for zb in bps.iter().copied().chain(std::iter::once(z1)) {
-        if zb > za {
-            let len = zb - za;
-            let mut s = 0.0;
-            for (t, w) in nodes.iter().zip(weights.iter()) {
-                // u ∈ [0, 1]; z = za + len (3u² − 2u³), dz = len 6u(1 − u) du.
-                let u = 0.5 * (t + 1.0);
-                let z = za + len * u * u * (3.0 - 2.0 * u);
-                let jac = len * 6.0 * u * (1.0 - u);
-                let rho2 = (r2 - z * z).max(0.0);
-                s += w * jac * disk_rect_area(rho2.sqrt(), x0, x1, y0, y1);
-            }
-            total += 0.5 * s;
-        }
-        za = zb;
-    }
-    total
+    // ∫ A(z) dz, A the disk ∩ rectangle area by inclusion–exclusion of quadrant areas,
+    // each quadrant integrated in closed form.
+    let s = Slices { r, z0, z1 };
+    let v = s.quadrant(x0, y0) - s.quadrant(x1, y0) - s.quadrant(x0, y1) + s.quadrant(x1, y1);
+    v.clamp(0.0, sphere_volume(r))
 }
 
-/// Area of the disk of radius ρ (centred at the origin) inside [x0, x1] × [y0, y1].
-fn disk_rect_area(rho: f64, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
-    if rho <= 0.0 {
-        return 0.0;
-    }
-    quadrant(x0, y0, rho) - quadrant(x1, y0, rho) - quadrant(x0, y1, rho) + quadrant(x1, y1, rho)
+/// The ball of radius r about the origin between the heights z0 ≤ z1 (|z0|, |z1| ≤ r):
+/// closed-form volumes of its parts beyond planes x = a, y = b.
+///
+/// With ρ(z)² = r² − z², the disk of radius ρ has area H(c) = ρ² acos(c/ρ) − c √(ρ² − c²)
+/// beyond x = c ≥ 0 (|c| < ρ), and Q(a, b) = ½ [H(a) + H(b)] − πρ²/4 + a b in the quadrant
+/// {x > a, y > b} for a, b ≥ 0 with a² + b² < ρ² (both from integrating √(ρ² − x²)).
+/// Negative offsets follow by reflection: H(−c) = πρ² − H(c), Q(−a, b) = H(b) − Q(a, b).
+/// Integrated over z (by parts: d acos(c/ρ)/dz = −c z / (ρ² √(k² − z²)), k² = r² − c²):
+///
+/// ∫ H dz = Φ_c(z) = (r² z − z³/3) acos(c/ρ) − (c/3)(k² + 2r²) asin(z/k) − (2c/3) z √(k² − z²)
+///          + (2r³/3) atan2(c z, r √(k² − z²))   (c > 0; Φ_0 = π (r² z − z³/3)/2),
+///
+/// which gives the spherical cap π(2r³ − 3r²c + c³)/3 over −k ≤ z ≤ k (a unit test).
+#[derive(Debug, Clone, Copy)]
+struct Slices {
+    r: f64,
+    z0: f64,
+    z1: f64,
 }
 
-/// Area of the disk part with x > c: ρ² acos(c/ρ) − c √(ρ² − c²).
-fn half_plane(c: f64, rho: f64) -> f64 {
-    if c >= rho {
-        0.0
-    } else if c <= -rho {
-        std::f64::consts::PI * rho * rho
-    } else {
-        rho * rho * (c / rho).acos() - c * (rho * rho - c * c).sqrt()
+impl Slices {
+    /// ∫ π ρ(z)² dz over [za, zb] ⊂ [−r, r] (the disk's whole area).
+    fn disks(&self, za: f64, zb: f64) -> f64 {
+        let r2 = self.r * self.r;
+        let f = |z: f64| r2 * z - z * z * z / 3.0;
+        std::f64::consts::PI * (f(zb) - f(za))
     }
-}
 
-/// Area of {x > a, y > b} ∩ disk(ρ).
-fn quadrant(a: f64, b: f64, rho: f64) -> f64 {
-    if a < 0.0 {
-        return half_plane(b, rho) - quadrant(-a, b, rho);
-    }
-    if b < 0.0 {
-        return half_plane(a, rho) - quadrant(a, -b, rho);
-    }
-    let r2 = rho * rho;
-    if a * a + b * b >= r2 {
-        return 0.0;
-    }
-    let xb = (r2 - b * b).sqrt();
-    // ∫_a^{xb} (√(ρ² − x²) − b) dx with G(x) = ½ (x √(ρ² − x²) + ρ² asin(x/ρ)).
-    let g =
-        |x: f64| 0.5 * (x * (r2 - x * x).max(0.0).sqrt() + r2 * (x / rho).clamp(-1.0, 1.0).asin());
-    g(xb) - g(a) - b * (xb - a)
-}
-
-/// 20-point Gauss–Legendre nodes and weights on [−1, 1] (Newton on P_20, computed once).
-fn gauss_legendre_20() -> &'static ([f64; 20], [f64; 20]) {
-    static GL: OnceLock<([f64; 20], [f64; 20])> = OnceLock::new();
-    GL.get_or_init(|| {
-        const N: usize = 20;
-        let mut x = [0.0; N];
-        let mut w = [0.0; N];
-        for i in 0..N {
-            let mut z = (std::f64::consts::PI * (i as f64 + 0.75) / (N as f64 + 0.5)).cos();
-            let mut dp = 0.0;
-            for _ in 0..100 {
-                let (mut p0, mut p1) = (1.0, z);
-                for k in 2..=N {
-                    let p2 = ((2 * k - 1) as f64 * z * p1 - (k - 1) as f64 * p0) / k as f64;
-                    p0 = p1;
-                    p1 = p2;
-                }
-                dp = N as f64 * (z * p1 - p0) / (z * z - 1.0);
-                let dz = p1 / dp;
-                z -= dz;
-                if dz.abs() < 1e-16 {
-                    break;
-                }
-            }
-            x[i] = z;
-            w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+    /// ∫ H(c) dz over [za, zb] (the ball beyond x = c between the heights).
+    fn beyond(&self, c: f64, za: f64, zb: f64) -> f64 {
+        if c < 0.0 {
+            return self.disks(za, zb) - self.beyond(-c, za, zb);
         }
-        (x, w)
-    })
+        let r = self.r;
+        if c >= r {
+            return 0.0;
+        }
+        let k2 = r * r - c * c;
+        let k = k2.sqrt();
+        let (za, zb) = (za.max(-k), zb.min(k));
+        if zb <= za {
+            return 0.0;
+        }
+        if c == 0.0 {
+            // H(0) = πρ²/2: half of every disk.
+            return 0.5 * self.disks(za, zb);
+        }
+        // Φ as a function of z and s = √(k² − z²), with acos(c/ρ) = atan2(s, c) and
+        // asin(z/k) = atan2(z, s): ∂Φ/∂s vanishes where s → 0 (z → ±k), so the rounding
+        // of s near the ends of the range, where acos(c/ρ) of a separately rounded ρ
+        // would lose half the digits, does not reach the result.
+        let phi = |z: f64| {
+            let s = ((k - z.abs()) * (k + z.abs())).max(0.0).sqrt();
+            (r * r * z - z * z * z / 3.0) * s.atan2(c)
+                - c / 3.0 * (k2 + 2.0 * r * r) * z.atan2(s)
+                - 2.0 * c / 3.0 * z * s
+                + 2.0 * r * r * r / 3.0 * (c * z).atan2(r * s)
+        };
+        phi(zb) - phi(za)
+    }
+
+    /// ∫ Q(a, b) dz over [z0, z1] (the ball in the quadrant x > a, y > b).
+    fn quadrant(&self, a: f64, b: f64) -> f64 {
+        let (za, zb) = (self.z0, self.z1);
+        if a < 0.0 {
+            return self.beyond(b, za, zb) - self.quadrant(-a, b);
+        }
+        if b < 0.0 {
+            return self.beyond(a, za, zb) - self.quadrant(a, -b);
+        }
+        let zc2 = self.r * self.r - a * a - b * b;
+        if zc2 <= 0.0 {
+            return 0.0;
+        }
+        let zc = zc2.sqrt();
+        let (za, zb) = (za.max(-zc), zb.min(zc));
+        if zb <= za {
+            return 0.0;
+        }
+        0.5 * (self.beyond(a, za, zb) + self.beyond(b, za, zb)) - 0.25 * self.disks(za, zb)
+            + a * b * (zb - za)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    /// The former quadrature of the general case (∫ A(z) dz split at the breakpoints,
+    /// 20-point Gauss–Legendre per piece after z = a + (b − a)(3u² − 2u³); 1e-13 of the
+    /// sphere volume where no edge or corner of the box passes near a pole of the sphere;
+    /// up to 3e-9 of it where a face touches the sphere or an edge passes near a pole), a
+    /// gross check of the closed form.
+    fn quadrature_volume(
+        centre: &Vector3<f64>,
+        r: f64,
+        lo: &Vector3<f64>,
+        hi: &Vector3<f64>,
+    ) -> f64 {
+        let a = lo - centre;
+        let b = hi - centre;
+        if (0..3).any(|i| b[i] <= -r || a[i] >= r || b[i] <= a[i]) {
+            return 0.0;
+        }
+        let (x0, x1, y0, y1) = (a.x, b.x, a.y, b.y);
+        let z0 = a.z.max(-r);
+        let z1 = b.z.min(r);
+        // Breakpoints: heights where ρ(z) = √(r² − z²) equals an edge or corner distance.
+        let mut bps = [0.0f64; 18];
+        let mut nb = 0;
+        let r2 = r * r;
+        let mut push = |q2: f64| {
+            if q2 < r2 {
+                let z = (r2 - q2).sqrt();
+                for zz in [z, -z] {
+                    if zz > z0 && zz < z1 && nb < bps.len() {
+                        bps[nb] = zz;
+                        nb += 1;
+                    }
+                }
+            }
+        };
+        for xe in [x0, x1] {
+            push(xe * xe);
+        }
+        for ye in [y0, y1] {
+            push(ye * ye);
+        }
+        for xe in [x0, x1] {
+            for ye in [y0, y1] {
+                push(xe * xe + ye * ye);
+            }
+        }
+        let bps = &mut bps[..nb];
+        bps.sort_by(f64::total_cmp);
+        let (nodes, weights) = gauss_legendre_20();
+        let mut total = 0.0;
+        let mut za = z0;
+        for zb in bps.iter().copied().chain(std::iter::once(z1)) {
+            if zb > za {
+                let len = zb - za;
+                let mut s = 0.0;
+                for (t, w) in nodes.iter().zip(weights.iter()) {
+                    // u ∈ [0, 1]; z = za + len (3u² − 2u³), dz = len 6u(1 − u) du.
+                    let u = 0.5 * (t + 1.0);
+                    let z = za + len * u * u * (3.0 - 2.0 * u);
+                    let jac = len * 6.0 * u * (1.0 - u);
+                    let rho2 = (r2 - z * z).max(0.0);
+                    s += w * jac * disk_rect_area(rho2.sqrt(), x0, x1, y0, y1);
+                }
+                total += 0.5 * s;
+            }
+            za = zb;
+        }
+        total
+    }
+
+    /// Area of the disk of radius ρ (centred at the origin) inside [x0, x1] × [y0, y1].
+    fn disk_rect_area(rho: f64, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+        if rho <= 0.0 {
+            return 0.0;
+        }
+        quadrant(x0, y0, rho) - quadrant(x1, y0, rho) - quadrant(x0, y1, rho)
+            + quadrant(x1, y1, rho)
+    }
+
+    /// Area of the disk part with x > c: ρ² acos(c/ρ) − c √(ρ² − c²).
+    fn half_plane(c: f64, rho: f64) -> f64 {
+        if c >= rho {
+            0.0
+        } else if c <= -rho {
+            std::f64::consts::PI * rho * rho
+        } else {
+            // acos(c/ρ) as atan2(√((ρ − c)(ρ + c)), c): no lost digits where c → ρ.
+            let s = ((rho - c) * (rho + c)).sqrt();
+            rho * rho * s.atan2(c) - c * s
+        }
+    }
+
+    /// Area of {x > a, y > b} ∩ disk(ρ).
+    fn quadrant(a: f64, b: f64, rho: f64) -> f64 {
+        if a < 0.0 {
+            return half_plane(b, rho) - quadrant(-a, b, rho);
+        }
+        if b < 0.0 {
+            return half_plane(a, rho) - quadrant(a, -b, rho);
+        }
+        let r2 = rho * rho;
+        if a * a + b * b >= r2 {
+            return 0.0;
+        }
+        let xb = ((rho - b) * (rho + b)).sqrt();
+        // ∫_a^{xb} (√(ρ² − x²) − b) dx with G(x) = ½ (x √(ρ² − x²) + ρ² asin(x/ρ)).
+        let g = |x: f64| {
+            let s = ((rho - x) * (rho + x)).max(0.0).sqrt();
+            0.5 * (x * s + r2 * x.atan2(s))
+        };
+        g(xb) - g(a) - b * (xb - a)
+    }
+
+    use std::sync::OnceLock;
+
+    /// 20-point Gauss–Legendre nodes and weights on [−1, 1] (Newton on P_20, computed once).
+    fn gauss_legendre_20() -> &'static ([f64; 20], [f64; 20]) {
+        static GL: OnceLock<([f64; 20], [f64; 20])> = OnceLock::new();
+        GL.get_or_init(|| {
+            const N: usize = 20;
+            let mut x = [0.0; N];
+            let mut w = [0.0; N];
+            for i in 0..N {
+                let mut z = (std::f64::consts::PI * (i as f64 + 0.75) / (N as f64 + 0.5)).cos();
+                let mut dp = 0.0;
+                for _ in 0..100 {
+                    let (mut p0, mut p1) = (1.0, z);
+                    for k in 2..=N {
+                        let p2 = ((2 * k - 1) as f64 * z * p1 - (k - 1) as f64 * p0) / k as f64;
+                        p0 = p1;
+                        p1 = p2;
+                    }
+                    dp = N as f64 * (z * p1 - p0) / (z * z - 1.0);
+                    let dz = p1 / dp;
+                    z -= dz;
+                    if dz.abs() < 1e-16 {
+                        break;
+                    }
+                }
+                x[i] = z;
+                w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+            }
+            (x, w)
+        })
+    }
 
     #[test]
     fn gauss_legendre_integrates_polynomials() {
@@ -349,6 +464,143 @@ mod tests {
             .map(|(x, w): (&f64, &f64)| w * x.powi(38))
             .sum();
         assert!((i38 - 2.0 / 39.0).abs() < 1e-14);
+    }
+
+    /// The closed form on seeded random boxes cutting the sphere along two or three axes
+    /// (offsets anywhere in [−1.2 r, 1.2 r], also exactly 0, ±r and corners near the
+    /// surface):
+    ///
+    /// * the same volume, to 1e-14 of the sphere's, for the box with its axes permuted or
+    ///   reflected through the centre (z is integrated, x and y are not: a wrong term of the
+    ///   z integral breaks this);
+    /// * against the quadrature to 1e-8 of the sphere volume (a gross check: the quadrature
+    ///   itself errs by up to 3e-9 where a box face touches the sphere or an edge passes
+    ///   near a pole, and the closed form was right each time it was checked to 40 digits,
+    ///   `closed_form_matches_40_digit_references`, or against the exact slab);
+    /// * the pieces of the sphere over a random 4 × 4 × 4 partition of space summing to its
+    ///   volume to 1e-13.
+    #[test]
+    fn closed_form_is_consistent_and_conserves_volume() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(20261220);
+        let r = 0.5e-3;
+        let v = sphere_volume(r);
+        let special = [
+            0.0,
+            r,
+            -r,
+            0.5 * r,
+            -std::f64::consts::FRAC_1_SQRT_2 * r,
+            0.999 * r,
+        ];
+        let draw = |rng: &mut rand::rngs::StdRng| {
+            if rng.gen_bool(0.2) {
+                special[rng.gen_range(0..special.len())]
+            } else {
+                rng.gen_range(-1.2 * r..1.2 * r)
+            }
+        };
+        let c = Vector3::new(1.0e-3, -2.0e-3, 0.5e-3);
+        let vol = |a: [f64; 3], b: [f64; 3]| {
+            sphere_box_volume(&c, r, &(c + Vector3::from(a)), &(c + Vector3::from(b)))
+        };
+        let (mut worst_sym, mut worst_quad) = (0.0f64, 0.0f64);
+        for _ in 0..20_000 {
+            let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+            for i in 0..3 {
+                let (p, q) = (draw(&mut rng), draw(&mut rng));
+                a[i] = p.min(q);
+                // one side beyond the sphere, or both within reach
+                b[i] = if rng.gen_bool(0.3) {
+                    10.0 * r
+                } else {
+                    p.max(q)
+                };
+            }
+            let got = vol(a, b);
+            assert!((0.0..=v).contains(&got), "{got} for {a:?} {b:?}");
+            let perm =
+                |p: [usize; 3]| vol([a[p[0]], a[p[1]], a[p[2]]], [b[p[0]], b[p[1]], b[p[2]]]);
+            for p in [[1, 2, 0], [2, 0, 1], [0, 2, 1], [2, 1, 0]] {
+                let e = (perm(p) - got).abs() / v;
+                worst_sym = worst_sym.max(e);
+                assert!(e < 1e-14, "axes {p:?}: {e:e} for {a:?} {b:?}");
+            }
+            let e = (vol(b.map(|x| -x), a.map(|x| -x)) - got).abs() / v;
+            worst_sym = worst_sym.max(e);
+            assert!(e < 1e-14, "reflected: {e:e} for {a:?} {b:?}");
+            let want = quadrature_volume(&c, r, &(c + Vector3::from(a)), &(c + Vector3::from(b)));
+            let e = (got - want).abs() / v;
+            worst_quad = worst_quad.max(e);
+            assert!(
+                e < 1e-8,
+                "{got} vs quadrature {want} ({e:e}) for {a:?} {b:?}"
+            );
+        }
+        eprintln!(
+            "closed form: permuted/reflected worst {worst_sym:e}, against the quadrature \
+             worst {worst_quad:e} of the sphere volume"
+        );
+        for _ in 0..500 {
+            let mut cuts = [[0.0; 3]; 3];
+            for axis in &mut cuts {
+                for x in axis.iter_mut() {
+                    *x = draw(&mut rng);
+                }
+                axis.sort_by(f64::total_cmp);
+            }
+            let edges = |k: usize| {
+                let mut e = vec![-10.0 * r];
+                e.extend(cuts[k]);
+                e.push(10.0 * r);
+                e
+            };
+            let (ex, ey, ez) = (edges(0), edges(1), edges(2));
+            let mut total = 0.0;
+            for i in 0..4 {
+                for j in 0..4 {
+                    for k in 0..4 {
+                        total += vol([ex[i], ey[j], ez[k]], [ex[i + 1], ey[j + 1], ez[k + 1]]);
+                    }
+                }
+            }
+            assert!((total - v).abs() < 1e-13 * v, "{total} vs {v} for {cuts:?}");
+        }
+    }
+
+    /// Three boxes where the former quadrature errs by 4.2e-11, 2.4e-11 and 1.5e-10 of the sphere
+    /// volume (an edge near a pole), against their volumes computed independently to 40
+    /// digits (an adaptive quadrature of the chord length over x, then over z between the
+    /// breakpoints, mpmath 1.3; given here to f64 precision): the closed form is within 1e-14
+    /// relative.
+    #[test]
+    fn closed_form_matches_40_digit_references() {
+        let c = Vector3::new(1.0e-3, -2.0e-3, 0.5e-3);
+        let r = 0.5e-3;
+        for (lo, hi, want) in [
+            (
+                [
+                    0.0012822981617763487,
+                    -0.002357101968430268,
+                    0.00013154534929840818,
+                ],
+                [0.0013115333456922586, 0.003, 0.001],
+                1.430_970_586_220_782_3e-11,
+            ),
+            (
+                [0.00101481402646245, -0.0024138474044519105, 0.00014645],
+                [0.006, -0.0020040582145079908, 0.0055],
+                1.116_054_309_875_638_6e-10,
+            ),
+            (
+                [0.0009798703190614093, -0.0024980765991589734, 0.0],
+                [0.006, -0.0015, 0.0055],
+                2.775_957_269_302_878_3e-10,
+            ),
+        ] {
+            let got = sphere_box_volume(&c, r, &Vector3::from(lo), &Vector3::from(hi));
+            assert!((got - want).abs() < 1e-14 * want, "{got:e} vs {want:e}");
+        }
     }
 
     #[test]
