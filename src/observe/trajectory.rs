@@ -1,9 +1,9 @@
 //! `trajectory`: the height of every particle at the start of the stage and after every
 //! step (`trajectory.csv`: `t` and `z` for one particle, `z1`, `z2`, … otherwise), and as
 //! results the final heights (`final_z_m`) and their mean over the second half of the rows
-//! (`equilibrium_z_m`).
+//! (`equilibrium_z_m`), read back from the file when the stage ends: the observer keeps no
+//! rows in memory, and a checkpoint holds none (the file, rewound, is the state).
 
-use std::borrow::Cow;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -55,12 +55,10 @@ impl Trajectory {
     }
 }
 
-/// What a checkpoint keeps of a [`TrajectoryObserver`]: the rows recorded so far (the
-/// results are taken over all of them), borrowed when saved.
+/// What a checkpoint keeps of a [`TrajectoryObserver`]: nothing but the file (its rows,
+/// written with every digit, are read back for the results).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-struct TrajectoryState<'a> {
-    traj: Cow<'a, Trajectory>,
-}
+struct TrajectoryState {}
 
 /// The `trajectory` observer.
 pub struct TrajectoryObserver {
@@ -69,7 +67,6 @@ pub struct TrajectoryObserver {
     path: std::path::PathBuf,
     stage: StageName,
     writer: Option<SeriesWriter>,
-    traj: Trajectory,
     row: Vec<f64>,
 }
 
@@ -82,23 +79,19 @@ impl TrajectoryObserver {
             file,
             stage: spec.stage,
             writer: None,
-            traj: Trajectory::default(),
             row: Vec::new(),
         }
     }
 
     fn record(&mut self, view: &StepView) -> Result<(), ObserveError> {
         let n = view.dem.positions().len();
-        let z: Vec<f64> = (0..n).map(|i| view.height(i)).collect();
         self.row.clear();
         self.row.push(view.t);
-        self.row.extend_from_slice(&z);
+        self.row.extend((0..n).map(|i| view.height(i)));
         if let Some(w) = self.writer.as_mut() {
             w.row(&self.row)
                 .map_err(|e| ObserveError::io(&self.name, &self.file, e))?;
         }
-        self.traj.t.push(view.t);
-        self.traj.z.push(z);
         Ok(())
     }
 }
@@ -134,15 +127,11 @@ impl Observer for TrajectoryObserver {
     }
 
     fn save(&self) -> Result<ObserverState, ObserveError> {
-        let state = TrajectoryState {
-            traj: Cow::Borrowed(&self.traj),
-        };
-        pack(&self.name, &state)
+        pack(&self.name, &TrajectoryState {})
     }
 
     fn restore(&mut self, _view: &StepView, state: &[u8]) -> Result<(), ObserveError> {
-        let state: TrajectoryState = unpack(&self.name, state)?;
-        self.traj = state.traj.into_owned();
+        let TrajectoryState {} = unpack(&self.name, state)?;
         Ok(())
     }
 
@@ -151,11 +140,16 @@ impl Observer for TrajectoryObserver {
         _view: &StepView,
         results: &mut Map<String, Value>,
     ) -> Result<(), ObserveError> {
-        if let Some(w) = self.writer.take() {
-            w.finish()
-                .map_err(|e| ObserveError::io(&self.name, &self.file, e))?;
-        }
-        if let Value::Object(m) = self.traj.results() {
+        let traj = match self.writer.take() {
+            Some(w) => {
+                w.finish()
+                    .map_err(|e| ObserveError::io(&self.name, &self.file, e))?;
+                Trajectory::read(&self.path)
+                    .map_err(|e| ObserveError::io(&self.name, &self.file, e))?
+            }
+            None => Trajectory::default(),
+        };
+        if let Value::Object(m) = traj.results() {
             results.extend(m);
         }
         Ok(())
