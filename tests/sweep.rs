@@ -218,12 +218,15 @@ fn a_slurm_array_runs_task_by_task_and_collects_like_a_local_sweep() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
-        .args(["sweep", "--collect"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
+    let collect = || {
+        let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+            .args(["sweep", "--collect"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", text(&o));
+    };
+    collect();
     let r = rows(&out);
     assert!(r.iter().all(|x| x[4] == "completed"), "{r:?}");
     let outcomes: Vec<&str> = r.iter().map(|x| x[6].as_str()).collect();
@@ -239,12 +242,7 @@ fn a_slurm_array_runs_task_by_task_and_collects_like_a_local_sweep() {
     let mut s1 = summary(&run1);
     s1["results"]["quick_condition"] = serde_json::Value::Bool(true);
     std::fs::write(&run1, serde_json::to_string(&s1).unwrap()).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
-        .args(["sweep", "--collect"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
+    collect();
     let fit = summary(&out.join("summary.json"))["fit"].clone();
     assert!(fit["b1"].as_f64().is_some_and(f64::is_finite), "{fit}");
     assert_eq!(fit["plot"], "fit.png", "{fit}");
