@@ -219,6 +219,42 @@ fn yade_openfoam_seepage_interrupted_three_times_equals_an_uninterrupted_run() {
     );
 }
 
+/// SIGINT while the YADE worker is still importing YADE and building its scene: the start-up
+/// finishes, the run stops at its first step with a checkpoint (exit 130, "interrupted"),
+/// and the resumed run is the whole run byte for byte. (Before, the wait for the worker's
+/// first frame gave up and the run was reported failed, exit 2, with nothing to resume.)
+#[test]
+fn a_signal_during_the_engines_start_up_stops_at_the_first_step_with_a_checkpoint() {
+    if !common::yade() {
+        return;
+    }
+    let sets = [
+        "settle.tolerance=1e-2",
+        "settle.fluid_force_tolerance=0.5",
+        "run.duration=0.002",
+    ];
+    let engines = ["--dem", "yade"];
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    let o = output(&run_args("upward_seepage", &sets, &whole, &engines));
+    assert!(o.status.success(), "{}", text(&o));
+    let parts = dir.path().join("parts");
+    // The worker takes about a second to import YADE; the CLI installs its handlers within
+    // milliseconds.
+    let (code, stderr, finished) = stop_after(
+        &run_args("upward_seepage", &sets, &parts, &engines),
+        Duration::from_millis(300),
+        Signal::SIGINT,
+    );
+    assert!(!finished, "the run ended before the signal");
+    assert_eq!(code, Some(130), "{stderr}");
+    assert!(stderr.contains("checkpoint written"), "{stderr}");
+    assert_eq!(summary(&parts)["status"], "interrupted");
+    let o = output(&["resume".into(), parts.display().to_string()]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_same_run(&whole, &parts);
+}
+
 /// A packed bed on YADE (240 frictional spheres, up to six contacts each), killed after a
 /// checkpoint of its loading stage and resumed: the same files, steps and results to the
 /// tolerance of the module documentation (1e-6 relative + 1e-6 absolute), checked by
@@ -228,16 +264,49 @@ fn yade_packed_bed_killed_after_a_checkpoint_resumes_to_rounding() {
     if !common::yade() {
         return;
     }
-    let sets = ["settle.tolerance=1e-3", "run.duration=0.01"];
+    yade_killed_after_a_checkpoint_resumes_to_rounding(
+        "packed_bed_2d",
+        &["settle.tolerance=1e-3", "run.duration=0.01"],
+        "0.004s-sim",
+    );
+}
+
+/// 400 spheres of 400 radius classes with the macro–micro stiffness rule: YADE's pair
+/// table is too large to build up front, so the worker registers class pairs as the
+/// collider meets them. A resumed worker must hand YADE every pair registered before the
+/// checkpoint again (its MatchMakers keep only their last update through a save): before
+/// that, the first contact of an earlier pair had a NaN stiffness and the run diverged.
+#[test]
+fn yade_pairs_registered_while_running_survive_a_resume() {
+    if !common::yade() {
+        return;
+    }
+    yade_killed_after_a_checkpoint_resumes_to_rounding(
+        "random_box",
+        &[
+            "dem.particles.random.0.count=400",
+            "dem.contact.stiffness=macro_micro",
+            "dem.materials.0.young=1e6",
+            "dem.materials.0.poisson=0.25",
+            "run.duration=0.03",
+        ],
+        "0.015s-sim",
+    );
+}
+
+/// `case` with `sets` on YADE run whole, and killed after its first checkpoint (`cadence`)
+/// and resumed: the same files, steps and results to 1e-6 relative + 1e-6 absolute
+/// (`yadefoam compare`, whose failing cases tests/compare_runs.rs covers).
+fn yade_killed_after_a_checkpoint_resumes_to_rounding(case: &str, sets: &[&str], cadence: &str) {
     let engines = ["--dem", "yade"];
     let dir = tempfile::tempdir().unwrap();
     let whole = dir.path().join("whole");
-    let o = output(&run_args("packed_bed_2d", &sets, &whole, &engines));
+    let o = output(&run_args(case, sets, &whole, &engines));
     assert!(o.status.success(), "{}", text(&o));
     let parts = dir.path().join("parts");
-    let mut extra = vec!["--checkpoint-every", "0.004s-sim"];
+    let mut extra = vec!["--checkpoint-every", cadence];
     extra.extend_from_slice(&engines);
-    kill_after_first_checkpoint(&run_args("packed_bed_2d", &sets, &parts, &extra), &parts);
+    kill_after_first_checkpoint(&run_args(case, sets, &parts, &extra), &parts);
     let o = output(&["resume".into(), parts.display().to_string()]);
     assert!(o.status.success(), "{}", text(&o));
     let names = |d: &Path| files(d).into_iter().map(|f| f.0).collect::<Vec<_>>();
@@ -258,22 +327,6 @@ fn yade_packed_bed_killed_after_a_checkpoint_resumes_to_rounding() {
         .collect();
     let o = output(&args);
     assert!(o.status.success(), "resumed against whole:\n{}", text(&o));
-    // The comparison can fail: a run of another length does not pass it.
-    let short = dir.path().join("short");
-    let o = output(&run_args(
-        "packed_bed_2d",
-        &["settle.tolerance=1e-3", "run.duration=0.005"],
-        &short,
-        &["--dem", "native"],
-    ));
-    assert!(o.status.success(), "{}", text(&o));
-    let mut args = args;
-    args[6] = short.display().to_string();
-    assert_eq!(
-        output(&args).status.code(),
-        Some(1),
-        "a native run compared"
-    );
 }
 
 /// Start `args` (with a checkpoint cadence), SIGKILL it once its first checkpoint is on

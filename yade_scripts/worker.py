@@ -313,18 +313,31 @@ class DynamicPairs:
 
     def save(self):
         """The class pairs registered so far (JSON)."""
-        return {"known": self.known.tolist(), "all": [list(map(list, self.all[0])),
-                                                     list(map(list, self.all[1]))],
-                "runs": self.runs, "seconds": self.seconds}
+        return {"known": self.known.tolist(), "runs": self.runs, "seconds": self.seconds}
 
     def load(self, saved, ip2):
-        """Registered pairs of a checkpoint; `ip2` the loaded scene's physics functor,
-        whose MatchMakers already hold them (they are part of YADE's scene)."""
+        """Registered pairs of a checkpoint; `ip2` the loaded scene's physics functor. Its
+        MatchMakers come back with the `matches` they held when saved, which (YADE 2023
+        keeping earlier entries internally, see `cumulative`) need not list every pair
+        registered: the base table and every known pair are given to them again, with the
+        same stiffness values (`params` is deterministic)."""
+        np = self.np
         base = self.base
         self.attach(ip2)
         self.base = base
-        self.known = self.np.array(saved["known"], dtype=self.np.int64)
-        self.all = (list(map(tuple, saved["all"][0])), list(map(tuple, saved["all"][1])))
+        codes = np.array(saved["known"], dtype=np.int64)
+        self.known = np.zeros(0, dtype=np.int64)
+        self.all = ([], [])
+        cumulative = self.cumulative
+        self.cumulative = True  # `add` then passes the base and all pairs at once
+        if codes.size:
+            self.add(codes)
+        else:
+            self.mm_kn.updateAttrs({"matches": base[0]})
+            self.mm_second.updateAttrs({"matches": base[1]})
+        self.cumulative = cumulative
+        if not cumulative:
+            self.all = ([], [])
         self.runs = int(saved["runs"])
         self.seconds = float(saved["seconds"])
         self.last_run = -1

@@ -170,6 +170,10 @@ fn execute(
     let plan = loaded.coupled.as_ref().map_or(Plan::default(), |_| {
         Schedule::of_run(&loaded.case.run).plan(dem == DemKind::Yade, cfd == CfdKind::Openfoam)
     });
+    // A run that checkpoints lets the first SIGINT/SIGTERM finish what is under way, the
+    // engines' start-up included: the run then stops at its first step with a checkpoint
+    // (`run_case_with` keeps the same setting for the steps).
+    crate::signals::finish_step_on_first_signal(options.checkpoints.is_some());
     let mut engine = start_dem(dem, loaded, run_dir, &plan)?;
     let result = match &loaded.coupled {
         None => run_case_with(loaded, engine.as_mut(), None, run_dir, options),
