@@ -493,8 +493,57 @@ seed = 5
             "{ uniform_ratio = { mean = 1.0e-3, ratio = 1.5 }, uniform = [1e-3, 1e-3] }",
             "exactly one",
         ),
+        (
+            "{ gaussian_ratio = { min = 1.0e-3, ratio = 0.9 } }",
+            "gaussian_ratio.ratio",
+        ),
+        (
+            "{ gaussian_ratio = { min = 0.0, ratio = 1.1 } }",
+            "gaussian_ratio.min",
+        ),
+        (
+            "{ gaussian_ratio = { min = 1.0e-3, ratio = 1.1 }, uniform = [1e-3, 1e-3] }",
+            "exactly one",
+        ),
     ] {
         let e = load(&fill(size), &[]).unwrap_err().to_string();
         assert!(e.contains(key), "{size}: {e}");
     }
+    // SPEC §4.6's 2D sizes by r_min and the ratio: the same draws as the Gaussian written
+    // out (mean ½ (r_min + r_max), sd r_max − r_min, kept to [r_min, r_max]).
+    let g = load(
+        &fill("{ gaussian_ratio = { min = 0.9e-3, ratio = 1.1 } }"),
+        &[],
+    )
+    .unwrap()
+    .dem
+    .particles;
+    let (lo, hi) = (0.9e-3, 0.9e-3 * 1.1);
+    let h = load(
+        &fill(&format!(
+            "{{ gaussian = {{ mean = {}, sd = {}, min = {lo}, max = {hi} }} }}",
+            0.5 * (lo + hi),
+            hi - lo
+        )),
+        &[],
+    )
+    .unwrap()
+    .dem
+    .particles;
+    assert_eq!(g.len(), h.len());
+    for (p, q) in g.iter().zip(&h) {
+        assert_eq!(p.radius, q.radius);
+        assert!((0.5 * lo..=0.5 * hi).contains(&p.radius), "{}", p.radius);
+    }
+    // r_min is one key for a sweep.
+    let k = load(
+        &fill("{ gaussian_ratio = { min = 0.9e-3, ratio = 1.1 } }"),
+        &["dem.particles.random.0.diameter.gaussian_ratio.min=0.8e-3"],
+    )
+    .unwrap()
+    .dem
+    .particles;
+    assert!(k
+        .iter()
+        .all(|p| (0.4e-3..=0.44e-3 + 1e-15).contains(&p.radius)));
 }

@@ -194,6 +194,8 @@ pub struct SizeSection {
     /// (SPEC §4.6: r = 1.5 gives [0.8, 1.2]·d_m), so that a sweep moves the mean by one key.
     pub uniform_ratio: Option<UniformRatioSection>,
     pub gaussian: Option<GaussianSection>,
+    /// SPEC §4.6's 2D hopper sizes from the smallest size and the largest/smallest ratio.
+    pub gaussian_ratio: Option<GaussianRatioSection>,
     /// Given sizes, with `counts` or `fractions`.
     pub list: Option<Vec<f64>>,
     pub counts: Option<Vec<usize>>,
@@ -210,6 +212,19 @@ pub struct SizeSection {
 pub struct UniformRatioSection {
     pub mean: f64,
     pub ratio: f64,
+}
+
+/// `gaussian_ratio = { min, ratio, tails }`: SPEC §4.6's 2D hopper distribution from the
+/// smallest size r_min and r_max/r_min = `ratio`: a normal of mean ½ (r_min + r_max) and
+/// standard deviation r_max − r_min (as printed) kept to [r_min, r_max], so that a sweep
+/// over r_min moves one key.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaussianRatioSection {
+    pub min: f64,
+    pub ratio: f64,
+    #[serde(default)]
+    pub tails: Tails,
 }
 
 /// `bands = { count, axis }`: colour bands by initial position.
@@ -677,13 +692,35 @@ fn sizes(key: &str, s: &SizeSection, scale: f64) -> Result<SizeDistribution, Cas
         s.uniform.is_some(),
         s.uniform_ratio.is_some(),
         s.gaussian.is_some(),
+        s.gaussian_ratio.is_some(),
         s.list.is_some(),
     ];
     if given.iter().filter(|&&b| b).count() != 1 {
         return Err(CaseError::invalid(
             key,
-            "give exactly one of `uniform = [lo, hi]`, `uniform_ratio = { mean, ratio }`, `gaussian = { mean, sd, min, max }` and `list = [...]` (with `counts` or `fractions`)",
+            "give exactly one of `uniform = [lo, hi]`, `uniform_ratio = { mean, ratio }`, `gaussian = { mean, sd, min, max }`, `gaussian_ratio = { min, ratio }` and `list = [...]` (with `counts` or `fractions`)",
         ));
+    }
+    if let Some(g) = s.gaussian_ratio {
+        check::positive(&format!("{key}.gaussian_ratio.min"), g.min)?;
+        if !(g.ratio >= 1.0 && g.ratio.is_finite()) {
+            return Err(CaseError::out_of_range(
+                format!("{key}.gaussian_ratio.ratio"),
+                g.ratio,
+                ">= 1 (largest over smallest size)",
+            ));
+        }
+        let (lo, hi) = (g.min * scale, g.min * g.ratio * scale);
+        if hi == lo {
+            return Ok(SizeDistribution::Uniform { lo, hi });
+        }
+        return Ok(SizeDistribution::Gaussian {
+            mean: 0.5 * (lo + hi),
+            sd: hi - lo,
+            min: lo,
+            max: hi,
+            tails: g.tails,
+        });
     }
     if let Some(u) = s.uniform_ratio {
         check::positive(&format!("{key}.uniform_ratio.mean"), u.mean)?;
