@@ -246,6 +246,71 @@ seed = 5
     );
 }
 
+/// The 2D hopper fill as a flat layer (`span = [0.3, 0.3]`): every centre on the plane
+/// y = 0.3 whatever its radius (disks in a plane, for plane strain), no overlap, inside the
+/// polygon, the area fraction reached; `solid_fraction` is refused for it (no volume).
+#[test]
+fn a_flat_layer_puts_every_centre_on_its_plane() {
+    let walls = r#"
+[[dem.walls]]
+kind = "plane"
+point = [0.0, 0.0, 2.0]
+normal = [0.0, 0.0, 1.0]
+"#;
+    let fill = |target: &str| {
+        case_text(
+            1e-4,
+            1e6,
+            walls,
+            &format!(
+                r#"
+[[dem.particles.random]]
+region = {{ kind = "polygon", plane = "xz", vertices = [[-3.0, 2.0], [3.0, 2.0], [5.0, 4.0], [-5.0, 4.0]], span = [0.3, 0.3] }}
+{target}
+radius = {{ gaussian_ratio = {{ min = 0.1, ratio = 1.1 }} }}
+seed = 5
+"#
+            ),
+        )
+    };
+    let ps = load(&fill("area_fraction = 0.4"), &[])
+        .unwrap()
+        .dem
+        .particles;
+    // 16 m² · 0.4 / (π·0.105²) ≈ 185 disks.
+    assert!((160..=210).contains(&ps.len()), "{} particles", ps.len());
+    assert!(brute_force_overlaps(&ps, 0.0).is_empty());
+    let s2 = 2f64.sqrt();
+    for p in &ps {
+        let (x, y, z, r) = (p.position.x, p.position.y, p.position.z, p.radius);
+        assert_eq!(y, 0.3, "off the layer's plane");
+        assert!(z - r >= 2.0 - 1e-9 * r && z + r <= 4.0 + 1e-12, "{z}");
+        assert!(
+            (1.0 + z - x.abs()) / s2 >= r * (1.0 - 1e-9),
+            "outside a side"
+        );
+    }
+    let a: f64 = ps
+        .iter()
+        .map(|p| std::f64::consts::PI * p.radius.powi(2))
+        .sum();
+    let largest = std::f64::consts::PI * 0.11f64.powi(2);
+    assert!((a - 0.4 * 16.0).abs() <= largest, "{a} of 6.4 m²");
+    let n = load(&fill("count = 50"), &[]).unwrap().dem.particles;
+    assert_eq!(n.len(), 50);
+    let e = load(&fill("solid_fraction = 0.3"), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("solid_fraction") && e.contains("flat layer"),
+        "{e}"
+    );
+    // A span going backwards is still refused.
+    let bad = fill("count = 5").replace("span = [0.3, 0.3]", "span = [0.3, 0.2]");
+    let e = load(&bad, &[]).unwrap_err().to_string();
+    assert!(e.contains("span"), "{e}");
+}
+
 /// SPEC §4.6, 3D funnel: a 4 × 4 m dumping bin with a floor inclined at 30° (rising
 /// towards +x), 6 m high, diameters uniform in [0.8, 1.2]·d_m with d_m = 0.45 m.
 #[test]

@@ -530,6 +530,12 @@ fn random_plan(
         (None, None, None, Some(m)) => (Target::Count(m), size_key),
         (None, Some(f), None, None) => {
             fraction(&format!("{key}.solid_fraction"), f)?;
+            if region.is_flat() {
+                return Err(CaseError::invalid(
+                    format!("{key}.solid_fraction"),
+                    "a flat layer (span = [y, y]) has no volume: give `count` or `area_fraction`",
+                ));
+            }
             (Target::SolidFraction(f), "solid_fraction")
         }
         (None, None, Some(f), None) => {
@@ -563,7 +569,7 @@ fn random_plan(
         }
         Target::AreaFraction(f) => {
             let (lo, hi) = sizes.bounds();
-            let area = region.volume() / region.layer_thickness().unwrap_or(f64::INFINITY);
+            let area = region.layer_area().unwrap_or(0.0);
             f * area / (std::f64::consts::PI * (lo * hi))
         }
     };

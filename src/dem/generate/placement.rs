@@ -115,7 +115,7 @@ pub enum PlacementError {
 /// Fill the region (see the module documentation) with the stream of `seed`.
 pub fn place(p: &Placement, obstacles: Obstacles, seed: u64) -> Result<Placed, PlacementError> {
     let mut s = Stream::new(seed);
-    let layer_area = p.region.layer_thickness().map(|t| p.region.volume() / t);
+    let layer_area = p.region.layer_area();
     if matches!(p.target, Target::AreaFraction(_)) && layer_area.is_none() {
         return Err(PlacementError::NotALayer);
     }
@@ -134,6 +134,7 @@ pub fn place(p: &Placement, obstacles: Obstacles, seed: u64) -> Result<Placed, P
     let area = layer_area.filter(|_| {
         matches!(p.target, Target::AreaFraction(_))
             || p.region.layer_thickness().is_some_and(|t| t < 4.0 * r_max)
+            || p.region.is_flat()
     });
     if let Some(&r) = radii.iter().find(|&&r| !p.region.admits(r)) {
         return Err(PlacementError::DoesNotFit { radius: r });
@@ -146,7 +147,16 @@ pub fn place(p: &Placement, obstacles: Obstacles, seed: u64) -> Result<Placed, P
     let mut out = Vec::with_capacity(radii.len());
     let mut attempts = 0u64;
     let (mut volume, mut cross) = (0.0, 0.0);
-    let fractions = |volume: f64, cross: f64| (volume / p.region.volume(), area.map(|a| cross / a));
+    // A flat layer has no volume: its solid fraction is reported as 0.
+    let solid = |volume: f64| {
+        let v = p.region.volume();
+        if v > 0.0 {
+            volume / v
+        } else {
+            0.0
+        }
+    };
+    let fractions = |volume: f64, cross: f64| (solid(volume), area.map(|a| cross / a));
     for (k, &r) in radii.iter().enumerate() {
         let mut found = None;
         for _ in 0..p.max_attempts {

@@ -5,7 +5,8 @@
 //! * [`Region::cuboid`]: an axis-aligned box.
 //! * [`Region::polygon`]: a convex polygon in a coordinate plane extruded over a span
 //!   along the plane's normal axis (a 2D slab one particle thick, the 2D hopper of
-//!   SPEC §4.6).
+//!   SPEC §4.6); a span of zero width, [y, y], is a flat layer: every centre on that plane
+//!   (spheres as disks, for a plane-strain assembly whatever the sizes).
 //! * [`Region::polyhedron`]: a bounded convex polyhedron, the intersection of half-spaces
 //!   `(x − point)·normal ≥ 0`, the normal pointing into the region as for a plane wall
 //!   (the dumping bin of SPEC §4.6 with its 30°-inclined floor).
@@ -68,6 +69,10 @@ pub struct Region {
     volume: f64,
     /// Thickness of a layer region (box: its smallest extent; polygon: its span) [m].
     layer_thickness: Option<f64>,
+    /// The flat layer's axis (a polygon of zero span): centres on its plane.
+    flat: Option<usize>,
+    /// Area of a layer region [m²].
+    area: Option<f64>,
 }
 
 impl Region {
@@ -96,6 +101,8 @@ impl Region {
             hi: max,
             volume: ext.x * ext.y * ext.z,
             layer_thickness: Some(ext.min()),
+            flat: None,
+            area: Some(ext.x * ext.y * ext.z / ext.min()),
         })
     }
 
@@ -112,12 +119,14 @@ impl Region {
                 vertices.len()
             ));
         }
-        if !(span[1] > span[0]) {
+        if !(span[1] >= span[0]) {
             return Err(format!(
-                "the span [{}, {}] must have its second value above the first",
+                "the span [{}, {}] must not have its second value below the first (equal \
+                 values: a flat layer, every centre on that plane)",
                 span[0], span[1]
             ));
         }
+        let flat = span[1] == span[0];
         let (u, v) = match axis {
             0 => (1, 2),
             1 => (0, 2),
@@ -168,16 +177,18 @@ impl Region {
                 offset: normal.dot(&point),
             });
         }
-        let mut e = Vector3::zeros();
-        e[axis] = 1.0;
-        planes.push(HalfSpace {
-            normal: e,
-            offset: span[0],
-        });
-        planes.push(HalfSpace {
-            normal: -e,
-            offset: -span[1],
-        });
+        if !flat {
+            let mut e = Vector3::zeros();
+            e[axis] = 1.0;
+            planes.push(HalfSpace {
+                normal: e,
+                offset: span[0],
+            });
+            planes.push(HalfSpace {
+                normal: -e,
+                offset: -span[1],
+            });
+        }
         let mut lo = Vector3::repeat(f64::INFINITY);
         let mut hi = Vector3::repeat(f64::NEG_INFINITY);
         for p in vertices {
@@ -195,6 +206,8 @@ impl Region {
             hi,
             volume: 0.5 * area2.abs() * thickness,
             layer_thickness: Some(thickness),
+            flat: flat.then_some(axis),
+            area: Some(0.5 * area2.abs()),
         })
     }
 
@@ -233,6 +246,8 @@ impl Region {
             hi,
             volume,
             layer_thickness: None,
+            flat: None,
+            area: None,
         })
     }
 
@@ -269,6 +284,8 @@ impl Region {
             hi,
             volume: std::f64::consts::PI * radius * radius * height,
             layer_thickness: None,
+            flat: None,
+            area: None,
         })
     }
 
@@ -283,9 +300,20 @@ impl Region {
     }
 
     /// Thickness of a layer region (a box: its smallest extent; a polygon slab: its
-    /// span); `None` for a polyhedron or a cylinder [m].
+    /// span, 0 for a flat layer); `None` for a polyhedron or a cylinder [m].
     pub fn layer_thickness(&self) -> Option<f64> {
         self.layer_thickness
+    }
+
+    /// Area of a layer region (its volume over its thickness; a flat layer's polygon)
+    /// [m²]; `None` for a polyhedron or a cylinder.
+    pub fn layer_area(&self) -> Option<f64> {
+        self.area
+    }
+
+    /// Whether centres lie on one plane (a flat layer).
+    pub fn is_flat(&self) -> bool {
+        self.flat.is_some()
     }
 
     /// Whether a sphere of radius `r` centred at `c` lies inside (within 1e-9·r).
@@ -313,7 +341,17 @@ impl Region {
         let ext = self.hi - self.lo;
         let thin = match &self.shape {
             Shape::Cylinder { radius, height, .. } => radius.min(0.5 * height),
-            Shape::Polytope(_) => 0.5 * ext.min(),
+            Shape::Polytope(_) => {
+                // A flat layer has no extent along its axis, and needs none.
+                let along = |a: usize| {
+                    if self.flat == Some(a) {
+                        f64::INFINITY
+                    } else {
+                        ext[a]
+                    }
+                };
+                0.5 * along(0).min(along(1)).min(along(2))
+            }
         };
         thin >= r * (1.0 - FIT_TOLERANCE)
     }
