@@ -189,48 +189,58 @@ bands = { count = 12, axis = "z" }
     assert!((0.47..0.49).contains(&area), "area fraction {area}");
 }
 
+/// The 2D hopper fill of SPEC §4.6 above its middle wall (z = 2): the trapezoid between
+/// the 45° sides x = ±(1 + z), from z = 2 to 4, extruded over `span` along y, with the
+/// generator lines `body` (target, sizes).
+fn hopper_fill(span: &str, body: &str) -> String {
+    case_text(
+        1e-4,
+        1e6,
+        r#"
+[[dem.walls]]
+kind = "plane"
+point = [0.0, 0.0, 2.0]
+normal = [0.0, 0.0, 1.0]
+"#,
+        &format!(
+            r#"
+[[dem.particles.random]]
+region = {{ kind = "polygon", plane = "xz", vertices = [[-3.0, 2.0], [3.0, 2.0], [5.0, 4.0], [-5.0, 4.0]], span = {span} }}
+{body}
+seed = 5
+"#
+        ),
+    )
+}
+
+/// Whether sphere `p` lies between the hopper's middle wall, its top and its sides.
+fn inside_the_hopper(p: &ParticleInit) -> bool {
+    let (x, z, r) = (p.position.x, p.position.z, p.radius);
+    z - r >= 2.0 - 1e-9 * r
+        && z + r <= 4.0 + 1e-12
+        && (1.0 + z - x.abs()) / 2f64.sqrt() >= r * (1.0 - 1e-9)
+}
+
 /// SPEC §4.6, 2D hopper: a 45° hopper (throat 2R = 2 m at z = 0, 4 m high) in the x–z
 /// plane, a slab one particle thick, Gaussian radii as printed (r_min = 0.2 m,
 /// r_max = 0.22 m, mean 0.21, sd = r_max − r_min); the fill is the part of the hopper
 /// above the middle wall at z = 2 m (a wall of the scene, which the fill touches).
 #[test]
 fn hopper_fill_above_the_middle_wall() {
-    let walls = r#"
-[[dem.walls]]
-kind = "plane"
-point = [0.0, 0.0, 2.0]
-normal = [0.0, 0.0, 1.0]
-"#;
-    let text = case_text(
-        1e-4,
-        1e6,
-        walls,
-        r#"
-[[dem.particles.random]]
-region = { kind = "polygon", plane = "xz", vertices = [[-3.0, 2.0], [3.0, 2.0], [5.0, 4.0], [-5.0, 4.0]], span = [0.0, 0.44] }
-area_fraction = 0.4
-radius = { gaussian = { mean = 0.21, sd = 0.02, min = 0.2, max = 0.22 } }
-seed = 5
-"#,
+    let text = hopper_fill(
+        "[0.0, 0.44]",
+        "area_fraction = 0.4\nradius = { gaussian = { mean = 0.21, sd = 0.02, min = 0.2, max = 0.22 } }",
     );
     let loaded = load(&text, &[]).unwrap();
     let ps = &loaded.dem.particles;
     // 16 m² · 0.4 / (π·0.21²) ≈ 46 discs.
     assert!((40..=52).contains(&ps.len()), "{} particles", ps.len());
     assert!(brute_force_overlaps(ps, 0.0).is_empty());
-    let s2 = 2f64.sqrt();
     for p in ps {
-        let (x, y, z) = (p.position.x, p.position.y, p.position.z);
-        let r = p.radius;
+        let (y, r) = (p.position.y, p.radius);
         assert!((0.2..=0.22).contains(&r));
-        assert!(z - r >= 2.0 - 1e-9 * r, "below the middle wall: {z}");
-        assert!(z + r <= 4.0 + 1e-12);
+        assert!(inside_the_hopper(p), "outside the hopper: {:?}", p.position);
         assert!(y - r >= -1e-12 && y + r <= 0.44 + 1e-12);
-        // The 45° sides x = ±(1 + z): distance (1 + z − |x|)/√2 ≥ r.
-        assert!(
-            (1.0 + z - x.abs()) / s2 >= r * (1.0 - 1e-9),
-            "outside a side"
-        );
     }
     // Area fraction reached: Σπr² over the polygon area (6 + 10)/2·2 = 16 m², within
     // half the largest disc.
@@ -251,26 +261,10 @@ seed = 5
 /// polygon, the area fraction reached; `solid_fraction` is refused for it (no volume).
 #[test]
 fn a_flat_layer_puts_every_centre_on_its_plane() {
-    let walls = r#"
-[[dem.walls]]
-kind = "plane"
-point = [0.0, 0.0, 2.0]
-normal = [0.0, 0.0, 1.0]
-"#;
     let fill = |target: &str| {
-        case_text(
-            1e-4,
-            1e6,
-            walls,
-            &format!(
-                r#"
-[[dem.particles.random]]
-region = {{ kind = "polygon", plane = "xz", vertices = [[-3.0, 2.0], [3.0, 2.0], [5.0, 4.0], [-5.0, 4.0]], span = [0.3, 0.3] }}
-{target}
-radius = {{ gaussian_ratio = {{ min = 0.1, ratio = 1.1 }} }}
-seed = 5
-"#
-            ),
+        hopper_fill(
+            "[0.3, 0.3]",
+            &format!("{target}\nradius = {{ gaussian_ratio = {{ min = 0.1, ratio = 1.1 }} }}"),
         )
     };
     let ps = load(&fill("area_fraction = 0.4"), &[])
@@ -280,15 +274,9 @@ seed = 5
     // 16 m² · 0.4 / (π·0.105²) ≈ 185 disks.
     assert!((160..=210).contains(&ps.len()), "{} particles", ps.len());
     assert!(brute_force_overlaps(&ps, 0.0).is_empty());
-    let s2 = 2f64.sqrt();
     for p in &ps {
-        let (x, y, z, r) = (p.position.x, p.position.y, p.position.z, p.radius);
-        assert_eq!(y, 0.3, "off the layer's plane");
-        assert!(z - r >= 2.0 - 1e-9 * r && z + r <= 4.0 + 1e-12, "{z}");
-        assert!(
-            (1.0 + z - x.abs()) / s2 >= r * (1.0 - 1e-9),
-            "outside a side"
-        );
+        assert_eq!(p.position.y, 0.3, "off the layer's plane");
+        assert!(inside_the_hopper(p), "outside the hopper: {:?}", p.position);
     }
     let a: f64 = ps
         .iter()

@@ -326,18 +326,11 @@ class DynamicPairs:
         self.attach(ip2)
         self.base = base
         codes = np.array(saved["known"], dtype=np.int64)
-        self.known = np.zeros(0, dtype=np.int64)
-        self.all = ([], [])
-        cumulative = self.cumulative
-        self.cumulative = True  # `add` then passes the base and all pairs at once
-        if codes.size:
-            self.add(codes)
-        else:
-            self.mm_kn.updateAttrs({"matches": base[0]})
-            self.mm_second.updateAttrs({"matches": base[1]})
-        self.cumulative = cumulative
-        if not cumulative:
-            self.all = ([], [])
+        first, second = self.entries(codes) if codes.size else ([], [])
+        self.mm_kn.updateAttrs({"matches": base[0] + first})
+        self.mm_second.updateAttrs({"matches": base[1] + second})
+        self.all = (first, second) if self.cumulative else ([], [])
+        self.known = codes
         self.runs = int(saved["runs"])
         self.seconds = float(saved["seconds"])
         self.last_run = -1
@@ -405,6 +398,18 @@ class DynamicPairs:
         self.seconds += time.perf_counter() - t0
 
     def add(self, codes):
+        first, second = self.entries(codes)
+        if self.cumulative:
+            self.all[0].extend(first)
+            self.all[1].extend(second)
+            first = self.base[0] + self.all[0]
+            second = self.base[1] + self.all[1]
+        self.mm_kn.updateAttrs({"matches": first})
+        self.mm_second.updateAttrs({"matches": second})
+        self.known = self.np.union1d(self.known, codes)
+
+    def entries(self, codes):
+        """The (a, b, kn) and (a, b, ks or kRatio) MatchMaker entries of class-pair codes."""
         np = self.np
         lo, hi = codes // self.C, codes % self.C
         kn, ks = self.params(lo, hi)
@@ -417,15 +422,7 @@ class DynamicPairs:
                 second_v[k] = exact_ratio(float(ks[k]), float(kn[k]))
         else:
             second_v = ks.tolist()
-        second = list(zip(lo_l, hi_l, second_v))
-        if self.cumulative:
-            self.all[0].extend(first)
-            self.all[1].extend(second)
-            first = self.base[0] + self.all[0]
-            second = self.base[1] + self.all[1]
-        self.mm_kn.updateAttrs({"matches": first})
-        self.mm_second.updateAttrs({"matches": second})
-        self.known = np.union1d(self.known, codes)
+        return first, list(zip(lo_l, hi_l, second_v))
 
     def summary(self):
         return ("particle pairs registered: %d class pairs in %d collider runs, %.3f s"

@@ -692,6 +692,19 @@ fn region(key: &str, r: &RegionSection) -> Result<Region, CaseError> {
     built.map_err(|(k, m)| CaseError::invalid(k, m))
 }
 
+/// A largest-over-smallest size ratio: finite and >= 1.
+fn size_ratio(key: &str, ratio: f64) -> Result<(), CaseError> {
+    if ratio >= 1.0 && ratio.is_finite() {
+        Ok(())
+    } else {
+        Err(CaseError::out_of_range(
+            key,
+            ratio,
+            ">= 1 (largest over smallest size)",
+        ))
+    }
+}
+
 /// The size distribution of `s`, radii = `scale` × the given sizes.
 fn sizes(key: &str, s: &SizeSection, scale: f64) -> Result<SizeDistribution, CaseError> {
     let given = [
@@ -709,13 +722,7 @@ fn sizes(key: &str, s: &SizeSection, scale: f64) -> Result<SizeDistribution, Cas
     }
     if let Some(g) = s.gaussian_ratio {
         check::positive(&format!("{key}.gaussian_ratio.min"), g.min)?;
-        if !(g.ratio >= 1.0 && g.ratio.is_finite()) {
-            return Err(CaseError::out_of_range(
-                format!("{key}.gaussian_ratio.ratio"),
-                g.ratio,
-                ">= 1 (largest over smallest size)",
-            ));
-        }
+        size_ratio(&format!("{key}.gaussian_ratio.ratio"), g.ratio)?;
         let (lo, hi) = (g.min * scale, g.min * g.ratio * scale);
         if hi == lo {
             return Ok(SizeDistribution::Uniform { lo, hi });
@@ -730,13 +737,7 @@ fn sizes(key: &str, s: &SizeSection, scale: f64) -> Result<SizeDistribution, Cas
     }
     if let Some(u) = s.uniform_ratio {
         check::positive(&format!("{key}.uniform_ratio.mean"), u.mean)?;
-        if !(u.ratio >= 1.0 && u.ratio.is_finite()) {
-            return Err(CaseError::out_of_range(
-                format!("{key}.uniform_ratio.ratio"),
-                u.ratio,
-                ">= 1 (largest over smallest size)",
-            ));
-        }
+        size_ratio(&format!("{key}.uniform_ratio.ratio"), u.ratio)?;
         let lo = 2.0 * u.mean / (u.ratio + 1.0);
         return Ok(SizeDistribution::Uniform {
             lo: lo * scale,
