@@ -3,7 +3,9 @@
 //! `DIR/sweep.slurm` is the array script: task k runs line k + 1 of `tasks.txt`, its output
 //! in `DIR/runs/<k>.log`. Submit it with `sbatch DIR/sweep.slurm`; when the array is done,
 //! `yadefoam sweep --collect DIR` writes `runs.csv` and the fit as a local sweep would. Any
-//! task can be run by hand: `SLURM_ARRAY_TASK_ID=k bash DIR/sweep.slurm`.
+//! task can be run by hand: `SLURM_ARRAY_TASK_ID=k bash DIR/sweep.slurm`. Every path in
+//! both files is absolute and the tasks run in `DIR` (`#SBATCH --chdir`), so the array
+//! runs the same wherever `sbatch` is started from.
 
 use std::path::{Path, PathBuf};
 
@@ -15,8 +17,10 @@ pub fn shell_quote(word: &str) -> String {
 }
 
 /// Write `DIR/sweep.json`, `DIR/tasks.txt` and `DIR/sweep.slurm`; the script's path and
-/// the number of tasks.
+/// the number of tasks. A relative `DIR` is made absolute first (from the current folder).
 pub fn write_array(o: &SweepOptions, program: &Path) -> Result<(PathBuf, usize), String> {
+    let out = std::path::absolute(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
+    let o = &SweepOptions { out, ..o.clone() };
     if o.search.is_some() {
         return Err(
             "--slurm runs a grid: a --search sweep chooses each value from the last \
@@ -52,6 +56,7 @@ pub fn write_array(o: &SweepOptions, program: &Path) -> Result<(PathBuf, usize),
          #SBATCH --ntasks=1\n\
          #SBATCH --cpus-per-task=1\n\
          #SBATCH --output={dir}/runs/%5a.log\n\
+         #SBATCH --chdir={dir}\n\
          set -euo pipefail\n\
          task=\"${{SLURM_ARRAY_TASK_ID:?set by Slurm, or by hand to run one task}}\"\n\
          line=$(sed -n \"$((task + 1))p\" {tasks})\n\
