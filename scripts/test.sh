@@ -1,13 +1,19 @@
 #!/usr/bin/env bash
 # The whole test suite, on a fresh Debian 12 machine: installs YADE, OpenFOAM and the
-# project's porousIcoFoam (scripts/install-externals.sh, idempotent), then runs every
-# test, including those that drive the real YADE and OpenFOAM, and ends with the number of
-# tests that ran with them (counted from the externals ledger; none under CI=true fails).
+# project's porousIcoFoam (scripts/install-externals.sh, idempotent) and Slurm
+# (scripts/install-slurm.sh, idempotent), then runs every test, including those that drive
+# the real YADE, OpenFOAM and Slurm, and ends with the number of tests that ran with YADE or
+# OpenFOAM (counted from the externals ledger; none under CI=true fails).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/check-toolchain.sh
 if [ -x scripts/install-externals.sh ]; then
   bash scripts/install-externals.sh
+fi
+# Debian's slurm-wlm and munge for the real-Slurm array test (tests/sweep.rs); quick when
+# present, a note without root outside CI.
+if [ -x scripts/install-slurm.sh ]; then
+  bash scripts/install-slurm.sh
 fi
 if [ -f .externals/env.sh ]; then
   # shellcheck disable=SC1091
