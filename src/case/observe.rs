@@ -250,11 +250,19 @@ pub struct ThroatSpec {
     /// Radius of the opening [m] (a particle crossing the throat plane farther from the
     /// axis falls beside the funnel and is not counted).
     pub radius: f64,
+    /// Radius around the axis [m] within which a particle above the throat is still to
+    /// pass (default 2 × `radius`): the funnel's or the hopper's top, with the dumping bin
+    /// if it stands over the funnel.
+    pub catchment_radius: Option<f64>,
     /// [s] without a passing particle (with R below the tolerance) for an arch.
     #[serde(default = "d_throat_hold")]
     pub hold_time: f64,
     #[serde(default = "d_throat_ratio")]
     pub ratio_tolerance: f64,
+    /// When given [m/s], "at rest" is judged on the particles still above the throat
+    /// within the catchment (each slower than this) instead of the scene's R, which also
+    /// counts the particles that already fell through and still bounce below.
+    pub rest_speed: Option<f64>,
     /// End the stage once decided.
     #[serde(default = "d_true")]
     pub stop: bool,
@@ -611,6 +619,22 @@ impl ObserverSpec {
                 check::positive(&format!("{key}.radius"), s.radius)?;
                 check::positive(&format!("{key}.hold_time"), s.hold_time)?;
                 check::positive(&format!("{key}.ratio_tolerance"), s.ratio_tolerance)?;
+                if let Some(v) = s.rest_speed {
+                    check::positive(&format!("{key}.rest_speed"), v)?;
+                }
+                if let Some(c) = s.catchment_radius {
+                    check::finite(&format!("{key}.catchment_radius"), c)?;
+                    if !(c >= s.radius) {
+                        return Err(CaseError::invalid(
+                            format!("{key}.catchment_radius"),
+                            format!(
+                                "{c} m is below the throat's radius {} m: it must cover the \
+                                 opening",
+                                s.radius
+                            ),
+                        ));
+                    }
+                }
                 Ok(())
             }
             ObserverSpec::Discharge(s) => {

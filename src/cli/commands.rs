@@ -256,6 +256,32 @@ fn execute(
 
 /// `yadefoam sweep`: exit 0 when every run completed, 1 when some failed or were refused
 /// (recorded in runs.csv), 128 + the signal when interrupted.
+/// The case key that takes each run's seed when `--repeats` > 1 and no `--seed-key` is
+/// given: the seed of the case's one random fill. Repeats of a case without random fill
+/// are the same run (said on stderr); with several fills the user chooses.
+fn default_seed_key(path: &Path, sets: &[String], repeats: usize) -> Result<Option<String>> {
+    let case = Case::load(path, sets).with_context(|| "the sweep's case cannot be run")?;
+    match case.case.dem.particles.random.len() {
+        0 => {
+            eprintln!(
+                "note: the case has no random fill ([[dem.particles.random]]): its {repeats} \
+                 repeats of each value are the same deterministic run"
+            );
+            Ok(None)
+        }
+        1 => {
+            let key = "dem.particles.random.0.seed".to_string();
+            eprintln!("note: each run's seed goes to {key} (--seed-key)");
+            Ok(Some(key))
+        }
+        n => bail!(
+            "--repeats {repeats}: the case has {n} random fills; name the one whose seed each \
+             run takes with --seed-key (dem.particles.random.K.seed, K < {n}), or the \
+             repeats would be the same assembly"
+        ),
+    }
+}
+
 pub fn sweep(a: SweepArgs) -> Result<i32> {
     use crate::sweep::{run_sweep, Param, SweepOptions};
     if let Some(dir) = &a.collect {
@@ -289,11 +315,16 @@ pub fn sweep(a: SweepArgs) -> Result<i32> {
     } else if a.search_rule.is_some() {
         bail!("--search-rule applies to --search only");
     }
+    let seed_key = match a.seed_key {
+        Some(k) => Some(k),
+        None if repeats > 1 => default_seed_key(&path, &a.sets, repeats)?,
+        None => None,
+    };
     let options = SweepOptions {
         case: path.clone(),
         param,
         repeats,
-        seed_key: a.seed_key,
+        seed_key,
         jobs: a.jobs,
         out: out.clone(),
         sets: a.sets,

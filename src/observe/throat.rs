@@ -8,10 +8,13 @@
 //! * **stable** (an arch holds): no particle has passed for `hold_time` and the
 //!   convergence ratio R = max|F_unbal|/max|F_contact| of the step is below
 //!   `ratio_tolerance` (the particles above the throat are at rest on each other), with at
-//!   least one particle still above the throat;
-//! * **unstable**: every particle that started above the throat within the opening's
-//!   column has passed, or the stage ends first (`run.duration` is the hard time limit;
-//!   `decided_by = "time limit"`).
+//!   least one particle still above the throat. With `rest_speed`, "at rest" is instead
+//!   every particle left above the throat within the catchment slower than it (the
+//!   scene's R also counts the particles that fell through and still bounce below);
+//! * **unstable**: every particle that started above the throat within the catchment
+//!   (`catchment_radius` of the axis, default twice the opening's) has passed, or the
+//!   stage ends first (`run.duration` is the hard time limit; `decided_by = "time
+//!   limit"`).
 //!
 //! Results: `stable`, `particles_passed`, `decision_time_s` (stage time of the decision),
 //! `decided_by` (`arch`, `all passed`, `time limit`) and `throat_rule` (the rule, in words,
@@ -72,14 +75,24 @@ impl Throat {
             .sqrt()
     }
 
+    /// Radius of the column above the throat whose particles are still to pass [m].
+    fn catchment(&self) -> f64 {
+        self.spec.catchment_radius.unwrap_or(2.0 * self.spec.radius)
+    }
+
     fn rule(&self) -> String {
+        let rest = match self.spec.rest_speed {
+            Some(v) => format!("every particle left above it slower than {v} m/s"),
+            None => format!("R < {}", self.spec.ratio_tolerance),
+        };
         format!(
             "stable: no particle through the throat (radius {} m at height {} m) for {} s and \
-             R < {}; unstable: every particle above it passed, or the stage's end",
+             {rest}; unstable: every particle above it within {} m of its axis passed, or the \
+             stage's end",
             self.spec.radius,
             self.spec.center[self.vertical],
             self.spec.hold_time,
-            self.spec.ratio_tolerance
+            self.catchment()
         )
     }
 }
@@ -95,7 +108,7 @@ impl Observer for Throat {
         self.above = pos.iter().map(|x| x[self.vertical] >= h).collect();
         self.candidates = pos
             .iter()
-            .filter(|x| x[self.vertical] >= h && self.off_axis(x) <= 2.0 * self.spec.radius)
+            .filter(|x| x[self.vertical] >= h && self.off_axis(x) <= self.catchment())
             .count();
         Ok(())
     }
@@ -113,18 +126,27 @@ impl Observer for Throat {
             }
             self.above[i] = now;
         }
-        let left = self
+        let catchment = self.catchment();
+        let mut left = 0;
+        let mut fastest = 0.0f64;
+        for ((&a, x), v) in self
             .above
             .iter()
             .zip(view.dem.positions())
-            .filter(|(&a, x)| a && self.off_axis(x) <= 2.0 * self.spec.radius)
-            .count();
+            .zip(view.dem.velocities())
+        {
+            if a && self.off_axis(x) <= catchment {
+                left += 1;
+                fastest = fastest.max(v.norm());
+            }
+        }
+        let at_rest = match self.spec.rest_speed {
+            Some(v) => fastest < v,
+            None => view.dem.stats().ratio() < self.spec.ratio_tolerance,
+        };
         let decision = if self.candidates > 0 && left == 0 {
             Some((false, "all passed"))
-        } else if view.t - self.last_pass >= self.spec.hold_time
-            && view.dem.stats().ratio() < self.spec.ratio_tolerance
-            && left > 0
-        {
+        } else if view.t - self.last_pass >= self.spec.hold_time && at_rest && left > 0 {
             Some((true, "arch"))
         } else {
             None

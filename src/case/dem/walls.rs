@@ -1,10 +1,13 @@
 //! `[[dem.walls]]`: rigid walls of the scene, one table per wall, tagged by `kind`
-//! (`plane`, `facet`, `box`, `block`, `cylinder`, `spheres`; README "Wall kinds").
+//! (`plane`, `facet`, `box`, `block`, `cylinder`, `spheres`, `funnel`; README "Wall
+//! kinds").
 //!
 //! Every kind takes an optional `name` (unique), `material` and `porous` (the wall stops
 //! particles; DEM walls never enter the fluid solution, so the flag only marks a frit for
 //! the outputs). A `spheres` wall is expanded here into fixed particles
-//! (`ParticleInit::fixed`), appended after the particles of `[dem.particles]`.
+//! (`ParticleInit::fixed`), appended after the particles of `[dem.particles]`; a `funnel`
+//! into the triangular facets of its plates (two per plate, so that YADE builds the same
+//! plates).
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -91,7 +94,29 @@ pub enum WallSection {
         #[serde(default)]
         porous: bool,
     },
+    /// A funnel of `plates` inclined plates (SPEC §4.6): a regular polygonal opening of
+    /// `throat_diameter` across flats at `center`, each plate rising at `angle_deg` from
+    /// the horizontal for `height`; two triangular facets per plate.
+    Funnel {
+        center: [f64; 3],
+        throat_diameter: f64,
+        angle_deg: f64,
+        height: f64,
+        #[serde(default = "default_plates")]
+        plates: usize,
+        name: Option<String>,
+        material: Option<String>,
+        #[serde(default)]
+        porous: bool,
+    },
 }
+
+fn default_plates() -> usize {
+    8
+}
+
+/// Most plates of one `funnel`.
+pub const MAX_FUNNEL_PLATES: usize = 1000;
 
 impl WallSection {
     fn common(&self) -> (&Option<String>, &Option<String>, bool) {
@@ -127,6 +152,12 @@ impl WallSection {
                 ..
             }
             | WallSection::Spheres {
+                name,
+                material,
+                porous,
+                ..
+            }
+            | WallSection::Funnel {
                 name,
                 material,
                 porous,
@@ -197,7 +228,37 @@ pub fn resolve(
                 ));
             }
         }
+        if let WallSection::Funnel {
+            center,
+            throat_diameter,
+            angle_deg,
+            height,
+            plates,
+            ..
+        } = w
+        {
+            let f = FunnelGeometry {
+                center: *center,
+                throat_diameter: *throat_diameter,
+                angle_deg: *angle_deg,
+                height: *height,
+                plates: *plates,
+            };
+            for (k, vertices) in f.triangles(&key)?.into_iter().enumerate() {
+                walls.push(Wall {
+                    name: name.as_ref().map(|n| format!("{n}[{k}]")),
+                    shape: WallShape::Facet {
+                        vertices: vertices.to_vec(),
+                        one_sided: false,
+                    },
+                    material,
+                    porous,
+                });
+            }
+            continue;
+        }
         let shape = match w {
+            WallSection::Funnel { .. } => unreachable!("expanded above"),
             WallSection::Plane { point, normal, .. } => {
                 finite3(&format!("{key}.point"), point)?;
                 let n = nonzero(&format!("{key}.normal"), normal)?;
@@ -341,7 +402,84 @@ pub fn resolve(
             porous,
         });
     }
+    // The facets of a funnel are named `name[k]`: none may clash with another wall.
+    for (k, w) in walls.iter().enumerate() {
+        if let Some(n) = &w.name {
+            if let Some(j) = walls[..k].iter().position(|o| o.name.as_ref() == Some(n)) {
+                return Err(CaseError::invalid(
+                    "dem.walls",
+                    format!(
+                        "walls {j} and {k} are both named `{n}` (a funnel's facets are \
+                         named `<name>[k]`)"
+                    ),
+                ));
+            }
+        }
+    }
     Ok((walls, spheres))
+}
+
+/// The plates of a `funnel` wall (SPEC §4.6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FunnelGeometry {
+    /// Centre of the throat [m]; the plates rise from its height along +z.
+    pub center: [f64; 3],
+    /// Throat width across flats (twice the apothem of the opening) [m].
+    pub throat_diameter: f64,
+    /// Plate inclination from the horizontal, (0, 90] [deg].
+    pub angle_deg: f64,
+    /// Vertical rise of the plates [m].
+    pub height: f64,
+    /// Number of plates, 3..=MAX_FUNNEL_PLATES.
+    pub plates: usize,
+}
+
+impl FunnelGeometry {
+    /// Two triangles per plate, plate k facing the axis from the azimuth 2πk/plates
+    /// (plate 0 on the +x side): the lower edge at the apothem d/2 at the throat's height,
+    /// the upper edge at d/2 + height/tan(angle), `height` above it.
+    pub fn triangles(&self, key: &str) -> Result<Vec<[Vector3<f64>; 3]>, CaseError> {
+        finite3(&format!("{key}.center"), &self.center)?;
+        check::positive(&format!("{key}.throat_diameter"), self.throat_diameter)?;
+        check::positive(&format!("{key}.height"), self.height)?;
+        if !(self.angle_deg > 0.0 && self.angle_deg <= 90.0) {
+            return Err(CaseError::invalid(
+                format!("{key}.angle_deg"),
+                format!(
+                    "{} is outside (0, 90]: the plates' inclination from the horizontal \
+                     in degrees (90: a vertical prism)",
+                    self.angle_deg
+                ),
+            ));
+        }
+        if !(3..=MAX_FUNNEL_PLATES).contains(&self.plates) {
+            return Err(CaseError::invalid(
+                format!("{key}.plates"),
+                format!("{} is outside 3..={MAX_FUNNEL_PLATES}", self.plates),
+            ));
+        }
+        let n = self.plates as f64;
+        let half = std::f64::consts::PI / n;
+        let a0 = 0.5 * self.throat_diameter;
+        // tan(90°) is 1.6e16 in floating point: the run is 0 to rounding.
+        let a1 = a0 + self.height / self.angle_deg.to_radians().tan();
+        let c = v3(self.center);
+        let corner = |apothem: f64, azimuth: f64, z: f64| {
+            let r = apothem / half.cos();
+            c + Vector3::new(r * azimuth.cos(), r * azimuth.sin(), z)
+        };
+        let mut out = Vec::with_capacity(2 * self.plates);
+        for k in 0..self.plates {
+            let phi = 2.0 * half * k as f64;
+            let l0 = corner(a0, phi - half, 0.0);
+            let l1 = corner(a0, phi + half, 0.0);
+            let u0 = corner(a1, phi - half, self.height);
+            let u1 = corner(a1, phi + half, self.height);
+            out.push([l0, l1, u1]);
+            out.push([l0, u1, u0]);
+        }
+        Ok(out)
+    }
 }
 
 /// Number the fixed spheres of `spheres` walls after the `n_particles` particles of
@@ -496,6 +634,96 @@ mod tests {
             run(&all, &[particle(0.5)]).unwrap_err().key,
             "dem.walls[0].open"
         );
+    }
+
+    #[test]
+    fn a_funnel_is_two_triangles_per_plate_at_its_angle_around_its_throat() {
+        for (angle, plates) in [(30.0, 8), (45.0, 8), (70.0, 8), (90.0, 3), (60.0, 12)] {
+            let (w, _) = run(
+                &format!(
+                    r#"
+            [[walls]]
+            kind = "funnel"
+            name = "f"
+            center = [1.0, 2.0, 3.0]
+            throat_diameter = 1.0
+            angle_deg = {angle}
+            height = 1.5
+            plates = {plates}
+            "#
+                ),
+                &[particle(0.5)],
+            )
+            .unwrap();
+            assert_eq!(w.len(), 2 * plates);
+            assert_eq!(w[1].name.as_deref(), Some("f[1]"));
+            let c = Vector3::new(1.0, 2.0, 3.0);
+            for (k, wall) in w.iter().enumerate() {
+                let WallShape::Facet { vertices: v, .. } = &wall.shape else {
+                    panic!("{k}: {:?}", wall.shape)
+                };
+                let n = (v[1] - v[0]).cross(&(v[2] - v[0])).normalize();
+                // The plate's inclination from the horizontal.
+                let tilt = n.z.abs().acos().to_degrees();
+                assert!((tilt - angle).abs() < 1e-9, "{k}: {tilt} vs {angle}");
+                // The lower edge (both ends at the throat's height) at the apothem 0.5 m.
+                let low: Vec<_> = v.iter().filter(|p| (p.z - 3.0).abs() < 1e-12).collect();
+                assert!(!low.is_empty());
+                let plate = &w[2 * (k / 2)].shape;
+                let WallShape::Facet { vertices: p, .. } = plate else {
+                    unreachable!()
+                };
+                let mid = 0.5 * (p[0] + p[1]) - c;
+                assert!((mid.norm() - 0.5).abs() < 1e-12, "{k}: {}", mid.norm());
+                // Every vertex within the height of the plates.
+                assert!(v.iter().all(|p| p.z >= 3.0 - 1e-12 && p.z <= 4.5 + 1e-12));
+            }
+        }
+        let bad = |extra: &str| {
+            run(
+                &format!("[[walls]]\nkind = \"funnel\"\ncenter = [0.0, 0.0, 0.0]\n{extra}\n"),
+                &[particle(0.5)],
+            )
+            .unwrap_err()
+            .key
+        };
+        let ok = "throat_diameter = 1.0\nheight = 1.0\n";
+        assert_eq!(
+            bad(&format!("{ok}angle_deg = 0.0")),
+            "dem.walls[0].angle_deg"
+        );
+        assert_eq!(
+            bad(&format!("{ok}angle_deg = 95.0")),
+            "dem.walls[0].angle_deg"
+        );
+        assert_eq!(
+            bad(&format!("{ok}angle_deg = 45.0\nplates = 2")),
+            "dem.walls[0].plates"
+        );
+        assert_eq!(
+            bad("throat_diameter = -1.0\nheight = 1.0\nangle_deg = 45.0"),
+            "dem.walls[0].throat_diameter"
+        );
+        // A facet named like one of the funnel's facets.
+        let e = run(
+            r#"
+            [[walls]]
+            kind = "funnel"
+            name = "f"
+            center = [0.0, 0.0, 0.0]
+            throat_diameter = 1.0
+            angle_deg = 45.0
+            height = 1.0
+            [[walls]]
+            kind = "facet"
+            name = "f[3]"
+            vertices = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+            "#,
+            &[particle(0.5)],
+        )
+        .unwrap_err();
+        assert_eq!(e.key, "dem.walls");
+        assert!(e.message.contains("`f[3]`"), "{}", e.message);
     }
 
     #[test]
