@@ -449,6 +449,15 @@ pub fn bench(what: &str, particles: usize, steps: u64, sets: &[String]) -> Resul
             println!("{}", serde_json::to_string_pretty(&r)?);
             Ok(0)
         }
-        other => bail!("unknown benchmark `{other}`; available: dem, coupling"),
+        "sweep" => {
+            let case = resolve_case_path("sinkhole_3d")?;
+            let jobs = std::thread::available_parallelism().map_or(2, |n| n.get());
+            crate::signals::install().context("cannot install the SIGINT/SIGTERM handlers")?;
+            let r = crate::sweep::bench::sweep_speedup(&case, sets, jobs)
+                .map_err(anyhow::Error::msg)?;
+            println!("{}", serde_json::to_string_pretty(&r)?);
+            Ok(if r.not_completed == 0 { 0 } else { 1 })
+        }
+        other => bail!("unknown benchmark `{other}`; available: dem, coupling, sweep"),
     }
 }

@@ -99,8 +99,9 @@ pub enum Command {
     },
     /// Benchmarks.
     Bench {
-        /// What to time: "dem" (native DEM packing) or "coupling" (the coupled loop on the
-        /// upward-seepage column against its engines alone, YADE/OpenFOAM and native).
+        /// What to time: "dem" (native DEM packing), "coupling" (the coupled loop on the
+        /// upward-seepage column against its engines alone, YADE/OpenFOAM and native) or
+        /// "sweep" (60 runs of reference/sinkhole_3d one at a time and on every core).
         what: String,
         /// Number of spheres for the DEM packing.
         #[arg(long, default_value_t = 10_000)]
@@ -108,7 +109,8 @@ pub enum Command {
         /// Timed steps (DEM steps for "dem", fluid steps for "coupling").
         #[arg(long, default_value_t = 200)]
         steps: u64,
-        /// Override a key of the benchmark's case ("coupling": reference/upward_seepage),
+        /// Override a key of the benchmark's case ("coupling": reference/upward_seepage,
+        /// "sweep": reference/sinkhole_3d),
         /// e.g. --set run.lock_step=one_core (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,

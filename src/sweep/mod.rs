@@ -13,6 +13,7 @@
 //! runs (they checkpoint when they can); the sweep starts no new run and records what it
 //! has.
 
+pub mod bench;
 pub mod fit_plot;
 pub mod plan;
 pub mod search;
