@@ -76,8 +76,9 @@ fn hopper_small_disks_drain_and_large_ones_arch() {
         let out = dir.path().join(format!("r{r_min}"));
         let r = trial("sinkhole_2d", "native", &[format!("{R_MIN}={r_min}")], &out);
         assert_outcome(&r, stable, &format!("2D hopper, r_min = {r_min} m"));
-        // The fill settled on the middle wall before it was removed (Step 1).
-        assert!(r["settling"]["ratio"].as_f64().unwrap() < 0.01, "{r}");
+        // The fill settled on the middle wall before it was removed (Step 1): R below the
+        // case's settle.tolerance = 0.02.
+        assert!(r["settling"]["ratio"].as_f64().unwrap() < 0.02, "{r}");
     }
 }
 
@@ -172,4 +173,33 @@ fn a_sweep_of_the_funnel_repeats_with_new_assemblies() {
             .unwrap()
     };
     assert_ne!(series(0), series(1), "two repeats ran the same assembly");
+}
+
+/// `yadefoam verify sinkhole_3d sinkhole_2d` (the short version: the clear-cut sizes, two
+/// seeds each, every funnel angle) passes and writes its reports and the ensembles' runs.
+#[test]
+fn the_short_verification_of_both_scenes_passes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("verify");
+    let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["verify", "sinkhole_3d", "sinkhole_2d", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{text}");
+    let report = |case: &str| -> Value {
+        let f = std::fs::read_dir(out.join(case))
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .find(|p| p.extension().is_some_and(|x| x == "json"))
+            .unwrap_or_else(|| panic!("no report of {case}"));
+        serde_json::from_str(&std::fs::read_to_string(f).unwrap()).unwrap()
+    };
+    // 3 angles x (always unstable, always stable); the hopper's two.
+    assert_eq!(report("sinkhole_3d")["checks"].as_array().unwrap().len(), 6);
+    assert_eq!(report("sinkhole_2d")["checks"].as_array().unwrap().len(), 2);
+    assert!(out.join("sinkhole_3d/funnel_30/runs.csv").exists());
 }

@@ -50,6 +50,8 @@ pub const CASES: &[(&str, CaseFn)] = &[
     ("consolidation", consolidation),
     ("fluidized_bed", fluidized_bed),
     ("sheet_pile", sheet_pile),
+    ("sinkhole_3d", super::sinkhole::verify_3d),
+    ("sinkhole_2d", super::sinkhole::verify_2d),
 ];
 
 /// Entry point of `yadefoam verify`.

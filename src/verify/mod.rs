@@ -34,6 +34,7 @@ pub mod plot_lines;
 pub mod reference_files;
 pub mod report;
 pub mod sheet_pile;
+pub mod sinkhole;
 pub mod soil;
 pub mod two_particle;
 
