@@ -203,3 +203,57 @@ fn the_short_verification_of_both_scenes_passes() {
     assert_eq!(report("sinkhole_2d")["checks"].as_array().unwrap().len(), 2);
     assert!(out.join("sinkhole_3d/funnel_30/runs.csv").exists());
 }
+
+/// What a user changes first on the funnel — another angle, more or fewer plates, a
+/// lighter or smoother rock, no damping, a wider throat — runs to an outcome with the
+/// case's defaults; what cannot run is refused before it starts, naming the key.
+#[test]
+fn a_new_users_first_changes_run_or_are_refused_up_front() {
+    let dir = tempfile::tempdir().unwrap();
+    for (k, set) in [
+        "dem.walls.0.angle_deg=20",
+        "dem.walls.0.angle_deg=90",
+        "dem.walls.0.plates=4",
+        "dem.walls.0.plates=16",
+        "dem.materials.0.density=1000",
+        "dem.contact.friction_pp_deg=10",
+        "dem.damping.ratio=0",
+        "dem.walls.0.throat_diameter=2.0",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let r = trial(
+            "sinkhole_3d",
+            "native",
+            &[set.to_string()],
+            &dir.path().join(k.to_string()),
+        );
+        assert!(r["stable"].is_boolean(), "{set}: {r}");
+        assert!(r["decided_by"].is_string(), "{set}: {r}");
+    }
+    for (set, key) in [
+        ("dem.walls.0.angle_deg=0", "dem.walls[0].angle_deg"),
+        ("dem.walls.0.plates=2", "dem.walls[0].plates"),
+        // d_min = 0.04 m: the critical step sqrt(m_min/kn) = 9.4e-5 s < dt.
+        (
+            "dem.particles.random.0.diameter.uniform_ratio.mean=0.05",
+            "dem.dt",
+        ),
+        (
+            "observe.throat.catchment_radius=0.1",
+            "observe.throat.catchment_radius",
+        ),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(["run", "sinkhole_3d", "--set", set, "--out"])
+            .arg(dir.path().join("refused"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
+        assert!(err.contains(key), "{set}: {err}");
+        assert!(!dir.path().join("refused").join("summary.json").exists());
+    }
+}

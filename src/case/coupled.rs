@@ -101,6 +101,21 @@ pub struct SettleSection {
     /// (`case::limits`).
     #[serde(default)]
     pub max_time: Option<f64>,
+    /// What reaching `max_time` unsettled does: `fail` the run (default) or `continue` to
+    /// the run stage (recorded as `results.settling.converged = false`).
+    #[serde(default)]
+    pub at_max_time: AtMaxTime,
+}
+
+/// `settle.at_max_time`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AtMaxTime {
+    /// The run fails with the criteria it missed.
+    #[default]
+    Fail,
+    /// The run stage starts from the state reached (a few rattlers need not stop a trial).
+    Continue,
 }
 
 impl Default for SettleSection {
@@ -110,6 +125,7 @@ impl Default for SettleSection {
             fluid_force_tolerance: d_fluid_tol(),
             min_time: 0.0,
             max_time: None,
+            at_max_time: AtMaxTime::Fail,
         }
     }
 }
@@ -126,6 +142,8 @@ pub struct Settling {
     pub max_time_derived: bool,
     /// Settling time τ_s of the bed [s] (0 for a DEM-only case).
     pub settling_time_s: f64,
+    /// `settle.at_max_time`.
+    pub at_max_time: AtMaxTime,
 }
 
 impl SettleSection {
@@ -143,6 +161,7 @@ impl SettleSection {
             max_time: self.max_time.unwrap_or(derived),
             max_time_derived: self.max_time.is_none(),
             settling_time_s: limits.map_or(0.0, |l| l.settling_time_s),
+            at_max_time: self.at_max_time,
         }
     }
 }

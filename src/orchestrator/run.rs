@@ -31,6 +31,7 @@ use super::progress::Progress;
 use super::step::{CoupledStep, DryStep};
 use crate::backends::placement::{Placement, Schedule};
 use crate::backends::{CfdBackend, DemBackend};
+use crate::case::coupled::AtMaxTime;
 use crate::case::dem::Derived;
 use crate::case::observe::StageName;
 use crate::case::LoadedCase;
@@ -248,6 +249,9 @@ enum StageEnd {
     Stopped,
     /// Settling reached its maximum time unsettled.
     NotSettled,
+    /// Settling reached its maximum time unsettled, and the case goes on
+    /// (`settle.at_max_time = "continue"`).
+    Unsettled(f64),
 }
 
 impl Simulation<'_, '_> {
@@ -260,17 +264,21 @@ impl Simulation<'_, '_> {
             let end = self.stage(StageName::Settle, settle.max_time)?;
             let ratio = self.dem.stats().ratio();
             let fluid_ratio = self.step.as_ref().map_or(0.0, |s| s.fluid_force_ratio());
-            let StageEnd::Done(time) = end else {
-                return Err(RunError::NotSettled {
-                    ratio,
-                    tolerance: settle.tolerance,
-                    fluid_ratio,
-                    fluid_tolerance: settle.fluid_force_tolerance,
-                    max_time: settle.max_time,
-                    max_time_derived: settle.max_time_derived,
-                    settling_time_s: settle.settling_time_s,
-                    kinetic_energy: self.dem.stats().kinetic_energy,
-                });
+            let (time, converged) = match end {
+                StageEnd::Done(time) => (time, true),
+                StageEnd::Unsettled(time) => (time, false),
+                _ => {
+                    return Err(RunError::NotSettled {
+                        ratio,
+                        tolerance: settle.tolerance,
+                        fluid_ratio,
+                        fluid_tolerance: settle.fluid_force_tolerance,
+                        max_time: settle.max_time,
+                        max_time_derived: settle.max_time_derived,
+                        settling_time_s: settle.settling_time_s,
+                        kinetic_energy: self.dem.stats().kinetic_energy,
+                    })
+                }
             };
             let top = top_particle(self.dem, self.info.vertical);
             let top_z = self.dem.positions()[top][self.info.vertical];
@@ -278,6 +286,7 @@ impl Simulation<'_, '_> {
                 "settling".into(),
                 json!({
                     "time_s": time,
+                    "converged": converged,
                     "ratio": ratio,
                     "fluid_force_ratio": fluid_ratio,
                     "max_time_s": settle.max_time,
@@ -579,7 +588,10 @@ impl Simulation<'_, '_> {
                     break StageEnd::Done(t);
                 }
                 if t >= s.max_time {
-                    break StageEnd::NotSettled;
+                    break match s.at_max_time {
+                        AtMaxTime::Fail => StageEnd::NotSettled,
+                        AtMaxTime::Continue => StageEnd::Unsettled(t),
+                    };
                 }
             }
             if stop.is_some() {
