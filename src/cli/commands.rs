@@ -320,6 +320,18 @@ pub fn sweep(a: SweepArgs) -> Result<i32> {
         None if repeats > 1 => default_seed_key(&path, &a.sets, repeats)?,
         None => None,
     };
+    if let Some(sym) = &a.fit_as {
+        if sym.is_empty() || !sym.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            bail!("--fit-as `{sym}`: give a name of letters, digits or _ (e.g. d)");
+        }
+    }
+    let fit_as = a.fit_as.clone();
+    let fit_over = a
+        .fit_over
+        .as_deref()
+        .map(crate::sweep::FitOver::parse)
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
     let options = SweepOptions {
         case: path.clone(),
         param,
@@ -331,6 +343,8 @@ pub fn sweep(a: SweepArgs) -> Result<i32> {
         dem: name(a.dem.to_possible_value()),
         cfd: name(a.cfd.to_possible_value()),
         fit: a.fit,
+        fit_as,
+        fit_over,
         search,
     };
     // Every run's case must load: the first and the last value, before anything runs.

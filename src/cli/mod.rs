@@ -156,6 +156,14 @@ pub struct SweepArgs {
     /// to fit against the key by logistic regression.
     #[arg(long, value_name = "RESULT")]
     pub fit: Option<String>,
+    /// Name of the fitted quantity in summary.json `results` (default x): d gives d50 and
+    /// d95.
+    #[arg(long, value_name = "SYMBOL", requires = "fit")]
+    pub fit_as: Option<String>,
+    /// Give the fit's x50 and x95 relative to NAME=VALUE in `results`, e.g. throat=1.0:
+    /// d50_over_throat, d95_over_throat (with --fit-as d) and their 95 % intervals.
+    #[arg(long, value_name = "NAME=VALUE", requires = "fit")]
+    pub fit_over: Option<String>,
     /// Binary search instead of the grid: from START (outcome 0) and STOP (outcome 1)
     /// bisect until the bracket is STEP wide; a value with at least --search-rule
     /// outcomes 1 of its repeats becomes the upper bound (the source's 5 of 6).

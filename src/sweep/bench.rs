@@ -48,6 +48,8 @@ pub fn sweep_speedup(case: &Path, sets: &[String], jobs: usize) -> Result<SweepB
         dem: "native".into(),
         cfd: "native".into(),
         fit: Some("stable".into()),
+        fit_as: None,
+        fit_over: None,
         search: None,
     };
     let time = |o: SweepOptions| -> Result<(f64, usize, usize), String> {

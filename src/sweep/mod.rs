@@ -46,10 +46,49 @@ pub struct SweepOptions {
     pub cfd: String,
     /// A result of `summary.json` (`results.<path>`, bool or 0/1) to fit against the key.
     pub fit: Option<String>,
+    /// The fit's x50 and x95 as named results: `<fit_as>50`, `<fit_as>95` (`--fit-as`,
+    /// default `x`), divided by the value of `fit_over` and named `…_over_<name>`
+    /// (`--fit-over throat=1.0`: `d50_over_throat` with `--fit-as d`).
+    #[serde(default)]
+    pub fit_as: Option<String>,
+    #[serde(default)]
+    pub fit_over: Option<FitOver>,
     /// `--search`: bisect between the first and the last value of `param` (its step is the
     /// bracket width to reach), a value with at least this many outcomes 1 among its
     /// repeats becoming the upper bound.
     pub search: Option<usize>,
+}
+
+/// `--fit-over NAME=VALUE`: the scale the fit's quantiles are given relative to.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FitOver {
+    pub name: String,
+    pub value: f64,
+}
+
+impl FitOver {
+    /// Parse `NAME=VALUE` (NAME a word of letters, digits and `_`; VALUE finite, > 0).
+    pub fn parse(text: &str) -> Result<FitOver, String> {
+        let bad = || {
+            format!(
+                "--fit-over `{text}`: give NAME=VALUE, NAME letters, digits or _ and VALUE a \
+                 positive number (e.g. throat=1.0)"
+            )
+        };
+        let (name, value) = text.split_once('=').ok_or_else(bad)?;
+        let value: f64 = value.trim().parse().map_err(|_| bad())?;
+        let name = name.trim();
+        if name.is_empty()
+            || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            || !(value.is_finite() && value > 0.0)
+        {
+            return Err(bad());
+        }
+        Ok(FitOver {
+            name: name.to_string(),
+            value,
+        })
+    }
 }
 
 /// One run as recorded in `runs.csv`.
@@ -430,6 +469,28 @@ fn summarize(o: &SweepOptions, records: &[RunRecord], planned: usize) -> Value {
                         Value::Null
                     }
                 };
+                let (symbol, scale, suffix) = (
+                    o.fit_as.as_deref().unwrap_or("x"),
+                    o.fit_over.as_ref().map_or(1.0, |f| f.value),
+                    o.fit_over
+                        .as_ref()
+                        .map_or(String::new(), |f| format!("_over_{}", f.name)),
+                );
+                let mut results = serde_json::Map::new();
+                for (q, pct) in [(0.5, 50), (0.95, 95)] {
+                    let ip = m.inverse_prediction(q, 0.95);
+                    let name = format!("{symbol}{pct}{suffix}");
+                    results.insert(name.clone(), json!(ip.x / scale));
+                    results.insert(
+                        format!("{name}_standard_error"),
+                        json!(ip.standard_error / scale),
+                    );
+                    results.insert(
+                        format!("{name}_interval_95"),
+                        json!(ip.interval.map(|(a, b)| vec![a / scale, b / scale])),
+                    );
+                }
+                v["results"] = Value::Object(results);
                 json!({
                     "result": f,
                     "observations": x.len(),
@@ -445,4 +506,70 @@ fn summarize(o: &SweepOptions, records: &[RunRecord], planned: usize) -> Value {
         v["fit"] = fit;
     }
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fit_over_names_and_scales_the_quantiles() {
+        let dir = tempfile::tempdir().unwrap();
+        let o = SweepOptions {
+            case: PathBuf::from("case.toml"),
+            param: Param::parse("k=0.1:0.6:0.1").unwrap(),
+            repeats: 4,
+            seed_key: None,
+            jobs: 1,
+            out: dir.path().to_path_buf(),
+            sets: Vec::new(),
+            dem: "native".into(),
+            cfd: "native".into(),
+            fit: Some("stable".into()),
+            fit_as: Some("d".into()),
+            fit_over: Some(FitOver::parse("throat=2.0").unwrap()),
+            search: None,
+        };
+        let runs = plan::plan(&o.param, o.repeats, &o.out).unwrap();
+        // Overlapping outcomes: more 1s as the value grows.
+        let records: Vec<RunRecord> = runs
+            .iter()
+            .map(|r| RunRecord {
+                run: r.clone(),
+                status: "completed".into(),
+                wall_time_s: 1.0,
+                outcome: Some((r.value * 10.0).round() as usize > 2 + (r.repeat * 7) % 4),
+                skipped: false,
+            })
+            .collect();
+        let v = summarize(&o, &records, runs.len());
+        let x50 = v["fit"]["x50"]["x"].as_f64().unwrap();
+        let r = &v["results"];
+        assert_eq!(r["d50_over_throat"].as_f64().unwrap(), x50 / 2.0, "{v}");
+        let x95 = v["fit"]["x95"]["x"].as_f64().unwrap();
+        assert_eq!(r["d95_over_throat"].as_f64().unwrap(), x95 / 2.0);
+        let se = v["fit"]["x50"]["standard_error"].as_f64().unwrap();
+        assert_eq!(
+            r["d50_over_throat_standard_error"].as_f64().unwrap(),
+            se / 2.0
+        );
+        assert!(
+            r["d95_over_throat_interval_95"].is_array()
+                || r["d95_over_throat_interval_95"].is_null()
+        );
+        // Bad --fit-over values are refused with the expected form.
+        for bad in [
+            "throat",
+            "=1",
+            "throat=0",
+            "throat=-1",
+            "thr oat=1",
+            "throat=nan",
+        ] {
+            assert!(
+                FitOver::parse(bad).unwrap_err().contains("NAME=VALUE"),
+                "{bad}"
+            );
+        }
+    }
 }

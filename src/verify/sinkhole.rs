@@ -65,6 +65,7 @@ fn ensemble(
     param: &str,
     repeats: usize,
     sets: Vec<String>,
+    (symbol, over): (&str, &str),
     out: &Path,
 ) -> Result<Ensemble> {
     let options = SweepOptions {
@@ -78,6 +79,8 @@ fn ensemble(
         dem: "native".into(),
         cfd: "native".into(),
         fit: Some("stable".into()),
+        fit_as: Some(symbol.into()),
+        fit_over: Some(crate::sweep::FitOver::parse(over).map_err(anyhow::Error::msg)?),
         search: None,
     };
     let records = run_sweep(&options).map_err(anyhow::Error::msg)?;
@@ -146,7 +149,15 @@ pub fn verify_3d(ctx: &Ctx) -> Result<Vec<Report>> {
         } else {
             (format!("{D_M}=0.2:0.6:0.4"), 2)
         };
-        let e = ensemble(ctx, CASE_3D, &param, repeats, sets, &out)?;
+        let e = ensemble(
+            ctx,
+            CASE_3D,
+            &param,
+            repeats,
+            sets,
+            ("d", "throat=1.0"),
+            &out,
+        )?;
         clear_cut(&mut report, &refs, &e, &label, (0.2, 0.6))?;
         if ctx.full {
             let source = refs.value(&format!("d95_{angle}"))?.value;
@@ -196,6 +207,7 @@ pub fn verify_2d(ctx: &Ctx) -> Result<Vec<Report>> {
         &param,
         repeats,
         Vec::new(),
+        ("r_min", "R=1.0"),
         &ctx.out.join("hopper"),
     )?;
     clear_cut(&mut report, &refs, &e, "hopper R = 1 m", (0.15, 0.6))?;
