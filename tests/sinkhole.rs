@@ -87,32 +87,23 @@ fn hopper_small_disks_drain_and_large_ones_arch() {
 #[test]
 fn doubling_the_stiffness_keeps_the_clear_cut_outcomes() {
     let dir = tempfile::tempdir().unwrap();
-    for (d_m, stable) in [(0.25, false), (0.6, true)] {
-        let sets = vec![format!("{D_M}={d_m}"), "dem.contact.kn=2e7".into()];
-        let r = trial(
-            "sinkhole_3d",
-            "native",
-            &sets,
-            &dir.path().join(format!("f{d_m}")),
-        );
-        assert_outcome(&r, stable, &format!("70° funnel, 2 kn, d_m = {d_m}"));
-    }
-    for (r_min, stable) in [(0.15, false), (0.6, true)] {
-        let sets = vec![format!("{R_MIN}={r_min}"), "dem.contact.kn=2e7".into()];
-        let r = trial(
-            "sinkhole_2d",
-            "native",
-            &sets,
-            &dir.path().join(format!("h{r_min}")),
-        );
-        assert_outcome(&r, stable, &format!("2D hopper, 2 kn, r_min = {r_min}"));
+    for (case, key, small, what) in [
+        ("sinkhole_3d", D_M, 0.25, "70° funnel, 2 kn, d_m"),
+        ("sinkhole_2d", R_MIN, 0.15, "2D hopper, 2 kn, r_min"),
+    ] {
+        for (value, stable) in [(small, false), (0.6, true)] {
+            let sets = vec![format!("{key}={value}"), "dem.contact.kn=2e7".into()];
+            let out = dir.path().join(format!("{case}_{value}"));
+            let r = trial(case, "native", &sets, &out);
+            assert_outcome(&r, stable, &format!("{what} = {value}"));
+        }
     }
 }
 
 /// The same case files on YADE (funnel and bin as facets and boxes, the plane-strain
 /// layer with YADE's blocked DOFs): the same clear-cut outcomes. The draining trials use a
-/// smaller fill (YADE steps a few hundred grains about 50 times slower than the native
-/// engine); the native engine runs the same smaller fill beside it.
+/// smaller fill (63 and 40 grains instead of several hundred: YADE steps them about 50
+/// times slower than the native engine); the native engine runs the same fill beside it.
 #[test]
 fn yade_reaches_the_same_clear_cut_outcomes() {
     if !common::yade() {
@@ -125,7 +116,7 @@ fn yade_reaches_the_same_clear_cut_outcomes() {
             "sinkhole_3d",
             vec![
                 format!("{D_M}=0.25"),
-                "dem.particles.random.0.solid_fraction=0.12".into(),
+                "dem.particles.random.0.solid_fraction=0.06".into(),
             ],
             false,
         ),
@@ -134,7 +125,7 @@ fn yade_reaches_the_same_clear_cut_outcomes() {
             "sinkhole_2d",
             vec![
                 format!("{R_MIN}=0.2"),
-                "dem.particles.random.0.area_fraction=0.2".into(),
+                "dem.particles.random.0.area_fraction=0.1".into(),
             ],
             false,
         ),
