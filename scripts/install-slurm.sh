@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # install-slurm.sh — install Debian's Slurm (slurm-wlm) and MUNGE for the real-Slurm test.
 #
-# tests/sweep_slurm.rs submits a `yadefoam sweep --slurm` array to a private single-node
-# cluster that scripts/slurm-single-node.sh starts from these packages. This script only
-# installs them; it starts nothing and configures nothing.
+# tests/sweep.rs (a_sweep_runs_as_a_real_slurm_array) submits a `yadefoam sweep --slurm`
+# array to a private single-node cluster that scripts/slurm-single-node.sh starts from
+# these packages. This script only installs them; it starts nothing and configures
+# nothing.
 #
 # What it does:
 #   1. when slurm-wlm and munge are installed already: nothing (no root needed, instant);
