@@ -321,7 +321,7 @@ pub fn sweep(a: SweepArgs) -> Result<i32> {
         None => None,
     };
     if let Some(sym) = &a.fit_as {
-        if sym.is_empty() || !sym.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        if !crate::sweep::is_word(sym) {
             bail!("--fit-as `{sym}`: give a name of letters, digits or _ (e.g. d)");
         }
     }

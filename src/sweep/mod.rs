@@ -59,6 +59,11 @@ pub struct SweepOptions {
     pub search: Option<usize>,
 }
 
+/// A name for a result: letters, digits and `_`, not empty (`--fit-as`, `--fit-over`).
+pub fn is_word(name: &str) -> bool {
+    !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
 /// `--fit-over NAME=VALUE`: the scale the fit's quantiles are given relative to.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FitOver {
@@ -78,10 +83,7 @@ impl FitOver {
         let (name, value) = text.split_once('=').ok_or_else(bad)?;
         let value: f64 = value.trim().parse().map_err(|_| bad())?;
         let name = name.trim();
-        if name.is_empty()
-            || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-            || !(value.is_finite() && value > 0.0)
-        {
+        if !(is_word(name) && value.is_finite() && value > 0.0) {
             return Err(bad());
         }
         Ok(FitOver {
@@ -456,8 +458,13 @@ fn summarize(o: &SweepOptions, records: &[RunRecord], planned: usize) -> Value {
             Ok(m) => {
                 let (s0, s1) = m.standard_errors();
                 let (d, p) = m.likelihood_ratio_test();
-                let inv = |q: f64| {
-                    let ip = m.inverse_prediction(q, 0.95);
+                // x at p = 0.5 and 0.95, computed once for the fit and the named results.
+                let quantiles = [
+                    (50, m.inverse_prediction(0.5, 0.95)),
+                    (95, m.inverse_prediction(0.95, 0.95)),
+                ];
+                let inv = |k: usize| {
+                    let ip = &quantiles[k].1;
                     json!({"x": ip.x, "standard_error": ip.standard_error,
                            "interval_95": ip.interval.map(|(a, b)| vec![a, b])})
                 };
@@ -477,8 +484,7 @@ fn summarize(o: &SweepOptions, records: &[RunRecord], planned: usize) -> Value {
                         .map_or(String::new(), |f| format!("_over_{}", f.name)),
                 );
                 let mut results = serde_json::Map::new();
-                for (q, pct) in [(0.5, 50), (0.95, 95)] {
-                    let ip = m.inverse_prediction(q, 0.95);
+                for (pct, ip) in &quantiles {
                     let name = format!("{symbol}{pct}{suffix}");
                     results.insert(name.clone(), json!(ip.x / scale));
                     results.insert(
@@ -497,7 +503,7 @@ fn summarize(o: &SweepOptions, records: &[RunRecord], planned: usize) -> Value {
                     "b0": m.b0, "b1": m.b1,
                     "b0_standard_error": s0, "b1_standard_error": s1,
                     "likelihood_ratio": d, "p_value": p,
-                    "x50": inv(0.5), "x95": inv(0.95),
+                    "x50": inv(0), "x95": inv(1),
                     "plot": plot,
                 })
             }
