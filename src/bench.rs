@@ -15,20 +15,73 @@ use crate::backends::{BackendError, DemBackend};
 use crate::dem::setup::*;
 use crate::dem::NativeDem;
 
+/// The packing a DEM benchmark times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Packing {
+    /// Spheres of radius 1.00–1.01 mm on a cubic lattice pressed by six walls ([`packing`]).
+    Lattice,
+    /// Spheres of radius 0.8–1.2 mm placed at random in a box and poured to rest under
+    /// gravity ([`random_packing_setup`]).
+    Random,
+}
+
+/// What `bench dem` times.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DemBenchOptions {
+    pub particles: usize,
+    /// Timed steps.
+    pub steps: u64,
+    pub packing: Packing,
+    /// Threads of the native engine and of YADE's OpenMP.
+    pub threads: usize,
+    /// Time YADE beside the native engine.
+    pub yade: bool,
+}
+
 /// Result of the DEM benchmark (the top-level figures are the native engine's).
 #[derive(Debug, Clone, Serialize)]
 pub struct DemBench {
+    pub packing: Packing,
     pub particles: usize,
+    /// Threads of both engines.
+    pub threads: usize,
+    /// Steps of the poured packing's preparation (0 for the lattice).
+    pub pour_steps: u64,
     pub settle_steps: u64,
     pub timed_steps: u64,
     pub contacts_per_particle: f64,
     pub wall_time_s: f64,
     pub particle_steps_per_s: f64,
     pub neighbour_list_builds: u64,
+    /// Peak heap of the native engine (its scene, state and step scratch) over its
+    /// settling and timed steps, per particle [B]; `None` when the program does not
+    /// count its heap (`crate::heap`).
+    pub native_peak_bytes_per_particle: Option<f64>,
     /// YADE on the same settled packing, or why it was not timed.
     pub yade: YadeOutcome,
-    /// native particle-steps/s ÷ YADE particle-steps/s (both one thread).
+    /// native particle-steps/s ÷ YADE particle-steps/s (both on `threads` threads).
     pub speedup_per_core: Option<f64>,
+}
+
+impl DemBench {
+    /// The one-line summary of `bench dem --json`.
+    pub fn summary(&self) -> serde_json::Value {
+        let yade = match &self.yade {
+            YadeOutcome::Timed(y) => serde_json::json!(y.particle_steps_per_s),
+            YadeOutcome::NotTimed { .. } => serde_json::Value::Null,
+        };
+        serde_json::json!({
+            "packing": self.packing,
+            "particles": self.particles,
+            "threads": self.threads,
+            "timed_steps": self.timed_steps,
+            "native_particle_steps_per_s": self.particle_steps_per_s,
+            "yade_particle_steps_per_s": yade,
+            "ratio": self.speedup_per_core,
+            "native_peak_bytes_per_particle": self.native_peak_bytes_per_particle,
+        })
+    }
 }
 
 /// YADE's timing of the benchmark.
@@ -110,6 +163,13 @@ pub fn packing_setup(n: usize) -> DemSetup {
         plane([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
         plane([0.0, l, 0.0], [0.0, -1.0, 0.0]),
     ];
+    scene(particles, walls)
+}
+
+/// The contact model, damping and step of both packings: k_n = k_s = 1000 N/m, friction
+/// 30° (particles and walls), YADE's local damping 0.3 on the predicted velocity,
+/// Δt = 1e-5 s (0.13 of √(m/k) of the smallest 0.8 mm sphere).
+fn scene(particles: Vec<ParticleInit>, walls: Vec<Wall>) -> DemSetup {
     let kn = 1.0e3;
     DemSetup {
         dt: 1.0e-5,
@@ -145,33 +205,147 @@ pub fn packing_setup(n: usize) -> DemSetup {
     }
 }
 
-/// Settle a packing of `n` spheres, then time `steps` steps.
-pub fn dem_packing(n: usize, steps: u64) -> anyhow::Result<DemBench> {
-    let mut dem = packing(n);
-    let settle = 1000;
-    for _ in 0..settle {
-        dem.step();
-    }
-    let t0 = Instant::now();
-    for _ in 0..steps {
-        dem.step();
-    }
-    let wall = t0.elapsed().as_secs_f64();
-    let yade = match time_yade(&dem, steps) {
-        Ok(t) => YadeOutcome::Timed(t),
-        Err(e) => YadeOutcome::NotTimed {
-            not_timed: e.to_string(),
-        },
+/// Mean radius of the random packing [m].
+const RANDOM_MEAN_RADIUS: f64 = 1.0e-3;
+
+/// A random packing of `n` spheres of radius uniform in [0.8, 1.2] mm with friction 30°
+/// (the contact model of [`scene`]): a box of five walls (open at the top) whose
+/// footprint makes the settled bed 20 mean diameters deep (a cube for fewer than about
+/// 10,000 spheres), filled at random to a solid fraction of 0.25 by random sequential
+/// addition (largest first, seed 42), then poured to rest under gravity with stronger damping (0.7) and
+/// a 2.5× longer step, which only prepare the packing. Returns the scene with the poured
+/// positions (at rest) and the number of pour steps.
+pub fn random_packing_setup(n: usize) -> anyhow::Result<(DemSetup, u64)> {
+    use crate::dem::generate::{self, EnergyTolerance, Obstacles, Order, Placement, Target};
+    use crate::dem::geometry::walls::WallSet;
+    anyhow::ensure!(n > 0, "the random packing needs at least one sphere");
+    let (lo, hi) = (0.8 * RANDOM_MEAN_RADIUS, 1.2 * RANDOM_MEAN_RADIUS);
+    // ⟨r³⟩ of the uniform distribution.
+    let mean_cube = (hi.powi(4) - lo.powi(4)) / (4.0 * (hi - lo));
+    let solids = n as f64 * 4.0 / 3.0 * std::f64::consts::PI * mean_cube;
+    let settled = solids / 0.6;
+    let depth = 20.0 * 2.0 * RANDOM_MEAN_RADIUS;
+    let side = if settled.cbrt() < depth {
+        settled.cbrt()
+    } else {
+        (settled / depth).sqrt()
     };
+    // Room for the largest sphere in every direction.
+    let side = side.max(4.0 * hi);
+    let fill_height = (solids / 0.25 / (side * side)).max(4.0 * hi);
+    let region = generate::Region::cuboid(Vector3::zeros(), Vector3::new(side, side, fill_height))
+        .map_err(anyhow::Error::msg)?;
+    let placed = generate::place(
+        &Placement {
+            region,
+            sizes: generate::SizeDistribution::Uniform { lo, hi },
+            target: Target::Count(n),
+            order: Order::LargestFirst,
+            max_attempts: 10_000,
+            material: 0,
+            tag: 0,
+        },
+        Obstacles {
+            particles: &[],
+            walls: &WallSet::new(&[]),
+        },
+        42,
+    )?;
+    let plane = |p: [f64; 3], n: [f64; 3]| {
+        Wall::new(
+            WallShape::Plane {
+                point: Vector3::new(p[0], p[1], p[2]),
+                normal: Vector3::new(n[0], n[1], n[2]),
+            },
+            0,
+        )
+    };
+    let walls = vec![
+        plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        plane([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        plane([side, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        plane([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+        plane([0.0, side, 0.0], [0.0, -1.0, 0.0]),
+    ];
+    let mut setup = scene(placed.particles, walls);
+    let mut pour_scene = setup.clone();
+    pour_scene.dt = 2.5e-5;
+    pour_scene.damping.local_alpha = 0.7;
+    let (positions, report) = generate::pour(
+        &pour_scene,
+        &vec![true; n],
+        &generate::Pour {
+            max_time: 2.0,
+            min_time: None,
+            kinetic_energy: EnergyTolerance::Relative(1e-4),
+            force_ratio: 0.05,
+        },
+    )?;
+    for (p, x) in setup.particles.iter_mut().zip(positions) {
+        p.position = x;
+    }
+    Ok((setup, report.steps))
+}
+
+/// Settle a packing, then time the native engine and (if asked) YADE from the same state.
+pub fn dem_packing(o: &DemBenchOptions) -> anyhow::Result<DemBench> {
+    anyhow::ensure!(
+        (1..=1_000_000).contains(&o.particles),
+        "--particles must be in 1..=1000000 (got {})",
+        o.particles
+    );
+    anyhow::ensure!(o.threads >= 1, "--threads must be at least 1");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(o.threads)
+        .build()?;
+    let n = o.particles;
+    let baseline = crate::heap::current();
+    let (setup, pour_steps) = match o.packing {
+        Packing::Lattice => (packing_setup(n), 0),
+        Packing::Random => pool.install(|| random_packing_setup(n))?,
+    };
+    crate::heap::reset_peak();
+    let mut dem = NativeDem::new(setup);
+    let settle = 1000;
+    let wall = pool.install(|| {
+        for _ in 0..settle {
+            dem.step();
+        }
+        let t0 = Instant::now();
+        for _ in 0..o.steps {
+            dem.step();
+        }
+        t0.elapsed().as_secs_f64()
+    });
+    let peak = crate::heap::peak();
+    let native_peak_bytes_per_particle =
+        crate::heap::installed().then(|| peak.saturating_sub(baseline) as f64 / n as f64);
+    let steps = o.steps;
+    let yade = if o.yade {
+        match time_yade(&dem, steps, o.threads) {
+            Ok(t) => YadeOutcome::Timed(t),
+            Err(e) => YadeOutcome::NotTimed {
+                not_timed: e.to_string(),
+            },
+        }
+    } else {
+        YadeOutcome::NotTimed {
+            not_timed: "not asked for (--no-yade)".into(),
+        }
+    };
+    let st = &dem.state;
     Ok(DemBench {
+        packing: o.packing,
         particles: n,
+        threads: o.threads,
+        pour_steps,
         settle_steps: settle,
         timed_steps: steps,
-        contacts_per_particle: 2.0 * dem.state.contacts.len() as f64 / n as f64
-            + dem.state.wall_contacts.len() as f64 / n as f64,
+        contacts_per_particle: (2 * st.contact_count() + st.wall_contact_count()) as f64 / n as f64,
         wall_time_s: wall,
         particle_steps_per_s: n as f64 * steps as f64 / wall,
         neighbour_list_builds: dem.neighbour_list_builds(),
+        native_peak_bytes_per_particle,
         speedup_per_core: match &yade {
             YadeOutcome::Timed(y) => Some(n as f64 * steps as f64 / wall / y.particle_steps_per_s),
             YadeOutcome::NotTimed { .. } => None,
@@ -180,8 +354,8 @@ pub fn dem_packing(n: usize, steps: u64) -> anyhow::Result<DemBench> {
     })
 }
 
-/// YADE (one thread) doing `steps` steps from the settled state of `dem`.
-fn time_yade(dem: &NativeDem, steps: u64) -> Result<YadeTiming, BackendError> {
+/// YADE (`threads` OpenMP threads) doing `steps` steps from the settled state of `dem`.
+fn time_yade(dem: &NativeDem, steps: u64, threads: usize) -> Result<YadeTiming, BackendError> {
     let mut setup = dem.setup.clone();
     for (i, p) in setup.particles.iter_mut().enumerate() {
         p.position = dem.positions()[i];
@@ -191,7 +365,7 @@ fn time_yade(dem: &NativeDem, steps: u64) -> Result<YadeTiming, BackendError> {
         .prefix("yadefoam-bench-dem-")
         .tempdir()?;
     let opts = YadeOptions {
-        threads: 1,
+        threads,
         ..Default::default()
     };
     let t0 = Instant::now();

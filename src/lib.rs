@@ -10,6 +10,7 @@
 //! * [`verify`]: analytical references and verification of the reference cases.
 //! * [`compare`]: run-to-run comparison.
 //! * [`reference`]: where the reference cases and the installed external programs are.
+//! * [`heap`]: heap accounting (the binary's counting allocator, for `bench dem`).
 //! * [`stats`]: statistics of run ensembles (logistic regression of stability).
 //! * [`sweep`]: `yadefoam sweep`, ensembles of runs over a case key.
 //! * [`bench`], [`bench_coupling`]: `yadefoam bench dem` and `yadefoam bench coupling`.
@@ -28,6 +29,7 @@ pub mod compare;
 pub mod coupling;
 pub mod dem;
 pub mod error;
+pub mod heap;
 pub mod observe;
 pub mod orchestrator;
 pub mod output;

@@ -3,6 +3,10 @@
 use clap::Parser;
 use yadefoam::cli::{commands, Cli, Command};
 
+/// Counts the heap in use (`bench dem` reports the native engine's peak per particle).
+#[global_allocator]
+static HEAP: yadefoam::heap::CountingAllocator = yadefoam::heap::CountingAllocator;
+
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -38,12 +42,7 @@ fn main() {
             atol,
             tols,
         } => commands::compare(&run_a, &run_b, rtol, atol, &tols),
-        Command::Bench {
-            what,
-            particles,
-            steps,
-            sets,
-        } => commands::bench(&what, particles, steps, &sets),
+        Command::Bench(args) => commands::bench(&args),
     };
     match result {
         Ok(code) => std::process::exit(code),

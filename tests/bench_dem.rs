@@ -54,3 +54,82 @@ fn bench_dem_times_native_and_yade_on_the_same_packing() {
     let speedup = r["speedup_per_core"].as_f64().unwrap();
     assert!((speedup - rate / y_rate).abs() <= 1e-9 * speedup);
 }
+
+/// `--packing random --threads 2 --json`: one line of JSON with the headline figures,
+/// YADE timed with the same two threads on the same poured packing, and the native
+/// engine's peak heap per particle (counted by the binary's allocator).
+#[test]
+fn bench_dem_json_line_on_a_random_packing_with_two_threads() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "bench",
+            "dem",
+            "--packing",
+            "random",
+            "--particles",
+            "300",
+            "--steps",
+            "20",
+            "--threads",
+            "2",
+            "--json",
+        ])
+        .output()
+        .expect("yadefoam runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(stdout.trim_end().lines().count(), 1, "one line: {stdout}");
+    let r: serde_json::Value = serde_json::from_str(&stdout).expect("JSON");
+    assert_eq!(r["packing"], "random");
+    assert_eq!(r["threads"], 2);
+    assert_eq!(r["particles"], 300);
+    let native = r["native_particle_steps_per_s"].as_f64().unwrap();
+    assert!(native > 0.0);
+    // A sphere's own arrays alone take ~190 B; a packing with its contacts takes more,
+    // and nothing near a megabyte per particle once the fixed costs are shared by 300.
+    let bytes = r["native_peak_bytes_per_particle"].as_f64().unwrap();
+    assert!(
+        (190.0..1e6).contains(&bytes),
+        "peak bytes per particle {bytes}"
+    );
+    match r["yade_particle_steps_per_s"].as_f64() {
+        Some(yade) => {
+            common::record_external("YADE (bench dem, random packing)");
+            let ratio = r["ratio"].as_f64().unwrap();
+            assert!((ratio - native / yade).abs() <= 1e-9 * ratio);
+        }
+        None => {
+            assert!(r["ratio"].is_null());
+            common::part_not_run("bench dem --packing random: YADE part", "not timed");
+        }
+    }
+}
+
+/// Out-of-range options are refused before anything runs.
+#[test]
+fn bench_dem_refuses_out_of_range_options() {
+    for args in [
+        &["--particles", "0"][..],
+        &["--particles", "2000000"][..],
+        &["--threads", "0"][..],
+        &["--packing", "hexagonal"][..],
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_yadefoam"))
+            .args(["bench", "dem", "--no-yade"])
+            .args(args)
+            .output()
+            .expect("yadefoam runs");
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(
+            err.contains(args[0]) || err.contains("hexagonal"),
+            "{args:?}: {err}"
+        );
+    }
+}

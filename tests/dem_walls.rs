@@ -107,10 +107,10 @@ fn sphere_slides_down_an_inclined_facet_at_g_sin_theta() {
     }
     // 0.27 m travelled; rounding of the positions only (tolerance 1e-12 m, i.e. 1e-10 of r)
     assert!(worst < 1e-12, "along-slope error {worst:e} m");
-    assert_eq!(d.state.wall_contacts.len(), 1);
+    assert_eq!(d.state.wall_contact_count(), 1);
     // off the lower edge it falls free of the facet
     steps(&mut d, 8000);
-    assert!(d.state.wall_contacts.is_empty());
+    assert_eq!(d.state.wall_contact_count(), 0);
     assert!(d.state.particles.position[0].dot(&down) > 0.5 + r);
 }
 
@@ -161,11 +161,11 @@ across = [0.0, 0.04, 0.0]
     let want = dimple_height(r, r, c, m, k);
     let x = d.state.particles.position[0];
     assert_eq!(
-        d.state.contacts.len(),
+        d.state.contact_count(),
         4,
         "only the four free–fixed contacts"
     );
-    assert!(d.state.wall_contacts.is_empty());
+    assert_eq!(d.state.wall_contact_count(), 0);
     // at rest after 2 s (damped 0.7 of critical): to 1e-9 m of the equilibrium
     assert!((x.z - want).abs() < 1e-9, "z = {}, equilibrium {want}", x.z);
     assert!((x.x - 0.01).abs() < 1e-12 && (x.y - 0.01).abs() < 1e-12);
@@ -243,7 +243,7 @@ cap_start = true
         let mut max_overlap: f64 = 0.0;
         for _ in 0..50 {
             steps(&mut d, 1000);
-            for c in &d.state.wall_contacts {
+            for c in d.state.active_wall_contacts() {
                 let p = &d.setup.particles[c.a as usize];
                 let kn = 2e4;
                 max_overlap = max_overlap.max(-c.normal_force / kn / p.radius);
@@ -271,7 +271,7 @@ cap_start = true
             max_overlap < 0.05,
             "{what}: wall overlap {max_overlap} of r"
         );
-        assert!(!d.state.wall_contacts.is_empty());
+        assert!(d.state.wall_contact_count() > 0);
     }
 }
 
@@ -358,7 +358,7 @@ fn funnel_of_eight_plates_passes_a_small_sphere_and_holds_a_large_one() {
         let mut touched = 0;
         for _ in 0..100 {
             steps(&mut d, 1000);
-            touched = touched.max(d.state.wall_contacts.len());
+            touched = touched.max(d.state.wall_contact_count());
         }
         let x = d.state.particles.position[0];
         assert!(touched >= 1, "r = {radius}: the sphere met the plates");
@@ -372,7 +372,7 @@ fn funnel_of_eight_plates_passes_a_small_sphere_and_holds_a_large_one() {
             );
             assert!(d.state.particles.velocity[0].norm() < 1e-3);
             assert!(
-                d.state.wall_contacts.len() >= 4,
+                d.state.wall_contact_count() >= 4,
                 "resting on several plates"
             );
         }

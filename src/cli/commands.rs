@@ -450,12 +450,23 @@ pub fn compare(a: &Path, b: &Path, rtol: f64, atol: f64, tols: &[String]) -> Res
 }
 
 /// `yadefoam bench`.
-pub fn bench(what: &str, particles: usize, steps: u64, sets: &[String]) -> Result<i32> {
-    match what {
+pub fn bench(args: &crate::cli::BenchArgs) -> Result<i32> {
+    let (steps, sets) = (args.steps, &args.sets[..]);
+    match args.what.as_str() {
         "dem" if !sets.is_empty() => bail!("bench dem has no case: --set applies to coupling"),
         "dem" => {
-            let r = crate::bench::dem_packing(particles, steps)?;
-            println!("{}", serde_json::to_string_pretty(&r)?);
+            let r = crate::bench::dem_packing(&crate::bench::DemBenchOptions {
+                particles: args.particles,
+                steps,
+                packing: args.packing,
+                threads: args.threads,
+                yade: !args.no_yade,
+            })?;
+            if args.json {
+                println!("{}", r.summary());
+            } else {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            }
             Ok(0)
         }
         "coupling" => {

@@ -98,23 +98,39 @@ pub enum Command {
         tols: Vec<String>,
     },
     /// Benchmarks.
-    Bench {
-        /// What to time: "dem" (native DEM packing), "coupling" (the coupled loop on the
-        /// upward-seepage column against its engines alone, YADE/OpenFOAM and native) or
-        /// "sweep" (60 runs of reference/sinkhole_3d one at a time and on every core).
-        what: String,
-        /// Number of spheres for the DEM packing.
-        #[arg(long, default_value_t = 10_000)]
-        particles: usize,
-        /// Timed steps (DEM steps for "dem", fluid steps for "coupling").
-        #[arg(long, default_value_t = 200)]
-        steps: u64,
-        /// Override a key of the benchmark's case ("coupling": reference/upward_seepage,
-        /// "sweep": reference/sinkhole_3d),
-        /// e.g. --set run.lock_step=one_core (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        sets: Vec<String>,
-    },
+    Bench(BenchArgs),
+}
+
+/// The arguments of `yadefoam bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// What to time: "dem" (native DEM packing against YADE), "coupling" (the coupled loop
+    /// on the upward-seepage column against its engines alone, YADE/OpenFOAM and native)
+    /// or "sweep" (60 runs of reference/sinkhole_3d one at a time and on every core).
+    pub what: String,
+    /// Number of spheres for the DEM packing (1 to 1,000,000).
+    #[arg(long, default_value_t = 10_000)]
+    pub particles: usize,
+    /// Timed steps (DEM steps for "dem", fluid steps for "coupling").
+    #[arg(long, default_value_t = 200)]
+    pub steps: u64,
+    /// The DEM packing: a cubic lattice or a random packing poured in a box.
+    #[arg(long, value_enum, default_value_t = crate::bench::Packing::Lattice)]
+    pub packing: crate::bench::Packing,
+    /// Threads of the native DEM and of YADE's OpenMP ("dem").
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Time the native DEM only ("dem").
+    #[arg(long)]
+    pub no_yade: bool,
+    /// Print one line of JSON with the headline figures ("dem").
+    #[arg(long)]
+    pub json: bool,
+    /// Override a key of the benchmark's case ("coupling": reference/upward_seepage,
+    /// "sweep": reference/sinkhole_3d),
+    /// e.g. --set run.lock_step=one_core (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
 }
 
 /// The arguments of `yadefoam sweep`.

@@ -71,9 +71,11 @@ impl NativeDem {
         self.state.wall_enabled[wall] = enabled;
         if !enabled {
             let parts = self.pipeline.walls().parts_of(wall);
-            self.state
-                .wall_contacts
-                .retain(|c| !parts.contains(&(c.b as usize)));
+            for c in &mut self.state.wall_contacts {
+                if parts.contains(&(c.b as usize)) {
+                    *c = crate::dem::state::Contact::inactive(c.a, c.b);
+                }
+            }
         }
         Ok(())
     }

@@ -47,32 +47,50 @@ impl ParticleState {
     }
 }
 
-/// A persistent contact between particles `a < b`, or particle `a` and wall part `b` (a
-/// scene part of `geometry::walls::WallSet`: a plane, a facet, one face of a container,
-/// …; parts are numbered from the resolved walls, so the state and the setup alone
-/// restore every contact).
+/// The contact slot of a candidate pair: particles `a < b`, or particle `a` and wall part
+/// `b` (a scene part of `geometry::walls::WallSet`: a plane, a facet, one face of a
+/// container, …; parts are numbered from the resolved walls, so the state and the setup
+/// alone restore every contact). There is one slot per pair of the neighbour lists; the
+/// pair touches when `active`, and only then do `shear`, `normal_force` and `params`
+/// mean anything (an inactive slot holds zeros: a pair that separates loses its history,
+/// and its law is fixed again when it touches again).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Contact {
     pub a: u32,
     pub b: u32,
+    /// The bodies touch.
+    pub active: bool,
     /// Shear force on `a` [N], kept in the current tangent plane.
     pub shear: Vector3<f64>,
     /// Normal force on `a` along the normal from `a` to `b`, signed: negative in
     /// compression (spring + dashpot) [N]. Recorded for outputs.
     pub normal_force: f64,
-    /// Magnitude of the total contact force of the last step [N].
-    pub force_magnitude: f64,
     /// Law and constants fixed when the contact was created.
     pub params: ContactLaw,
+}
+
+impl Contact {
+    /// The slot of a pair that does not touch.
+    pub fn inactive(a: u32, b: u32) -> Self {
+        Contact {
+            a,
+            b,
+            active: false,
+            shear: Vector3::zeros(),
+            normal_force: 0.0,
+            params: ContactLaw::none(),
+        }
+    }
 }
 
 /// The complete evolving DEM state.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct DemState {
     pub particles: ParticleState,
-    /// Particle–particle contacts, sorted by (a, b).
+    /// Particle–particle contact slots, sorted by (a, b): the candidate pairs of the
+    /// neighbour list of the last step (the touching ones `active`).
     pub contacts: Vec<Contact>,
-    /// Particle–wall contacts, sorted by (particle, wall part).
+    /// Particle–wall contact slots, sorted by (particle, wall part).
     pub wall_contacts: Vec<Contact>,
     /// Whether each wall of the setup takes part in contacts (a run stage may remove a
     /// wall and put it back).
@@ -85,6 +103,26 @@ pub struct DemState {
 }
 
 impl DemState {
+    /// Particle–particle contacts touching now.
+    pub fn contact_count(&self) -> usize {
+        self.contacts.iter().filter(|c| c.active).count()
+    }
+
+    /// Particle–wall contacts touching now.
+    pub fn wall_contact_count(&self) -> usize {
+        self.wall_contacts.iter().filter(|c| c.active).count()
+    }
+
+    /// The particle–particle contacts touching now.
+    pub fn active_contacts(&self) -> impl Iterator<Item = &Contact> {
+        self.contacts.iter().filter(|c| c.active)
+    }
+
+    /// The particle–wall contacts touching now.
+    pub fn active_wall_contacts(&self) -> impl Iterator<Item = &Contact> {
+        self.wall_contacts.iter().filter(|c| c.active)
+    }
+
     /// The initial state of a scene.
     pub fn new(setup: &DemSetup) -> Self {
         let n = setup.particles.len();

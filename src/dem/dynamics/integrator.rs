@@ -15,6 +15,7 @@
 //! way: an enum of schemes with one match arm each (as `ContactLaw`), not a trait.
 
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 use crate::dem::setup::{FirstStepMode, LocalDampingVelocity};
 use crate::dem::state::ParticleState;
@@ -84,21 +85,29 @@ fn sign(x: f64) -> f64 {
     }
 }
 
-/// Advance velocities and positions of the free particles from the accumulated forces
-/// by one leap-frog step.
-pub fn leap_frog(p: &mut ParticleState, c: &StepControl) {
+/// One leap-frog step of every free particle (forces and torques of this step in `p`),
+/// in parallel on the current rayon pool when `parallel` (each particle on its own: the
+/// same bits either way).
+pub fn leap_frog(p: &mut ParticleState, c: &StepControl, parallel: bool) {
     let dt = c.dt;
     let kick = if c.first && c.first_step == FirstStepMode::Yade {
         0.5 * dt
     } else {
         dt
     };
-    for i in 0..p.len() {
-        if p.fixed[i] {
-            continue;
+    let one = |x: &mut Vector3<f64>,
+               v: &mut Vector3<f64>,
+               w: &mut Vector3<f64>,
+               f: &Vector3<f64>,
+               t: &Vector3<f64>,
+               m: f64,
+               inertia: f64,
+               fixed: bool| {
+        if fixed {
+            return;
         }
-        let mut a = p.force[i] / p.mass[i];
-        let mut alpha_dot = p.torque[i] / p.inertia[i];
+        let mut a = f / m;
+        let mut alpha_dot = t / inertia;
         for j in 0..3 {
             if c.blocked.translation[j] {
                 a[j] = 0.0;
@@ -107,17 +116,38 @@ pub fn leap_frog(p: &mut ParticleState, c: &StepControl) {
                 alpha_dot[j] = 0.0;
             }
         }
-        damp(&mut a, &p.velocity[i], c.local_alpha, c.local_velocity, dt);
-        damp(
-            &mut alpha_dot,
-            &p.angular_velocity[i],
-            c.local_alpha,
-            c.local_velocity,
-            dt,
-        );
-        p.velocity[i] += a * kick;
-        p.angular_velocity[i] += alpha_dot * kick;
-        let v = p.velocity[i];
-        p.position[i] += v * dt;
+        damp(&mut a, v, c.local_alpha, c.local_velocity, dt);
+        damp(&mut alpha_dot, w, c.local_alpha, c.local_velocity, dt);
+        *v += a * kick;
+        *w += alpha_dot * kick;
+        *x += *v * dt;
+    };
+    if parallel {
+        (
+            p.position.par_iter_mut(),
+            p.velocity.par_iter_mut(),
+            p.angular_velocity.par_iter_mut(),
+            p.force.par_iter(),
+            p.torque.par_iter(),
+            p.mass.par_iter(),
+            p.inertia.par_iter(),
+            p.fixed.par_iter(),
+        )
+            .into_par_iter()
+            .with_min_len(1024)
+            .for_each(|(x, v, w, f, t, &m, &i, &fixed)| one(x, v, w, f, t, m, i, fixed));
+    } else {
+        for i in 0..p.len() {
+            one(
+                &mut p.position[i],
+                &mut p.velocity[i],
+                &mut p.angular_velocity[i],
+                &p.force[i],
+                &p.torque[i],
+                p.mass[i],
+                p.inertia[i],
+                p.fixed[i],
+            );
+        }
     }
 }

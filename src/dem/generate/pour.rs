@@ -170,12 +170,12 @@ pub fn pour(
     let x = &st.particles.position;
     let r = &st.particles.radius;
     let mut max_overlap = 0.0f64;
-    for c in &st.contacts {
+    for c in st.active_contacts() {
         let (a, b) = (c.a as usize, c.b as usize);
         max_overlap = max_overlap.max(r[a] + r[b] - (x[b] - x[a]).norm());
     }
     let walls = WallSet::new(&dem.setup.walls);
-    for c in &st.wall_contacts {
+    for c in st.active_wall_contacts() {
         let a = c.a as usize;
         if let Some(geo) = walls.contact(c.b as usize, &x[a], r[a]) {
             max_overlap = max_overlap.max(geo.overlap);
@@ -194,7 +194,7 @@ pub fn pour(
         kinetic_energy_tolerance_j: tolerance,
         force_ratio: ratio,
         force_ratio_tolerance: p.force_ratio,
-        contacts: st.contacts.len() + st.wall_contacts.len(),
+        contacts: st.contact_count() + st.wall_contact_count(),
         max_overlap_m: max_overlap,
     };
     Ok((x.clone(), report))

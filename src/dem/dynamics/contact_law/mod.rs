@@ -57,6 +57,18 @@ impl ContactLaw {
     }
 
     /// The same law without any dashpot (a PFC first step, SPEC §3.6).
+    /// The placeholder law of a contact slot whose pair does not touch (all constants 0).
+    pub fn none() -> Self {
+        ContactLaw::LinearSpringDashpot(LinearSpringDashpot {
+            kn: 0.0,
+            ks: 0.0,
+            friction: 0.0,
+            cn: 0.0,
+            cs: 0.0,
+            clamp_tension: false,
+        })
+    }
+
     pub fn undamped(&self) -> Self {
         match *self {
             ContactLaw::LinearSpringDashpot(p) => {
