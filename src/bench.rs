@@ -52,6 +52,9 @@ pub struct DemBench {
     pub timed_steps: u64,
     pub contacts_per_particle: f64,
     pub wall_time_s: f64,
+    /// CPU time of the process over the timed steps, all threads [s]: on one thread,
+    /// close to `wall_time_s` on an idle machine and the better figure on a busy one.
+    pub cpu_time_s: f64,
     pub particle_steps_per_s: f64,
     pub neighbour_list_builds: u64,
     /// Peak heap of the native engine (its scene, state and step scratch) over its
@@ -77,6 +80,7 @@ impl DemBench {
             "threads": self.threads,
             "timed_steps": self.timed_steps,
             "native_particle_steps_per_s": self.particle_steps_per_s,
+            "native_cpu_time_s": self.cpu_time_s,
             "yade_particle_steps_per_s": yade,
             "ratio": self.speedup_per_core,
             "native_peak_bytes_per_particle": self.native_peak_bytes_per_particle,
@@ -307,15 +311,16 @@ pub fn dem_packing(o: &DemBenchOptions) -> anyhow::Result<DemBench> {
     crate::heap::reset_peak();
     let mut dem = NativeDem::new(setup);
     let settle = 1000;
-    let wall = pool.install(|| {
+    let (wall, cpu) = pool.install(|| {
         for _ in 0..settle {
             dem.step();
         }
+        let c0 = process_cpu_time();
         let t0 = Instant::now();
         for _ in 0..o.steps {
             dem.step();
         }
-        t0.elapsed().as_secs_f64()
+        (t0.elapsed().as_secs_f64(), process_cpu_time() - c0)
     });
     let peak = crate::heap::peak();
     let native_peak_bytes_per_particle =
@@ -343,6 +348,7 @@ pub fn dem_packing(o: &DemBenchOptions) -> anyhow::Result<DemBench> {
         timed_steps: steps,
         contacts_per_particle: (2 * st.contact_count() + st.wall_contact_count()) as f64 / n as f64,
         wall_time_s: wall,
+        cpu_time_s: cpu,
         particle_steps_per_s: n as f64 * steps as f64 / wall,
         neighbour_list_builds: dem.neighbour_list_builds(),
         native_peak_bytes_per_particle,
@@ -352,6 +358,14 @@ pub fn dem_packing(o: &DemBenchOptions) -> anyhow::Result<DemBench> {
         },
         yade,
     })
+}
+
+/// CPU time of this process so far [s] (0 if the clock cannot be read).
+fn process_cpu_time() -> f64 {
+    use nix::time::{clock_gettime, ClockId};
+    clock_gettime(ClockId::CLOCK_PROCESS_CPUTIME_ID)
+        .map(|t| t.tv_sec() as f64 + 1e-9 * t.tv_nsec() as f64)
+        .unwrap_or(0.0)
 }
 
 /// YADE (`threads` OpenMP threads) doing `steps` steps from the settled state of `dem`.

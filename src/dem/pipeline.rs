@@ -6,20 +6,21 @@
 //! part) pairs from [`WallBroadPhase`], rebuilt together. The state keeps one contact
 //! slot per candidate pair ([`Contact`], sorted as the lists), so between rebuilds a
 //! step updates the slots in place; at a rebuild the touching contacts are carried to
-//! the new lists by a merge walk. A step runs in two passes:
+//! the new lists by a merge walk. A step runs in two passes over the particles:
 //!
-//! 1. every slot: the one [`resolve_contact`] of the pair if it overlaps (its law, kept
-//!    from when it first touched or fixed now; the relative velocity at the contact
-//!    point; the force and the torques on both bodies, written to the slot's scratch);
-//! 2. every particle: gravity + the held external force + the contributions of its
-//!    slots, in the order of its partners (particles by index, then wall parts), listed
-//!    at the rebuild.
+//! 1. each particle i: gravity + the held external force, then its slots as the first
+//!    body, in the lists' order (particles k > i by index, then wall parts): the one
+//!    [`resolve_contact`] of each overlapping pair (its law, kept from when it first
+//!    touched or fixed now; the relative velocity at the contact point; the force and
+//!    torques). What a slot puts on its second particle is left in the slot's scratch;
+//! 2. each particle: the scratch of its slots as the second body, in partner order
+//!    (particles j < i by index), listed at the rebuild.
 //!
-//! Neither pass writes what another slot or particle reads, so both (and the leap-frog)
-//! run in parallel when the step is called inside a rayon pool of several threads
-//! (`bench dem --threads`); each force is summed in the same order whatever the thread
-//! count, so the results are the same bits on 1 and on T threads, and the same as
-//! summing contact by contact in pair order.
+//! Neither pass writes what another particle reads, so both (and the leap-frog) run in
+//! parallel when the step is called inside a rayon pool of several threads
+//! (`bench dem --threads`), on blocks of particles; each force is summed in the same
+//! order whatever the thread count, so the results are the same bits on 1 and on T
+//! threads.
 //!
 //! [`DemPipeline`] owns only scratch buffers (the broad phases, the partner lists, the
 //! per-slot forces and a swap buffer for the slots); everything that evolves lives in
@@ -39,22 +40,15 @@ use super::setup::{DampingMass, DemSetup, FirstStepMode};
 use super::state::{Contact, DemState, ParticleState};
 use super::stats::{ContactForce, DemStats};
 
-/// Slots and particles per parallel task.
-const CHUNK: usize = 1024;
+/// Particles per parallel task.
+const CHUNK: usize = 512;
 
-/// Bit of a partner-list entry: the particle is the slot's `b`.
-const SIDE_B: u32 = 1 << 31;
-
-/// What one slot contributes this step (zero when not touching).
+/// What a particle–particle slot puts on its second particle this step (zero when the
+/// pair does not touch).
 #[derive(Debug, Clone, Copy, Default)]
-struct SlotForce {
-    /// Force on `a` [N] (−force on a particle `b`).
+struct OnB {
     force: Vector3<f64>,
-    /// Torque on `a` [N m].
-    torque_a: Vector3<f64>,
-    /// Torque on a particle `b` [N m].
-    torque_b: Vector3<f64>,
-    active: bool,
+    torque: Vector3<f64>,
 }
 
 /// Scratch of the DEM step.
@@ -64,15 +58,14 @@ pub struct DemPipeline {
     wall_broad: WallBroadPhase,
     walls: WallSet,
     swap: Vec<Contact>,
-    /// Per particle–particle slot, this step's contribution.
-    pp_force: Vec<SlotForce>,
-    /// Per wall slot.
-    pw_force: Vec<SlotForce>,
-    /// Partner lists: the slots of particle i are `partners[partner_start[i]..
-    /// partner_start[i + 1]]` (slot index, `SIDE_B` set when i is the slot's `b`).
-    partner_start: Vec<u32>,
-    partners: Vec<u32>,
-    /// The wall slots of particle i are `wall_start[i]..wall_start[i + 1]`.
+    /// Per particle–particle slot, what it puts on its second particle.
+    on_b: Vec<OnB>,
+    /// The slots of particle i as the first body: `a_start[i]..a_start[i + 1]`.
+    a_start: Vec<u32>,
+    /// Its slots as the second body: `b_slots[b_start[i]..b_start[i + 1]]`.
+    b_start: Vec<u32>,
+    b_slots: Vec<u32>,
+    /// Its wall slots: `wall_start[i]..wall_start[i + 1]`.
     wall_start: Vec<u32>,
     blocked: BlockedDofs,
     stats: DemStats,
@@ -115,6 +108,8 @@ impl<'a> Persistent<'a> {
 fn remap(slots: &mut Vec<Contact>, swap: &mut Vec<Contact>, pairs: &[(u32, u32)]) {
     std::mem::swap(slots, swap);
     slots.clear();
+    // Exactly: a doubling growth would keep up to twice the slots' memory.
+    slots.reserve_exact(pairs.len());
     let mut old = Persistent::new(swap);
     slots.extend(pairs.iter().map(|&(a, b)| match old.find(a, b) {
         Some(c) if c.active => *c,
@@ -128,30 +123,6 @@ fn aligned(slots: &[Contact], pairs: &[(u32, u32)]) -> bool {
     slots.len() == pairs.len()
         && slots.first().map(|c| (c.a, c.b)) == pairs.first().copied()
         && slots.last().map(|c| (c.a, c.b)) == pairs.last().copied()
-}
-
-/// Run `f` on matching chunks of `slots` and `out` (chunk index, slots, out), in
-/// parallel or not, and combine the per-chunk (max force, active count).
-fn over_slots<F>(parallel: bool, slots: &mut [Contact], out: &mut [SlotForce], f: F) -> (f64, usize)
-where
-    F: Fn(usize, &mut [Contact], &mut [SlotForce]) -> (f64, usize) + Sync,
-{
-    let combine = |x: (f64, usize), y: (f64, usize)| (x.0.max(y.0), x.1 + y.1);
-    if parallel {
-        slots
-            .par_chunks_mut(CHUNK)
-            .zip(out.par_chunks_mut(CHUNK))
-            .enumerate()
-            .map(|(c, (s, o))| f(c * CHUNK, s, o))
-            .reduce(|| (0.0, 0), combine)
-    } else {
-        slots
-            .chunks_mut(CHUNK)
-            .zip(out.chunks_mut(CHUNK))
-            .enumerate()
-            .map(|(c, (s, o))| f(c * CHUNK, s, o))
-            .fold((0.0, 0), combine)
-    }
 }
 
 impl DemPipeline {
@@ -168,10 +139,10 @@ impl DemPipeline {
             wall_broad: WallBroadPhase::new(skin),
             walls: WallSet::new(&setup.walls),
             swap: Vec::new(),
-            pp_force: Vec::new(),
-            pw_force: Vec::new(),
-            partner_start: Vec::new(),
-            partners: Vec::new(),
+            on_b: Vec::new(),
+            a_start: Vec::new(),
+            b_start: Vec::new(),
+            b_slots: Vec::new(),
             wall_start: Vec::new(),
             blocked: BlockedDofs::parse(&setup.blocked_dofs).unwrap_or_default(),
             stats: DemStats::default(),
@@ -193,36 +164,33 @@ impl DemPipeline {
         &self.walls
     }
 
-    /// The partner lists of the current pairs (see the fields).
-    fn list_partners(&mut self, n: usize) {
+    /// The slot lists of the current pairs (see the fields).
+    fn list_slots(&mut self, n: usize) {
+        fn starts(v: &mut Vec<u32>, n: usize, keys: impl Iterator<Item = u32>) {
+            v.clear();
+            v.resize(n + 1, 0);
+            for k in keys {
+                v[k as usize + 1] += 1;
+            }
+            for i in 0..n {
+                v[i + 1] += v[i];
+            }
+        }
         let pairs = self.broad.pairs();
-        self.partner_start.clear();
-        self.partner_start.resize(n + 1, 0);
-        for &(a, b) in pairs {
-            self.partner_start[a as usize + 1] += 1;
-            self.partner_start[b as usize + 1] += 1;
-        }
-        for i in 0..n {
-            self.partner_start[i + 1] += self.partner_start[i];
-        }
-        self.partners.clear();
-        self.partners.resize(2 * pairs.len(), 0);
-        // Pairs are sorted by (a, b): the pairs (j, i) with j < i come before (i, k), so
-        // each list fills in increasing partner order.
-        let mut fill = self.partner_start.clone();
-        for (k, &(a, b)) in pairs.iter().enumerate() {
-            self.partners[fill[a as usize] as usize] = k as u32;
-            fill[a as usize] += 1;
-            self.partners[fill[b as usize] as usize] = k as u32 | SIDE_B;
+        starts(&mut self.a_start, n, pairs.iter().map(|p| p.0));
+        starts(&mut self.b_start, n, pairs.iter().map(|p| p.1));
+        starts(
+            &mut self.wall_start,
+            n,
+            self.wall_broad.pairs().iter().map(|p| p.0),
+        );
+        // Pairs are sorted by (a, b): each particle's list fills in increasing a.
+        self.b_slots.clear();
+        self.b_slots.resize(pairs.len(), 0);
+        let mut fill = self.b_start.clone();
+        for (k, &(_, b)) in pairs.iter().enumerate() {
+            self.b_slots[fill[b as usize] as usize] = k as u32;
             fill[b as usize] += 1;
-        }
-        self.wall_start.clear();
-        self.wall_start.resize(n + 1, 0);
-        for &(a, _) in self.wall_broad.pairs() {
-            self.wall_start[a as usize + 1] += 1;
-        }
-        for i in 0..n {
-            self.wall_start[i + 1] += self.wall_start[i];
         }
     }
 
@@ -252,133 +220,48 @@ impl DemPipeline {
                 &mut self.swap,
                 self.wall_broad.pairs(),
             );
-            self.pp_force.clear();
-            self.pp_force
-                .resize(self.broad.pairs().len(), SlotForce::default());
-            self.pw_force.clear();
-            self.pw_force
-                .resize(self.wall_broad.pairs().len(), SlotForce::default());
-            self.list_partners(n);
+            self.on_b.clear();
+            self.on_b.resize(self.broad.pairs().len(), OnB::default());
+            self.list_slots(n);
         }
 
-        // Pass 1: the slots.
-        let p = &state.particles;
-        let (max_pp, count_pp) = over_slots(
+        // Pass 1: each particle and its slots as the first body. The force and torque
+        // arrays are taken out of the state for the pass (no copy), so the rest of the
+        // particles can be read while they are written.
+        let mut force = std::mem::take(&mut state.particles.force);
+        let mut torque = std::mem::take(&mut state.particles.torque);
+        let first_body = FirstBody {
+            setup,
+            p: &state.particles,
+            walls: &self.walls,
+            enabled: &state.wall_enabled,
+            a_start: &self.a_start,
+            wall_start: &self.wall_start,
+            suppress_damping,
             parallel,
+        };
+        let (max_force2, contacts) = first_body.run(
+            0,
             &mut state.contacts,
-            &mut self.pp_force,
-            |_, slots, out| {
-                let mut max = 0.0f64;
-                let mut count = 0usize;
-                for (c, o) in slots.iter_mut().zip(out.iter_mut()) {
-                    let (ia, ib) = (c.a as usize, c.b as usize);
-                    let g = if p.fixed[ia] && p.fixed[ib] {
-                        None
-                    } else {
-                        contact_sphere_sphere(
-                            &p.position[ia],
-                            p.radius[ia],
-                            &p.position[ib],
-                            p.radius[ib],
-                        )
-                    };
-                    let Some(g) = g else {
-                        *c = Contact::inactive(c.a, c.b);
-                        o.active = false;
-                        continue;
-                    };
-                    let prev = c.active.then_some(*c);
-                    let (contact, magnitude) = resolve_contact(
-                        setup,
-                        p,
-                        suppress_damping,
-                        prev.as_ref(),
-                        (c.a, c.b),
-                        Partner::Particle(ib),
-                        &g,
-                        o,
-                    );
-                    *c = contact;
-                    max = max.max(magnitude);
-                    count += 1;
-                }
-                (max, count)
-            },
-        );
-        let walls = &self.walls;
-        let enabled = &state.wall_enabled;
-        let (max_pw, count_pw) = over_slots(
-            parallel,
             &mut state.wall_contacts,
-            &mut self.pw_force,
-            |_, slots, out| {
-                let mut max = 0.0f64;
-                let mut count = 0usize;
-                for (c, o) in slots.iter_mut().zip(out.iter_mut()) {
-                    let ia = c.a as usize;
-                    let wall = walls.wall_of(c.b as usize);
-                    let g = if enabled.get(wall).copied().unwrap_or(true) {
-                        walls.contact(c.b as usize, &p.position[ia], p.radius[ia])
-                    } else {
-                        None
-                    };
-                    let Some(g) = g else {
-                        *c = Contact::inactive(c.a, c.b);
-                        o.active = false;
-                        continue;
-                    };
-                    let prev = c.active.then_some(*c);
-                    let (contact, magnitude) = resolve_contact(
-                        setup,
-                        p,
-                        suppress_damping,
-                        prev.as_ref(),
-                        (c.a, c.b),
-                        Partner::Wall(wall),
-                        &g,
-                        o,
-                    );
-                    *c = contact;
-                    max = max.max(magnitude);
-                    count += 1;
-                }
-                (max, count)
-            },
+            &mut self.on_b,
+            &mut force,
+            &mut torque,
         );
+        state.particles.force = force;
+        state.particles.torque = torque;
 
-        // Pass 2: the particles' resultants.
+        // Pass 2: each particle and its slots as the second body.
         let p = &mut state.particles;
-        let (pp, pw) = (&self.pp_force, &self.pw_force);
-        let (starts, partners, wall_start) =
-            (&self.partner_start, &self.partners, &self.wall_start);
-        let (mass, external) = (&p.mass, &p.external_force);
-        let gravity = setup.gravity;
-        let sum = |base: usize, force: &mut [Vector3<f64>], torque: &mut [Vector3<f64>]| {
+        let (on_b, b_start, b_slots) = (&self.on_b, &self.b_start, &self.b_slots);
+        let second = |base: usize, force: &mut [Vector3<f64>], torque: &mut [Vector3<f64>]| {
             for (k, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
                 let i = base + k;
-                let mut fi = gravity * mass[i] + external[i];
-                let mut ti = Vector3::zeros();
-                for &e in &partners[starts[i] as usize..starts[i + 1] as usize] {
-                    let s = &pp[(e & !SIDE_B) as usize];
-                    if !s.active {
-                        continue;
-                    }
-                    if e & SIDE_B == 0 {
-                        fi += s.force;
-                        ti += s.torque_a;
-                    } else {
-                        fi -= s.force;
-                        ti += s.torque_b;
-                    }
+                for &slot in &b_slots[b_start[i] as usize..b_start[i + 1] as usize] {
+                    let s = &on_b[slot as usize];
+                    *f += s.force;
+                    *t += s.torque;
                 }
-                for s in &pw[wall_start[i] as usize..wall_start[i + 1] as usize] {
-                    if s.active {
-                        fi += s.force;
-                        ti += s.torque_a;
-                    }
-                }
-                *f = fi;
-                *t = ti;
             }
         };
         if parallel {
@@ -386,9 +269,9 @@ impl DemPipeline {
                 .par_chunks_mut(CHUNK)
                 .zip(p.torque.par_chunks_mut(CHUNK))
                 .enumerate()
-                .for_each(|(c, (f, t))| sum(c * CHUNK, f, t));
+                .for_each(|(c, (f, t))| second(c * CHUNK, f, t));
         } else {
-            sum(0, &mut p.force, &mut p.torque);
+            second(0, &mut p.force, &mut p.torque);
         }
 
         // Statistics on the unbalanced force (every force but local damping).
@@ -424,9 +307,11 @@ impl DemPipeline {
             ke += 0.5 * p.mass[i] * p.velocity[i].norm_squared();
         }
         self.stats = DemStats {
-            max_contact_force: max_pp.max(max_pw),
+            // Of the squared magnitudes (sqrt is monotonic and correctly rounded: the
+            // same value as the largest magnitude).
+            max_contact_force: max_force2.sqrt(),
             max_unbalanced_force: max_unbal,
-            contacts: count_pp + count_pw,
+            contacts,
             kinetic_energy: ke,
         };
         state.time += dt;
@@ -434,12 +319,151 @@ impl DemPipeline {
     }
 }
 
+/// Pass 1 of the step over a block of particles (see the module documentation).
+struct FirstBody<'a> {
+    setup: &'a DemSetup,
+    p: &'a ParticleState,
+    walls: &'a WallSet,
+    enabled: &'a [bool],
+    a_start: &'a [u32],
+    wall_start: &'a [u32],
+    suppress_damping: bool,
+    parallel: bool,
+}
+
+impl FirstBody<'_> {
+    /// Particles `base..base + force.len()`, whose slots are `slots` and `wall_slots`
+    /// (and `on_b`, alongside `slots`). Returns the largest squared contact force and
+    /// the number of touching slots. Halves the block on the rayon pool while it is
+    /// larger than [`CHUNK`] and the step runs in parallel.
+    fn run(
+        &self,
+        base: usize,
+        slots: &mut [Contact],
+        wall_slots: &mut [Contact],
+        on_b: &mut [OnB],
+        force: &mut [Vector3<f64>],
+        torque: &mut [Vector3<f64>],
+    ) -> (f64, usize) {
+        let n = force.len();
+        if self.parallel && n > CHUNK {
+            let mid = n / 2;
+            let cut = (self.a_start[base + mid] - self.a_start[base]) as usize;
+            let wall_cut = (self.wall_start[base + mid] - self.wall_start[base]) as usize;
+            let (s0, s1) = slots.split_at_mut(cut);
+            let (w0, w1) = wall_slots.split_at_mut(wall_cut);
+            let (o0, o1) = on_b.split_at_mut(cut);
+            let (f0, f1) = force.split_at_mut(mid);
+            let (t0, t1) = torque.split_at_mut(mid);
+            let (x, y) = rayon::join(
+                || self.run(base, s0, w0, o0, f0, t0),
+                || self.run(base + mid, s1, w1, o1, f1, t1),
+            );
+            return (x.0.max(y.0), x.1 + y.1);
+        }
+        let (setup, p) = (self.setup, self.p);
+        let gravity = setup.gravity;
+        let (mut max, mut count) = (0.0f64, 0usize);
+        let (mut k, mut kw) = (0usize, 0usize);
+        for (i, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+            let ia = base + i;
+            let mut fi = gravity * p.mass[ia] + p.external_force[ia];
+            let mut ti = Vector3::zeros();
+            let end = (self.a_start[ia + 1] - self.a_start[base]) as usize;
+            while k < end {
+                let (c, o) = (&mut slots[k], &mut on_b[k]);
+                k += 1;
+                let ib = c.b as usize;
+                let g = if p.fixed[ia] && p.fixed[ib] {
+                    None
+                } else {
+                    contact_sphere_sphere(
+                        &p.position[ia],
+                        p.radius[ia],
+                        &p.position[ib],
+                        p.radius[ib],
+                    )
+                };
+                let Some(g) = g else {
+                    // Separated now (a slot that stays apart is left as it is).
+                    if c.active {
+                        *c = Contact::inactive(c.a, c.b);
+                        *o = OnB::default();
+                    }
+                    continue;
+                };
+                let prev = c.active.then_some(*c);
+                let r = resolve_contact(
+                    setup,
+                    p,
+                    self.suppress_damping,
+                    prev.as_ref(),
+                    (c.a, c.b),
+                    Partner::Particle(ib),
+                    &g,
+                );
+                fi += r.force;
+                ti += r.torque_a;
+                *o = OnB {
+                    force: -r.force,
+                    torque: r.torque_b,
+                };
+                *c = r.contact;
+                max = max.max(r.force.norm_squared());
+                count += 1;
+            }
+            let end = (self.wall_start[ia + 1] - self.wall_start[base]) as usize;
+            while kw < end {
+                let c = &mut wall_slots[kw];
+                kw += 1;
+                let wall = self.walls.wall_of(c.b as usize);
+                let g = if self.enabled.get(wall).copied().unwrap_or(true) {
+                    self.walls
+                        .contact(c.b as usize, &p.position[ia], p.radius[ia])
+                } else {
+                    None
+                };
+                let Some(g) = g else {
+                    if c.active {
+                        *c = Contact::inactive(c.a, c.b);
+                    }
+                    continue;
+                };
+                let prev = c.active.then_some(*c);
+                let r = resolve_contact(
+                    setup,
+                    p,
+                    self.suppress_damping,
+                    prev.as_ref(),
+                    (c.a, c.b),
+                    Partner::Wall(wall),
+                    &g,
+                );
+                fi += r.force;
+                ti += r.torque_a;
+                *c = r.contact;
+                max = max.max(r.force.norm_squared());
+                count += 1;
+            }
+            *f = fi;
+            *t = ti;
+        }
+        (max, count)
+    }
+}
+
+/// A resolved contact: the slot to keep, the force on the first body and the torques.
+struct Resolved {
+    contact: Contact,
+    force: Vector3<f64>,
+    torque_a: Vector3<f64>,
+    torque_b: Vector3<f64>,
+}
+
 /// Resolve one contact of particle `a` with `partner` (geometry `g`, previous state
 /// `prev`): its law (kept from `prev`, or resolved now), the relative velocity at the
-/// contact point, the force and torque on both bodies (written to `out`). Returns the
-/// contact to keep and the magnitude of its force.
-#[inline]
-#[allow(clippy::too_many_arguments)]
+/// contact point, the force and torque on both bodies.
+#[inline(always)]
 fn resolve_contact(
     setup: &DemSetup,
     p: &ParticleState,
@@ -448,8 +472,7 @@ fn resolve_contact(
     key: (u32, u32),
     partner: Partner,
     g: &ContactGeometry,
-    out: &mut SlotForce,
-) -> (Contact, f64) {
+) -> Resolved {
     let a = key.0 as usize;
     let params = match prev {
         Some(c) => c.params,
@@ -459,7 +482,7 @@ fn resolve_contact(
     let va = p.velocity[a] + p.angular_velocity[a].cross(&arm_a);
     let (v_rel, arm_b) = match partner {
         Partner::Particle(b) => {
-            let arm_b = g.normal * -((p.position[b] - p.position[a]).norm() - g.arm_a);
+            let arm_b = g.normal * -g.arm_b;
             let vb = p.velocity[b] + p.angular_velocity[b].cross(&arm_b);
             (vb - va, arm_b)
         }
@@ -472,14 +495,12 @@ fn resolve_contact(
     };
     let shear_old = prev.map(|c| c.shear).unwrap_or_else(Vector3::zeros);
     let f = law.force(&g.normal, g.overlap, &v_rel, &shear_old, setup.dt);
-    out.force = f.force;
-    out.torque_a = arm_a.cross(&f.force);
-    if let Partner::Particle(_) = partner {
-        out.torque_b = arm_b.cross(&-f.force);
-    }
-    out.active = true;
-    (
-        Contact {
+    let torque_b = match partner {
+        Partner::Particle(_) => arm_b.cross(&-f.force),
+        Partner::Wall(_) => Vector3::zeros(),
+    };
+    Resolved {
+        contact: Contact {
             a: key.0,
             b: key.1,
             active: true,
@@ -487,8 +508,10 @@ fn resolve_contact(
             normal_force: f.normal,
             params,
         },
-        f.force.norm(),
-    )
+        force: f.force,
+        torque_a: arm_a.cross(&f.force),
+        torque_b,
+    }
 }
 
 /// The law of a new contact between particle `ia` and `partner` (SPEC §3.2 stiffness,

@@ -106,8 +106,8 @@ pub fn leap_frog(p: &mut ParticleState, c: &StepControl, parallel: bool) {
         if fixed {
             return;
         }
-        let mut a = f / m;
-        let mut alpha_dot = t / inertia;
+        let mut a = f * (1.0 / m);
+        let mut alpha_dot = t * (1.0 / inertia);
         for j in 0..3 {
             if c.blocked.translation[j] {
                 a[j] = 0.0;

@@ -19,6 +19,9 @@ pub struct ContactGeometry {
     /// distance from the centre to the wall surface, r − δ, where the contact point lies
     /// (negative when the centre is inside a solid block).
     pub arm_a: f64,
+    /// Distance from the centre of a second sphere to the contact point, against
+    /// `normal` [m]: |x_b − x_a| − `arm_a`; 0 for a wall.
+    pub arm_b: f64,
 }
 
 /// Sphere–sphere: δ = r_a + r_b − |x_b − x_a|.
@@ -37,10 +40,12 @@ pub fn contact_sphere_sphere(
     }
     let dist = dist2.sqrt();
     let overlap = sum - dist;
+    let arm_a = ra - 0.5 * overlap;
     Some(ContactGeometry {
         normal: d / dist,
         overlap,
-        arm_a: ra - 0.5 * overlap,
+        arm_a,
+        arm_b: dist - arm_a,
     })
 }
 
@@ -58,6 +63,7 @@ pub(crate) fn towards_point(
         normal: (cp - x) / dist,
         overlap: r - dist,
         arm_a: dist,
+        arm_b: 0.0,
     })
 }
 

@@ -51,18 +51,18 @@ impl LinearSpringDashpot {
         let mut shear = Vector3::zeros();
         if p.ks > 0.0 {
             // Rotate the stored force into the new tangent plane, keeping its magnitude.
-            let old_mag = shear_old.norm();
+            let old2 = shear_old.norm_squared();
             let mut s = shear_old - normal * shear_old.dot(normal);
-            let m = s.norm();
-            if m > 0.0 {
-                s *= old_mag / m;
+            let m2 = s.norm_squared();
+            if m2 > 0.0 {
+                s *= (old2 / m2).sqrt();
             }
             let vt = v_rel - normal * vn;
             s += vt * (p.ks * dt);
             let limit = p.friction * p.kn * overlap;
-            let mag = s.norm();
-            if mag > limit {
-                s *= if mag > 0.0 { limit / mag } else { 0.0 };
+            let mag2 = s.norm_squared();
+            if mag2 > limit * limit {
+                s *= if mag2 > 0.0 { limit / mag2.sqrt() } else { 0.0 };
             }
             shear = s;
             force += s + vt * p.cs;

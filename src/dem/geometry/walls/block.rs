@@ -83,6 +83,7 @@ impl Block {
             normal: -out,
             overlap: r + depth,
             arm_a: -depth,
+            arm_b: 0.0,
         })
     }
 }

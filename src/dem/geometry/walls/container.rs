@@ -127,6 +127,7 @@ impl Container {
                 normal: n,
                 overlap: r,
                 arm_a: 0.0,
+                arm_b: 0.0,
             });
         }
         towards_point(x, r, &cp, dist)

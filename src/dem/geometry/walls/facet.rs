@@ -171,6 +171,7 @@ impl Facet {
                 normal: -self.normal,
                 overlap: r,
                 arm_a: 0.0,
+                arm_b: 0.0,
             });
         }
         towards_point(x, r, &cp, dist)

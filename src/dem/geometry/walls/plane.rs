@@ -34,6 +34,7 @@ impl Plane {
             normal: -self.normal,
             overlap,
             arm_a: dist,
+            arm_b: 0.0,
         })
     }
 }
