@@ -56,7 +56,9 @@ pub struct DemBench {
     /// close to `wall_time_s` on an idle machine and the better figure on a busy one.
     pub cpu_time_s: f64,
     pub particle_steps_per_s: f64,
+    /// Neighbour-list builds in all (pour excluded) and during the timed steps.
     pub neighbour_list_builds: u64,
+    pub timed_neighbour_list_builds: u64,
     /// Peak heap of the native engine (its scene, state and step scratch) over its
     /// settling and timed steps, per particle [B]; `None` when the program does not
     /// count its heap (`crate::heap`).
@@ -212,14 +214,73 @@ fn scene(particles: Vec<ParticleInit>, walls: Vec<Wall>) -> DemSetup {
 /// Mean radius of the random packing [m].
 const RANDOM_MEAN_RADIUS: f64 = 1.0e-3;
 
+/// Spheres per poured block of the random packing.
+const RANDOM_BLOCK: usize = 10_000;
+
 /// A random packing of `n` spheres of radius uniform in [0.8, 1.2] mm with friction 30°
+/// in a box of five walls (open at the top), at rest (see [`poured_block`]). Up to
+/// 10,000 spheres it is one poured block; larger packings are side-by-side copies of one
+/// poured block of 10,000 (the last one cut to the count), so that the preparation costs
+/// the same at 1e6 spheres as at 1e4: each block is a random packing (placement order
+/// included: neighbours in space are not neighbours in memory), and the seams between
+/// blocks, where two flat faces meet, relax in the benchmark's settling steps. Returns
+/// the scene and the number of pour steps.
+pub fn random_packing_setup(n: usize) -> anyhow::Result<(DemSetup, u64)> {
+    anyhow::ensure!(n > 0, "the random packing needs at least one sphere");
+    let (block, side, steps) = poured_block(n.min(RANDOM_BLOCK))?;
+    let blocks = n.div_ceil(block.len());
+    let nx = (blocks as f64).sqrt().ceil() as usize;
+    let ny = blocks.div_ceil(nx);
+    let mut particles = Vec::with_capacity(n);
+    'fill: for j in 0..ny {
+        for i in 0..nx {
+            let shift = Vector3::new(i as f64 * side, j as f64 * side, 0.0);
+            for p in &block {
+                if particles.len() == n {
+                    break 'fill;
+                }
+                let mut q = p.clone();
+                q.position += shift;
+                particles.push(q);
+            }
+        }
+    }
+    Ok((
+        scene(particles, box_walls(nx as f64 * side, ny as f64 * side)),
+        steps,
+    ))
+}
+
+/// A floor at z = 0 and four side walls around [0, lx] × [0, ly].
+fn box_walls(lx: f64, ly: f64) -> Vec<Wall> {
+    let plane = |p: [f64; 3], n: [f64; 3]| {
+        Wall::new(
+            WallShape::Plane {
+                point: Vector3::new(p[0], p[1], p[2]),
+                normal: Vector3::new(n[0], n[1], n[2]),
+            },
+            0,
+        )
+    };
+    vec![
+        plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        plane([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        plane([lx, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        plane([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+        plane([0.0, ly, 0.0], [0.0, -1.0, 0.0]),
+    ]
+}
+
+/// A poured block of `n` spheres of radius uniform in [0.8, 1.2] mm with friction 30°
 /// (the contact model of [`scene`]): a box of five walls (open at the top) whose
 /// footprint makes the settled bed 20 mean diameters deep (a cube for fewer than about
 /// 10,000 spheres), filled at random to a solid fraction of 0.25 by random sequential
-/// addition (largest first, seed 42), then poured to rest under gravity with stronger damping (0.7) and
-/// a 2.5× longer step, which only prepare the packing. Returns the scene with the poured
-/// positions (at rest) and the number of pour steps.
-pub fn random_packing_setup(n: usize) -> anyhow::Result<(DemSetup, u64)> {
+/// addition (largest first, seed 42), then poured under gravity with stronger damping
+/// (0.7) and a 3.5× longer step (0.47 √(m/k) of the smallest sphere), which only
+/// prepare the packing; the pour ends when the mean kinetic energy is below 1e-3 m̄ g d̄
+/// and R < 0.5 (the benchmark's own 1,000 settling steps follow). Returns the poured
+/// spheres, the side of the box and the number of pour steps.
+fn poured_block(n: usize) -> anyhow::Result<(Vec<ParticleInit>, f64, u64)> {
     use crate::dem::generate::{self, EnergyTolerance, Obstacles, Order, Placement, Target};
     use crate::dem::geometry::walls::WallSet;
     anyhow::ensure!(n > 0, "the random packing needs at least one sphere");
@@ -255,25 +316,10 @@ pub fn random_packing_setup(n: usize) -> anyhow::Result<(DemSetup, u64)> {
         },
         42,
     )?;
-    let plane = |p: [f64; 3], n: [f64; 3]| {
-        Wall::new(
-            WallShape::Plane {
-                point: Vector3::new(p[0], p[1], p[2]),
-                normal: Vector3::new(n[0], n[1], n[2]),
-            },
-            0,
-        )
-    };
-    let walls = vec![
-        plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
-        plane([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
-        plane([side, 0.0, 0.0], [-1.0, 0.0, 0.0]),
-        plane([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
-        plane([0.0, side, 0.0], [0.0, -1.0, 0.0]),
-    ];
-    let mut setup = scene(placed.particles, walls);
-    let mut pour_scene = setup.clone();
-    pour_scene.dt = 2.5e-5;
+    let walls = box_walls(side, side);
+    let mut particles = placed.particles;
+    let mut pour_scene = scene(particles.clone(), walls);
+    pour_scene.dt = 3.5e-5;
     pour_scene.damping.local_alpha = 0.7;
     let (positions, report) = generate::pour(
         &pour_scene,
@@ -281,14 +327,14 @@ pub fn random_packing_setup(n: usize) -> anyhow::Result<(DemSetup, u64)> {
         &generate::Pour {
             max_time: 2.0,
             min_time: None,
-            kinetic_energy: EnergyTolerance::Relative(1e-4),
-            force_ratio: 0.05,
+            kinetic_energy: EnergyTolerance::Relative(1e-3),
+            force_ratio: 0.5,
         },
     )?;
-    for (p, x) in setup.particles.iter_mut().zip(positions) {
+    for (p, x) in particles.iter_mut().zip(positions) {
         p.position = x;
     }
-    Ok((setup, report.steps))
+    Ok((particles, side, report.steps))
 }
 
 /// Settle a packing, then time the native engine and (if asked) YADE from the same state.
@@ -311,16 +357,18 @@ pub fn dem_packing(o: &DemBenchOptions) -> anyhow::Result<DemBench> {
     crate::heap::reset_peak();
     let mut dem = NativeDem::new(setup);
     let settle = 1000;
-    let (wall, cpu) = pool.install(|| {
+    let (wall, cpu, timed_builds) = pool.install(|| {
         for _ in 0..settle {
             dem.step();
         }
+        let builds = dem.neighbour_list_builds();
         let c0 = process_cpu_time();
         let t0 = Instant::now();
         for _ in 0..o.steps {
             dem.step();
         }
-        (t0.elapsed().as_secs_f64(), process_cpu_time() - c0)
+        let (wall, cpu) = (t0.elapsed().as_secs_f64(), process_cpu_time() - c0);
+        (wall, cpu, dem.neighbour_list_builds() - builds)
     });
     let peak = crate::heap::peak();
     let native_peak_bytes_per_particle =
@@ -351,6 +399,7 @@ pub fn dem_packing(o: &DemBenchOptions) -> anyhow::Result<DemBench> {
         cpu_time_s: cpu,
         particle_steps_per_s: n as f64 * steps as f64 / wall,
         neighbour_list_builds: dem.neighbour_list_builds(),
+        timed_neighbour_list_builds: timed_builds,
         native_peak_bytes_per_particle,
         speedup_per_core: match &yade {
             YadeOutcome::Timed(y) => Some(n as f64 * steps as f64 / wall / y.particle_steps_per_s),

@@ -104,7 +104,10 @@ seed = 4
     let rep = &loaded.dem.generation[0];
     assert_eq!(rep.placed, ps.len());
     assert!((rep.solid_fraction - phi).abs() < 1e-12);
-    assert!(ps.windows(2).all(|w| w[0].radius >= w[1].radius));
+    // Numbered along the space-filling curve, whatever the placement order.
+    let mut sorted = ps.clone();
+    yadefoam::dem::generate::spatial_order::sort_along_curve(&mut sorted);
+    assert_eq!(&sorted, ps);
     // Reported in summary.json's derived section.
     let derived = serde_json::to_value(yadefoam::case::dem::Derived::of(&loaded.dem)).unwrap();
     assert_eq!(

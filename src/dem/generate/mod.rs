@@ -9,6 +9,8 @@
 //! * [`placement`]: random sequential addition on an insertion [`grid`], to a count or
 //!   a solid (area) fraction, avoiding earlier particles and the walls.
 //! * [`bands`]: colour-band tags by initial position.
+//! * [`spatial_order`]: numbering along a space-filling curve (random fills come out in
+//!   that order).
 //! * [`pour`]: settling under gravity in the native DEM, as a preparation step.
 //! * [`stream`]: the random stream (ChaCha8 keyed with the seed; the same seed gives the
 //!   same assembly on every machine, see there for what could change it).
@@ -24,6 +26,7 @@ pub mod placement;
 pub mod pour;
 pub mod region;
 pub mod sizes;
+pub mod spatial_order;
 pub mod stream;
 
 use serde::{Deserialize, Serialize};

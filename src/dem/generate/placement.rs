@@ -32,7 +32,8 @@ pub enum Target {
     AreaFraction(f64),
 }
 
-/// In which order the drawn radii are placed.
+/// In which order the drawn radii are placed (the placed particles are then numbered
+/// along a space-filling curve, [`super::spatial_order`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Order {
@@ -203,6 +204,7 @@ pub fn place(p: &Placement, obstacles: Obstacles, seed: u64) -> Result<Placed, P
         });
     }
     let (solid_fraction, area_fraction) = fractions(volume, cross);
+    super::spatial_order::sort_along_curve(&mut out);
     Ok(Placed {
         particles: out,
         attempts,
@@ -323,7 +325,9 @@ mod tests {
             assert!(a.position.z - a.radius >= 0.5 - 1e-12);
             assert!((a.position - big.position).norm() >= a.radius + big.radius);
         }
-        // Largest first.
-        assert!(got.particles.windows(2).all(|w| w[0].radius >= w[1].radius));
+        // Placed largest first, numbered along the curve.
+        let mut sorted = got.particles.clone();
+        crate::dem::generate::spatial_order::sort_along_curve(&mut sorted);
+        assert_eq!(sorted, got.particles);
     }
 }
