@@ -459,6 +459,65 @@ fn d_flow_net_ratio() -> f64 {
     4.0 / 9.0
 }
 
+fn d_packing_interval() -> u64 {
+    10
+}
+fn d_steady_fraction() -> f64 {
+    0.005
+}
+fn d_steady_window() -> f64 {
+    2.0e-3
+}
+fn d_packing_min_time() -> f64 {
+    4.0e-3
+}
+fn d_shear_fraction() -> f64 {
+    0.1
+}
+
+/// `kind = "packing"`: a bed packed by upward flow against a porous top frit (SPEC §4.5,
+/// the chromatography column): rows `t,bottom_pressure,bed_length,bed_bottom,bed_top,
+/// mean_speed,max_speed` every `interval` steps; the stage stops when the bottom pressure is steady
+/// and the particles at rest; results and files of the packed bed at the end
+/// (`crate::observe::packing`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PackingSpec {
+    pub file: Option<String>,
+    #[serde(default = "d_packing_interval")]
+    pub interval: u64,
+    /// Largest relative change of the bottom pressure over `steady_window` [-].
+    #[serde(default = "d_steady_fraction")]
+    pub steady_fraction: f64,
+    #[serde(default = "d_steady_window")]
+    pub steady_window: f64,
+    /// Not steady before this stage time [s].
+    #[serde(default = "d_packing_min_time")]
+    pub min_time: f64,
+    /// Mean particle speed at rest [m/s] (default steady_fraction · d_min / steady_window).
+    pub rest_speed: Option<f64>,
+    #[serde(default = "d_true")]
+    pub stop: bool,
+    /// The shear layer ends where the band bend falls below this fraction of the wall's.
+    #[serde(default = "d_shear_fraction")]
+    pub shear_fraction: f64,
+}
+
+impl Default for PackingSpec {
+    fn default() -> Self {
+        PackingSpec {
+            file: None,
+            interval: d_packing_interval(),
+            steady_fraction: d_steady_fraction(),
+            steady_window: d_steady_window(),
+            min_time: d_packing_min_time(),
+            rest_speed: None,
+            stop: true,
+            shear_fraction: d_shear_fraction(),
+        }
+    }
+}
+
 /// One observer of a case (`[observe.<name>]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -475,6 +534,7 @@ pub enum ObserverSpec {
     Bed(BedSpec),
     ExitGradient(ExitGradientSpec),
     Throat(ThroatSpec),
+    Packing(PackingSpec),
 }
 
 /// The observer kinds, for messages and for naming a table after its kind.
@@ -491,6 +551,7 @@ pub const OBSERVER_KINDS: &[&str] = &[
     "bed",
     "exit_gradient",
     "throat",
+    "packing",
 ];
 
 impl ObserverSpec {
@@ -505,7 +566,7 @@ impl ObserverSpec {
             ObserverSpec::Discharge(s) => s.stage,
             ObserverSpec::CrossSection(s) => s.stage,
             ObserverSpec::Bed(s) => s.stage,
-            ObserverSpec::ExitGradient(_) => StageName::Run,
+            ObserverSpec::ExitGradient(_) | ObserverSpec::Packing(_) => StageName::Run,
             ObserverSpec::Quick(_) | ObserverSpec::Bounce(_) | ObserverSpec::Throat(_) => {
                 StageName::Run
             }
@@ -524,7 +585,8 @@ impl ObserverSpec {
             | ObserverSpec::Discharge(_)
             | ObserverSpec::CrossSection(_)
             | ObserverSpec::Bed(_)
-            | ObserverSpec::ExitGradient(_) => true,
+            | ObserverSpec::ExitGradient(_)
+            | ObserverSpec::Packing(_) => true,
             _ => false,
         }
     }
@@ -696,6 +758,34 @@ impl ObserverSpec {
                     s.flow_net_ratio,
                     1e-3,
                     10.0,
+                )?;
+                Ok(())
+            }
+            ObserverSpec::Packing(s) => {
+                file(&s.file)?;
+                if s.interval == 0 {
+                    return Err(CaseError::out_of_range(
+                        format!("{key}.interval"),
+                        0.0,
+                        ">= 1",
+                    ));
+                }
+                check::within(
+                    &format!("{key}.steady_fraction"),
+                    s.steady_fraction,
+                    1e-9,
+                    1.0,
+                )?;
+                check::positive(&format!("{key}.steady_window"), s.steady_window)?;
+                check::non_negative(&format!("{key}.min_time"), s.min_time)?;
+                if let Some(v) = s.rest_speed {
+                    check::positive(&format!("{key}.rest_speed"), v)?;
+                }
+                check::within(
+                    &format!("{key}.shear_fraction"),
+                    s.shear_fraction,
+                    1e-6,
+                    1.0,
                 )?;
                 Ok(())
             }

@@ -34,6 +34,7 @@ pub mod cross_section;
 pub mod discharge;
 pub mod exit_gradient;
 pub mod line;
+pub mod packing;
 pub mod profile;
 pub mod quick;
 pub mod series;
@@ -280,6 +281,7 @@ pub fn build(name: &str, spec: &ObserverSpec, run: &RunInfo, out: &RunDir) -> Bo
             Box::new(exit_gradient::ExitGradient::new(name, s, run, out))
         }
         ObserverSpec::Throat(s) => Box::new(throat::Throat::new(s, run)),
+        ObserverSpec::Packing(s) => Box::new(packing::Packing::new(name, s, out)),
     }
 }
 

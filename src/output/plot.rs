@@ -182,3 +182,160 @@ pub(crate) fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), P
     writer.finish()?;
     Ok(())
 }
+
+/// Band colours of [`bands_plot`]: alternating dark and light, as the source's figures.
+const BAND_COLOURS: [RGBColor; 4] = [
+    RGBColor(30, 60, 150),
+    RGBColor(235, 200, 60),
+    RGBColor(170, 40, 40),
+    RGBColor(120, 190, 120),
+];
+
+/// Pixels per metre of a plot of the `span` × `height` [m] rectangle at most `max` pixels
+/// tall and `max_w` wide.
+fn scale_to(span: f64, height: f64, max_w: u32, max_h: u32) -> f64 {
+    (max_h as f64 / height).min(max_w as f64 / span)
+}
+
+/// The particles of a plane assembly as discs coloured by band: `discs` = (x, z, radius,
+/// band) [m], in the rectangle `x` × `z` [m] (walls drawn as its border).
+pub fn bands_plot(
+    path: &Path,
+    title: &str,
+    discs: &[(f64, f64, f64, u32)],
+    x: (f64, f64),
+    z: (f64, f64),
+) -> Result<(), PlotError> {
+    register_font()?;
+    if discs.is_empty() {
+        return Err(PlotError::NoData);
+    }
+    let s = scale_to(x.1 - x.0, z.1 - z.0, 600, 1800);
+    let (pw, ph) = (
+        ((x.1 - x.0) * s).ceil() as u32,
+        ((z.1 - z.0) * s).ceil() as u32,
+    );
+    let (w, h) = (pw + 40, ph + 70);
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        root.draw_text(title, &(FONT, 18).into_text_style(&root), (10, 8))
+            .map_err(draw_err)?;
+        let px = |xx: f64, zz: f64| {
+            (
+                20 + ((xx - x.0) * s).round() as i32,
+                50 + ((z.1 - zz) * s).round() as i32,
+            )
+        };
+        for &(cx, cz, r, band) in discs {
+            let c = BAND_COLOURS[band as usize % BAND_COLOURS.len()];
+            let rad = ((r * s).round() as u32).max(1);
+            root.draw(&Circle::new(px(cx, cz), rad, c.filled()))
+                .map_err(draw_err)?;
+        }
+        root.draw(&Rectangle::new(
+            [px(x.0, z.1), px(x.1, z.0)],
+            BLACK.stroke_width(2),
+        ))
+        .map_err(draw_err)?;
+        root.present().map_err(draw_err)?;
+    }
+    write_png(path, &buf, w, h)
+}
+
+/// A cell field of a plane mesh as coloured cells with iso-lines (the equipotentials of
+/// a pressure field): `values[i + nx·k]` on `nx` × `nz` cells of the rectangle `x` × `z`
+/// [m]; `levels` iso-lines at equal steps between the extremes, found along each column
+/// by linear interpolation between cell centres and joined across the columns.
+pub fn field_plot(
+    path: &Path,
+    title: &str,
+    values: &[f64],
+    (nx, nz): (usize, usize),
+    x: (f64, f64),
+    z: (f64, f64),
+    levels: usize,
+) -> Result<(), PlotError> {
+    register_font()?;
+    if values.len() != nx * nz || nx == 0 || nz == 0 || values.iter().any(|v| !v.is_finite()) {
+        return Err(PlotError::NoData);
+    }
+    let lo = values.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let s = scale_to(x.1 - x.0, z.1 - z.0, 600, 1200);
+    let (pw, ph) = (
+        ((x.1 - x.0) * s).ceil() as u32,
+        ((z.1 - z.0) * s).ceil() as u32,
+    );
+    let (w, h) = (pw + 40, ph + 70);
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        root.draw_text(title, &(FONT, 16).into_text_style(&root), (10, 8))
+            .map_err(draw_err)?;
+        let px = |xx: f64, zz: f64| {
+            (
+                20 + ((xx - x.0) * s).round() as i32,
+                50 + ((z.1 - zz) * s).round() as i32,
+            )
+        };
+        let (dx, dz) = ((x.1 - x.0) / nx as f64, (z.1 - z.0) / nz as f64);
+        for k in 0..nz {
+            for i in 0..nx {
+                let t = if hi > lo {
+                    (values[i + nx * k] - lo) / (hi - lo)
+                } else {
+                    0.5
+                };
+                let c = RGBColor(
+                    (60.0 + 195.0 * t) as u8,
+                    (90.0 + 120.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8,
+                    (255.0 - 195.0 * t) as u8,
+                );
+                let (x0, z0) = (x.0 + i as f64 * dx, z.0 + k as f64 * dz);
+                root.draw(&Rectangle::new(
+                    [px(x0, z0 + dz), px(x0 + dx, z0)],
+                    c.filled(),
+                ))
+                .map_err(draw_err)?;
+            }
+        }
+        if hi > lo {
+            for l in 1..=levels {
+                let level = lo + (hi - lo) * l as f64 / (levels + 1) as f64;
+                let mut line: Vec<(i32, i32)> = Vec::new();
+                for i in 0..nx {
+                    let xc = x.0 + (i as f64 + 0.5) * dx;
+                    let crossing = (0..nz.saturating_sub(1)).find_map(|k| {
+                        let (a, b) = (values[i + nx * k], values[i + nx * (k + 1)]);
+                        ((a - level) * (b - level) <= 0.0 && a != b)
+                            .then(|| z.0 + (k as f64 + 0.5 + (level - a) / (b - a)) * dz)
+                    });
+                    match crossing {
+                        Some(zc) => line.push(px(xc, zc)),
+                        None => {
+                            if line.len() > 1 {
+                                root.draw(&PathElement::new(line.clone(), BLACK.stroke_width(2)))
+                                    .map_err(draw_err)?;
+                            }
+                            line.clear();
+                        }
+                    }
+                }
+                if line.len() > 1 {
+                    root.draw(&PathElement::new(line, BLACK.stroke_width(2)))
+                        .map_err(draw_err)?;
+                }
+            }
+        }
+        root.draw(&Rectangle::new(
+            [px(x.0, z.1), px(x.1, z.0)],
+            BLACK.stroke_width(2),
+        ))
+        .map_err(draw_err)?;
+        root.present().map_err(draw_err)?;
+    }
+    write_png(path, &buf, w, h)
+}

@@ -300,6 +300,10 @@ pub struct RandomGenerator {
     #[serde(default = "default_attempts")]
     pub max_attempts: u64,
     pub pour: Option<PourSection>,
+    /// Drop-and-roll deposition instead of random sequential addition (a flat layer in
+    /// a vertical plane; `generate::deposit`).
+    #[serde(default)]
+    pub deposit: bool,
 }
 
 /// `[dem.particles]`.
@@ -427,15 +431,25 @@ pub fn resolve(
         let key = format!("dem.particles.random[{i}]");
         let plan = random_plan(&key, g, lookup)?;
         let before: Vec<ParticleInit> = particles.iter().chain(wall_spheres).cloned().collect();
-        let placed = generate::place(
-            &plan.placement,
-            Obstacles {
-                particles: &before,
-                walls: &walls,
-            },
-            g.seed,
-        )
-        .map_err(|e| CaseError::invalid(format!("{key}.{}", plan.target_key), e.to_string()))?;
+        let placed = if g.deposit {
+            generate::deposit::deposit_fill(&plan.placement, &before, g.seed).map_err(|e| {
+                let at = match e {
+                    generate::deposit::DepositError::NotAVerticalLayer => "region",
+                    _ => plan.target_key,
+                };
+                CaseError::invalid(format!("{key}.{at}"), e.to_string())
+            })?
+        } else {
+            generate::place(
+                &plan.placement,
+                Obstacles {
+                    particles: &before,
+                    walls: &walls,
+                },
+                g.seed,
+            )
+            .map_err(|e| CaseError::invalid(format!("{key}.{}", plan.target_key), e.to_string()))?
+        };
         let first = particles.len();
         particles.extend(placed.particles);
         allowance.resize(particles.len(), 0.0);

@@ -9,6 +9,7 @@
 //! * [`placement`]: random sequential addition on an insertion [`grid`], to a count or
 //!   a solid (area) fraction, avoiding earlier particles and the walls.
 //! * [`bands`]: colour-band tags by initial position.
+//! * [`deposit`]: drop-and-roll deposition of a flat layer (a dense random packing).
 //! * [`pour`]: settling under gravity in the native DEM, as a preparation step.
 //! * [`stream`]: the random stream (ChaCha8 keyed with the seed; the same seed gives the
 //!   same assembly on every machine, see there for what could change it).
@@ -18,6 +19,7 @@
 //! [`GenerationReport`] (`summary.json`, `derived.generation`).
 
 pub mod bands;
+pub mod deposit;
 pub mod grid;
 pub mod lattice;
 pub mod placement;

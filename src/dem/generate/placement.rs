@@ -112,22 +112,29 @@ pub enum PlacementError {
     },
 }
 
-/// Fill the region (see the module documentation) with the stream of `seed`.
-pub fn place(p: &Placement, obstacles: Obstacles, seed: u64) -> Result<Placed, PlacementError> {
-    let mut s = Stream::new(seed);
+/// The radii of a fill, in placing order, drawn from `s`.
+pub(crate) fn draw_radii(p: &Placement, s: &mut Stream) -> Result<Vec<f64>, PlacementError> {
     let layer_area = p.region.layer_area();
     if matches!(p.target, Target::AreaFraction(_)) && layer_area.is_none() {
         return Err(PlacementError::NotALayer);
     }
     let mut radii = match p.target {
-        Target::Count(n) => p.sizes.draw(&mut s, n),
-        Target::SolidFraction(f) => p.sizes.draw_volume(&mut s, f * p.region.volume()),
-        Target::AreaFraction(f) => p.sizes.draw_area(&mut s, f * layer_area.unwrap_or(0.0)),
+        Target::Count(n) => p.sizes.draw(s, n),
+        Target::SolidFraction(f) => p.sizes.draw_volume(s, f * p.region.volume()),
+        Target::AreaFraction(f) => p.sizes.draw_area(s, f * layer_area.unwrap_or(0.0)),
     };
     if p.order == Order::LargestFirst {
         // Stable: equal radii keep their draw order.
         radii.sort_by(|a, b| b.total_cmp(a));
     }
+    Ok(radii)
+}
+
+/// Fill the region (see the module documentation) with the stream of `seed`.
+pub fn place(p: &Placement, obstacles: Obstacles, seed: u64) -> Result<Placed, PlacementError> {
+    let mut s = Stream::new(seed);
+    let layer_area = p.region.layer_area();
+    let radii = draw_radii(p, &mut s)?;
     let r_max = radii.iter().cloned().fold(0.0, f64::max);
     // The area fraction is reported for a layer region asked for one, or too thin to
     // hold two layers of the largest spheres.

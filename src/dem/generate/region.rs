@@ -311,6 +311,11 @@ impl Region {
         self.area
     }
 
+    /// The axis normal to a flat layer's plane.
+    pub fn flat_axis(&self) -> Option<usize> {
+        self.flat
+    }
+
     /// Whether centres lie on one plane (a flat layer).
     pub fn is_flat(&self) -> bool {
         self.flat.is_some()
