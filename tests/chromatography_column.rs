@@ -4,15 +4,17 @@
 //! the `packing` observer; and on YADE/native, native/OpenFOAM and YADE/OpenFOAM against
 //! native/native (`acceptance.cross_combination_bottom_pressure` of
 //! reference/chromatography_column/reference.toml). Runs for real when CI=true (a failure
-//! if YADE or OpenFOAM is missing); skips loudly without them otherwise. And the rough-wall
-//! variant (`rough_walls.toml`) against the smooth walls on a 1400-sphere column
-//! (`MIDDLE`, native): the rough walls bend the colour bands more.
+//! if YADE or OpenFOAM is missing); skips loudly without them otherwise. And the CI version
+//! of `yadefoam verify chromatography_column`: the rough-wall variant (`rough_walls.toml`)
+//! against the smooth walls on a 1400-sphere column (native): the bed becomes steady and
+//! the rough walls bend the colour bands more.
 
 mod common;
 
 use std::path::Path;
 
 use serde_json::Value;
+use yadefoam::verify::cases::{run_case, Ctx};
 use yadefoam::verify::reference_files::ReferenceValues;
 
 const CASE: &str = "chromatography_column";
@@ -28,20 +30,6 @@ const SHORT: &[&str] = &[
     "settle.max_time=0.0005",
     "run.duration=0.004",
     "observe.packing.min_time=0.0015",
-    "observe.packing.steady_window=0.0005",
-];
-
-/// A column of the full width, a quarter of its height: 1400 spheres in 25 × 60 mm on
-/// 10 × 3 cells, 0.5 ms of settling and at most 6 ms of inflow.
-const MIDDLE: &[&str] = &[
-    "dem.particles.random.0.count=1400",
-    "dem.particles.random.0.region.vertices=[[0.0,0.0],[0.025,0.0],[0.025,0.06],[0.0,0.06]]",
-    "dem.walls.3.point=[0.0,0.0,0.06]",
-    "mesh.lengths=[0.025,0.001,0.06]",
-    "mesh.cells=[10,1,3]",
-    "settle.max_time=0.0005",
-    "run.duration=0.006",
-    "observe.packing.min_time=0.002",
     "observe.packing.steady_window=0.0005",
 ];
 
@@ -150,43 +138,39 @@ fn shortened_column_agrees_on_the_four_engine_combinations() {
 }
 
 #[test]
-fn rough_walls_bend_the_bands_more_than_smooth_ones() {
+fn verify_ci_version_rough_walls_bend_the_bands_more_than_smooth_ones() {
+    // `yadefoam verify chromatography_column`: the column of the full width and a quarter
+    // of its height (`verify::chromatography::MIDDLE`, 1400 spheres), smooth and rough.
     let dir = tempfile::tempdir().unwrap();
-    let smooth = results(&common::run(
-        CASE,
-        "native",
-        "native",
-        MIDDLE,
-        &dir.path().join("smooth"),
-    ));
-    // The rough walls' spheres run the column's height (their rows end 0.5 mm below it).
-    let mut rough_sets: Vec<&str> = MIDDLE.to_vec();
-    rough_sets.extend([
-        "dem.walls.0.along=[0.0,0.0,0.059]",
-        "dem.walls.1.along=[0.0,0.0,0.059]",
-    ]);
-    let rough = results(&common::run(
-        "reference/chromatography_column/rough_walls.toml",
-        "native",
-        "native",
-        &rough_sets,
-        &dir.path().join("rough"),
-    ));
-    let bend = |r: &Value| num(r, "wall_band_bend_diameters");
-    println!(
-        "band bend at the walls: smooth {:.3} d, rough {:.3} d; wall layer: smooth {:.2} d, rough {:.2} d",
-        bend(&smooth),
-        bend(&rough),
-        num(&smooth, "wall_shear_layer_diameters"),
-        num(&rough, "wall_shear_layer_diameters"),
+    let ctx = Ctx {
+        out: dir.path().to_path_buf(),
+        full: false,
+        sets: Vec::new(),
+    };
+    let t = std::time::Instant::now();
+    let reports = run_case(CASE, &ctx).unwrap();
+    eprintln!(
+        "chromatography_column CI verification: {:.1} s",
+        t.elapsed().as_secs_f64()
     );
-    // The walls hold the bands back as the bed is lifted: both bend down at the walls,
-    // the rough ones more (SPEC §4.5: the curvature toward the walls becomes stronger).
-    assert!(bend(&smooth) < 0.0, "smooth {}", bend(&smooth));
+    for r in &reports {
+        println!("{r}");
+        assert!(r.all_passed(), "{r}");
+    }
+    // Both walls hold the bands back as the bed is lifted (a negative bend), the rough
+    // ones more (SPEC §4.5: the curvature toward the walls becomes stronger).
+    let bend = |run: &str| {
+        let r = results(&dir.path().join(run));
+        println!(
+            "{run}: band bend at the walls {:.3} d, wall layer {:.2} d",
+            num(&r, "wall_band_bend_diameters"),
+            num(&r, "wall_shear_layer_diameters")
+        );
+        num(&r, "wall_band_bend_diameters")
+    };
+    let (smooth, rough) = (bend("smooth"), bend("rough"));
     assert!(
-        bend(&rough) < bend(&smooth),
-        "rough {} vs smooth {}",
-        bend(&rough),
-        bend(&smooth)
+        smooth < 0.0 && rough < smooth,
+        "smooth {smooth}, rough {rough}"
     );
 }

@@ -52,6 +52,7 @@ pub const CASES: &[(&str, CaseFn)] = &[
     ("sheet_pile", sheet_pile),
     ("sinkhole_3d", super::sinkhole::verify_3d),
     ("sinkhole_2d", super::sinkhole::verify_2d),
+    ("chromatography_column", super::chromatography::verify),
 ];
 
 /// Entry point of `yadefoam verify`.

@@ -25,6 +25,7 @@
 //! tests in `tests/verify_*.rs` that reproduce the SPEC numbers to the printed digits.
 
 pub mod cases;
+pub mod chromatography;
 pub mod column;
 pub mod cross;
 pub mod fluidized_bed;
