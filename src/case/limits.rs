@@ -132,6 +132,41 @@ fn derive(
     let u_star = cc.inlet.as_ref().map_or(0.0, |i| i.superficial_velocity);
     let dt_f = coupling.ndf as f64 * setup.dt;
 
+    // A slab one cell thick (a plane or 1D model) holds spheres no thicker than itself:
+    // a thicker one puts more solid into its cells than they hold (a negative porosity,
+    // clamped to the floor, and a meaningless drag).
+    for a in 0..3 {
+        if mesh.cells[a] != 1 {
+            continue;
+        }
+        let thickness = mesh.lengths[a];
+        let inside = |p: &&crate::dem::setup::ParticleInit| {
+            (0..3).all(|b| {
+                p.position[b] >= mesh.origin[b] && p.position[b] <= mesh.origin[b] + mesh.lengths[b]
+            })
+        };
+        if let Some(p) = setup
+            .particles
+            .iter()
+            .filter(|p| !p.fixed)
+            .filter(inside)
+            .find(|p| 2.0 * p.radius > thickness * (1.0 + 1e-6))
+        {
+            broken.get_or_insert(CaseError::invalid(
+                format!("mesh.lengths[{a}]"),
+                format!(
+                    "the mesh is one cell ({thickness} m) thick along {}, and a sphere of \
+                     diameter {} m lies in it: its volume overflows the cells; make the slab \
+                     at least as thick as the largest sphere (allowed: mesh.lengths[{a}] >= {} m, \
+                     with the particles' region and walls to match) or use smaller spheres",
+                    ["x", "y", "z"][a],
+                    2.0 * p.radius,
+                    2.0 * p.radius
+                ),
+            ));
+        }
+    }
+
     // A bed lighter than its fluid floats: settling has no hydrostatic state to reach.
     if setup.gravity.norm() > 0.0 {
         if let Some(p) = setup
