@@ -191,6 +191,9 @@ const BAND_COLOURS: [RGBColor; 4] = [
     RGBColor(120, 190, 120),
 ];
 
+/// Narrowest picture of [`bands_plot`] and [`field_plot`] (room for the title) [px].
+const MIN_WIDTH: u32 = 420;
+
 /// Pixels per metre of a plot of the `span` × `height` [m] rectangle at most `max` pixels
 /// tall and `max_w` wide.
 fn scale_to(span: f64, height: f64, max_w: u32, max_h: u32) -> f64 {
@@ -215,7 +218,7 @@ pub fn bands_plot(
         ((x.1 - x.0) * s).ceil() as u32,
         ((z.1 - z.0) * s).ceil() as u32,
     );
-    let (w, h) = (pw + 40, ph + 70);
+    let (w, h) = ((pw + 40).max(MIN_WIDTH), ph + 70);
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
@@ -268,7 +271,7 @@ pub fn field_plot(
         ((x.1 - x.0) * s).ceil() as u32,
         ((z.1 - z.0) * s).ceil() as u32,
     );
-    let (w, h) = (pw + 40, ph + 70);
+    let (w, h) = ((pw + 40).max(MIN_WIDTH), ph + 70);
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
@@ -295,11 +298,10 @@ pub fn field_plot(
                     (255.0 - 195.0 * t) as u8,
                 );
                 let (x0, z0) = (x.0 + i as f64 * dx, z.0 + k as f64 * dz);
-                root.draw(&Rectangle::new(
-                    [px(x0, z0 + dz), px(x0 + dx, z0)],
-                    c.filled(),
-                ))
-                .map_err(draw_err)?;
+                // One pixel over into the next cell: no gap where the edges round apart.
+                let (a, b) = (px(x0, z0 + dz), px(x0 + dx, z0));
+                root.draw(&Rectangle::new([a, (b.0 + 1, b.1 + 1)], c.filled()))
+                    .map_err(draw_err)?;
             }
         }
         if hi > lo {
