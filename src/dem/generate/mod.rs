@@ -9,8 +9,9 @@
 //! * [`placement`]: random sequential addition on an insertion [`grid`], to a count or
 //!   a solid (area) fraction, avoiding earlier particles and the walls.
 //! * [`bands`]: colour-band tags by initial position.
-//! * [`spatial_order`]: numbering along a space-filling curve (random fills come out in
-//!   that order).
+//! * [`deposit`]: drop-and-roll deposition of a flat layer (a dense random packing).
+//! * [`spatial_order`]: numbering along a space-filling curve (random sequential
+//!   addition fills come out in that order).
 //! * [`pour`]: settling under gravity in the native DEM, as a preparation step.
 //! * [`stream`]: the random stream (ChaCha8 keyed with the seed; the same seed gives the
 //!   same assembly on every machine, see there for what could change it).
@@ -20,6 +21,7 @@
 //! [`GenerationReport`] (`summary.json`, `derived.generation`).
 
 pub mod bands;
+pub mod deposit;
 pub mod grid;
 pub mod lattice;
 pub mod placement;
