@@ -392,13 +392,11 @@ impl FirstBody<'_> {
                     }
                     continue;
                 };
-                let prev = c.active.then_some(*c);
                 let r = resolve_contact(
                     setup,
                     p,
                     self.suppress_damping,
-                    prev.as_ref(),
-                    (c.a, c.b),
+                    c,
                     Partner::Particle(ib),
                     &g,
                 );
@@ -408,7 +406,6 @@ impl FirstBody<'_> {
                     force: -r.force,
                     torque: r.torque_b,
                 };
-                *c = r.contact;
                 max = max.max(r.force.norm_squared());
                 count += 1;
             }
@@ -429,19 +426,10 @@ impl FirstBody<'_> {
                     }
                     continue;
                 };
-                let prev = c.active.then_some(*c);
-                let r = resolve_contact(
-                    setup,
-                    p,
-                    self.suppress_damping,
-                    prev.as_ref(),
-                    (c.a, c.b),
-                    Partner::Wall(wall),
-                    &g,
-                );
+                let r =
+                    resolve_contact(setup, p, self.suppress_damping, c, Partner::Wall(wall), &g);
                 fi += r.force;
                 ti += r.torque_a;
-                *c = r.contact;
                 max = max.max(r.force.norm_squared());
                 count += 1;
             }
@@ -452,32 +440,32 @@ impl FirstBody<'_> {
     }
 }
 
-/// A resolved contact: the slot to keep, the force on the first body and the torques.
+/// A resolved contact: the force on the first body and the torques.
 struct Resolved {
-    contact: Contact,
     force: Vector3<f64>,
     torque_a: Vector3<f64>,
     torque_b: Vector3<f64>,
 }
 
-/// Resolve one contact of particle `a` with `partner` (geometry `g`, previous state
-/// `prev`): its law (kept from `prev`, or resolved now), the relative velocity at the
-/// contact point, the force and torque on both bodies.
+/// Resolve the contact of slot `c` (particle `c.a` with `partner`, geometry `g`): its
+/// law (kept from when it first touched, or fixed now if the slot was apart), the
+/// relative velocity at the contact point, the new shear and normal force (written to
+/// the slot), the force and the torques on both bodies.
 #[inline(always)]
 fn resolve_contact(
     setup: &DemSetup,
     p: &ParticleState,
     suppress_damping: bool,
-    prev: Option<&Contact>,
-    key: (u32, u32),
+    c: &mut Contact,
     partner: Partner,
     g: &ContactGeometry,
 ) -> Resolved {
-    let a = key.0 as usize;
-    let params = match prev {
-        Some(c) => c.params,
-        None => new_contact_law(setup, p, a, partner),
-    };
+    let a = c.a as usize;
+    if !c.active {
+        // A new contact: no shear history (an inactive slot holds zeros).
+        c.params = new_contact_law(setup, p, a, partner);
+        c.active = true;
+    }
     let arm_a = g.normal * g.arm_a;
     let va = p.velocity[a] + p.angular_velocity[a].cross(&arm_a);
     let (v_rel, arm_b) = match partner {
@@ -488,26 +476,21 @@ fn resolve_contact(
         }
         Partner::Wall(_) => (-va, Vector3::zeros()),
     };
-    let law = if suppress_damping {
-        params.undamped()
+    let f = if suppress_damping {
+        c.params
+            .undamped()
+            .force(&g.normal, g.overlap, &v_rel, &c.shear, setup.dt)
     } else {
-        params
+        c.params
+            .force(&g.normal, g.overlap, &v_rel, &c.shear, setup.dt)
     };
-    let shear_old = prev.map(|c| c.shear).unwrap_or_else(Vector3::zeros);
-    let f = law.force(&g.normal, g.overlap, &v_rel, &shear_old, setup.dt);
+    c.shear = f.shear;
+    c.normal_force = f.normal;
     let torque_b = match partner {
         Partner::Particle(_) => arm_b.cross(&-f.force),
         Partner::Wall(_) => Vector3::zeros(),
     };
     Resolved {
-        contact: Contact {
-            a: key.0,
-            b: key.1,
-            active: true,
-            shear: f.shear,
-            normal_force: f.normal,
-            params,
-        },
         force: f.force,
         torque_a: arm_a.cross(&f.force),
         torque_b,
