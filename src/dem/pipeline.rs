@@ -67,6 +67,8 @@ pub struct DemPipeline {
     b_slots: Vec<u32>,
     /// Its wall slots: `wall_start[i]..wall_start[i + 1]`.
     wall_start: Vec<u32>,
+    /// Per block of the leap-frog, its statistics.
+    block_sums: Vec<(f64, f64)>,
     blocked: BlockedDofs,
     stats: DemStats,
 }
@@ -144,6 +146,7 @@ impl DemPipeline {
             b_start: Vec::new(),
             b_slots: Vec::new(),
             wall_start: Vec::new(),
+            block_sums: Vec::new(),
             blocked: BlockedDofs::parse(&setup.blocked_dofs).unwrap_or_default(),
             stats: DemStats::default(),
         }
@@ -202,9 +205,9 @@ impl DemPipeline {
         let n = state.particles.len();
         let parallel = rayon::current_thread_index().is_some() && rayon::current_num_threads() > 1;
 
-        let rebuilt = self
-            .broad
-            .update(&state.particles.position, &state.particles.radius);
+        let rebuilt =
+            self.broad
+                .update(&state.particles.position, &state.particles.radius, parallel);
         if rebuilt {
             let p = &state.particles;
             self.wall_broad
@@ -274,20 +277,6 @@ impl DemPipeline {
             second(0, &mut p.force, &mut p.torque);
         }
 
-        // Statistics on the unbalanced force (every force but local damping).
-        let mut max_unbal = 0.0f64;
-        for i in 0..n {
-            if !p.fixed[i] {
-                let mut f = p.force[i];
-                for j in 0..3 {
-                    if self.blocked.translation[j] {
-                        f[j] = 0.0;
-                    }
-                }
-                max_unbal = max_unbal.max(f.norm());
-            }
-        }
-
         let control = StepControl {
             dt,
             local_alpha: if suppress_damping {
@@ -300,19 +289,16 @@ impl DemPipeline {
             first,
             first_step: setup.first_step,
         };
-        leap_frog(p, &control, parallel);
-
-        let mut ke = 0.0;
-        for i in 0..n {
-            ke += 0.5 * p.mass[i] * p.velocity[i].norm_squared();
-        }
+        // With the statistics of the unbalanced force (every force but local damping)
+        // and the kinetic energy.
+        let motion = leap_frog(p, &control, parallel, &mut self.block_sums);
         self.stats = DemStats {
             // Of the squared magnitudes (sqrt is monotonic and correctly rounded: the
             // same value as the largest magnitude).
             max_contact_force: max_force2.sqrt(),
-            max_unbalanced_force: max_unbal,
+            max_unbalanced_force: motion.max_unbalanced_force,
             contacts,
-            kinetic_energy: ke,
+            kinetic_energy: motion.kinetic_energy,
         };
         state.time += dt;
         state.step += 1;

@@ -25,7 +25,7 @@ pub fn check(setup: &DemSetup, allowance: &[f64]) -> Result<(), CaseError> {
     let rad: Vec<_> = setup.particles.iter().map(|p| p.radius).collect();
     let allowed = |i: usize| allowance.get(i).copied().unwrap_or(0.0);
     let mut bp = BroadPhase::new(0.0);
-    bp.update(&pos, &rad);
+    bp.update(&pos, &rad, false);
     for &(a, b) in bp.pairs() {
         let (a, b) = (a as usize, b as usize);
         if setup.particles[a].fixed && setup.particles[b].fixed {

@@ -85,69 +85,104 @@ fn sign(x: f64) -> f64 {
     }
 }
 
+/// Particles per parallel task of [`leap_frog`].
+const CHUNK: usize = 512;
+
+/// What [`leap_frog`] measures on the way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    /// max over free particles of |F_unbalanced| (the forces of the step, blocked
+    /// directions left out) [N].
+    pub max_unbalanced_force: f64,
+    /// Translational kinetic energy after the step, Σ ½ m v² [J].
+    pub kinetic_energy: f64,
+}
+
 /// One leap-frog step of every free particle (forces and torques of this step in `p`),
-/// in parallel on the current rayon pool when `parallel` (each particle on its own: the
-/// same bits either way).
-pub fn leap_frog(p: &mut ParticleState, c: &StepControl, parallel: bool) {
+/// in parallel on the current rayon pool when `parallel`, in blocks of [`CHUNK`]
+/// particles; each particle on its own and the energy summed block by block in block
+/// order, so the same bits either way. `sums` is scratch (one entry per block).
+pub fn leap_frog(
+    p: &mut ParticleState,
+    c: &StepControl,
+    parallel: bool,
+    sums: &mut Vec<(f64, f64)>,
+) -> Motion {
     let dt = c.dt;
     let kick = if c.first && c.first_step == FirstStepMode::Yade {
         0.5 * dt
     } else {
         dt
     };
-    let one = |x: &mut Vector3<f64>,
-               v: &mut Vector3<f64>,
-               w: &mut Vector3<f64>,
-               f: &Vector3<f64>,
-               t: &Vector3<f64>,
-               m: f64,
-               inertia: f64,
-               fixed: bool| {
-        if fixed {
-            return;
-        }
-        let mut a = f * (1.0 / m);
-        let mut alpha_dot = t * (1.0 / inertia);
-        for j in 0..3 {
-            if c.blocked.translation[j] {
-                a[j] = 0.0;
+    let ParticleState {
+        position,
+        velocity,
+        angular_velocity,
+        mass,
+        inertia,
+        fixed,
+        force,
+        torque,
+        ..
+    } = p;
+    let (mass, inertia, fixed, force, torque) = (&*mass, &*inertia, &*fixed, &*force, &*torque);
+    let block = |base: usize,
+                 x: &mut [Vector3<f64>],
+                 v: &mut [Vector3<f64>],
+                 w: &mut [Vector3<f64>]|
+     -> (f64, f64) {
+        let (mut unbalanced2, mut ke) = (0.0f64, 0.0f64);
+        for k in 0..x.len() {
+            let i = base + k;
+            if !fixed[i] {
+                let mut f = force[i];
+                let mut t = torque[i];
+                for j in 0..3 {
+                    if c.blocked.translation[j] {
+                        f[j] = 0.0;
+                    }
+                    if c.blocked.rotation[j] {
+                        t[j] = 0.0;
+                    }
+                }
+                // |F| with the blocked components left out, before damping.
+                unbalanced2 = unbalanced2.max(f.norm_squared());
+                let mut a = f * (1.0 / mass[i]);
+                let mut alpha_dot = t * (1.0 / inertia[i]);
+                damp(&mut a, &v[k], c.local_alpha, c.local_velocity, dt);
+                damp(&mut alpha_dot, &w[k], c.local_alpha, c.local_velocity, dt);
+                v[k] += a * kick;
+                w[k] += alpha_dot * kick;
+                x[k] += v[k] * dt;
             }
-            if c.blocked.rotation[j] {
-                alpha_dot[j] = 0.0;
-            }
+            ke += 0.5 * mass[i] * v[k].norm_squared();
         }
-        damp(&mut a, v, c.local_alpha, c.local_velocity, dt);
-        damp(&mut alpha_dot, w, c.local_alpha, c.local_velocity, dt);
-        *v += a * kick;
-        *w += alpha_dot * kick;
-        *x += *v * dt;
+        (unbalanced2, ke)
     };
     if parallel {
-        (
-            p.position.par_iter_mut(),
-            p.velocity.par_iter_mut(),
-            p.angular_velocity.par_iter_mut(),
-            p.force.par_iter(),
-            p.torque.par_iter(),
-            p.mass.par_iter(),
-            p.inertia.par_iter(),
-            p.fixed.par_iter(),
-        )
-            .into_par_iter()
-            .with_min_len(1024)
-            .for_each(|(x, v, w, f, t, &m, &i, &fixed)| one(x, v, w, f, t, m, i, fixed));
+        position
+            .par_chunks_mut(CHUNK)
+            .zip(velocity.par_chunks_mut(CHUNK))
+            .zip(angular_velocity.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(b, ((x, v), w))| block(b * CHUNK, x, v, w))
+            .collect_into_vec(sums);
     } else {
-        for i in 0..p.len() {
-            one(
-                &mut p.position[i],
-                &mut p.velocity[i],
-                &mut p.angular_velocity[i],
-                &p.force[i],
-                &p.torque[i],
-                p.mass[i],
-                p.inertia[i],
-                p.fixed[i],
-            );
-        }
+        sums.clear();
+        sums.extend(
+            position
+                .chunks_mut(CHUNK)
+                .zip(velocity.chunks_mut(CHUNK))
+                .zip(angular_velocity.chunks_mut(CHUNK))
+                .enumerate()
+                .map(|(b, ((x, v), w))| block(b * CHUNK, x, v, w)),
+        );
+    }
+    let (unbalanced2, ke) = sums
+        .iter()
+        .fold((0.0f64, 0.0f64), |(u, e), &(bu, be)| (u.max(bu), e + be));
+    Motion {
+        max_unbalanced_force: unbalanced2.sqrt(),
+        kinetic_energy: ke,
     }
 }

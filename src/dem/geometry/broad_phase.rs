@@ -41,15 +41,23 @@ impl BroadPhase {
     }
 
     /// Rebuild the list if needed. Returns true when rebuilt.
-    pub fn update(&mut self, position: &[Vector3<f64>], radius: &[f64]) -> bool {
+    ///
+    /// The displacement test runs on the current rayon pool when `parallel`.
+    pub fn update(&mut self, position: &[Vector3<f64>], radius: &[f64], parallel: bool) -> bool {
         let n = position.len();
-        let need = self.reference.len() != n || {
-            let lim = 0.25 * self.skin * self.skin;
-            position
-                .iter()
-                .zip(&self.reference)
-                .any(|(x, x0)| (x - x0).norm_squared() > lim)
-        };
+        let lim = 0.25 * self.skin * self.skin;
+        let moved = |(x, x0): (&Vector3<f64>, &Vector3<f64>)| (x - x0).norm_squared() > lim;
+        let need = self.reference.len() != n
+            || if parallel {
+                use rayon::prelude::*;
+                position
+                    .par_iter()
+                    .zip(&self.reference)
+                    .with_min_len(4096)
+                    .any(moved)
+            } else {
+                position.iter().zip(&self.reference).any(moved)
+            };
         if need {
             self.build(position, radius);
         }
@@ -161,7 +169,7 @@ mod tests {
         let rad: Vec<f64> = (0..n).map(|_| 0.02 + 0.02 * rng.gen::<f64>()).collect();
         let skin = 0.005;
         let mut bp = BroadPhase::new(skin);
-        bp.update(&pos, &rad);
+        bp.update(&pos, &rad, false);
         let mut brute = vec![];
         for i in 0..n {
             for j in i + 1..n {
@@ -172,6 +180,6 @@ mod tests {
             }
         }
         assert_eq!(bp.pairs(), &brute[..]);
-        assert!(!bp.update(&pos, &rad), "no motion: no rebuild");
+        assert!(!bp.update(&pos, &rad, false), "no motion: no rebuild");
     }
 }
