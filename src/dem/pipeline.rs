@@ -23,7 +23,7 @@
 //! threads.
 //!
 //! [`DemPipeline`] owns only scratch buffers (the broad phases, the partner lists, the
-//! per-slot forces and a swap buffer for the slots); everything that evolves lives in
+//! second bodies' shares); everything that evolves lives in
 //! [`DemState`], passed by reference, so a checkpoint is a serialisation of the state
 //! alone. Once the sizes are stable a step allocates nothing.
 
@@ -57,7 +57,6 @@ pub struct DemPipeline {
     broad: BroadPhase,
     wall_broad: WallBroadPhase,
     walls: WallSet,
-    swap: Vec<Contact>,
     /// Per particle–particle slot, what it puts on its second particle.
     on_b: Vec<OnB>,
     /// The slots of particle i as the first body: `a_start[i]..a_start[i + 1]`.
@@ -82,41 +81,43 @@ enum Partner {
     Wall(usize),
 }
 
-/// Walks the previous, sorted slots alongside the new pairs (sorted the same way) to find
-/// the persistent contact of a pair.
-struct Persistent<'a> {
-    old: &'a [Contact],
-    k: usize,
-}
-
-impl<'a> Persistent<'a> {
-    fn new(old: &'a [Contact]) -> Self {
-        Persistent { old, k: 0 }
-    }
-
-    /// The previous slot of (a, b); keys must be asked for in increasing order.
-    #[inline]
-    fn find(&mut self, a: u32, b: u32) -> Option<&'a Contact> {
-        let old = self.old;
-        while self.k < old.len() && (old[self.k].a, old[self.k].b) < (a, b) {
-            self.k += 1;
+/// The slots of `pairs` (sorted), carrying the touching contacts of `slots` (sorted
+/// alike) over, in place: the touching slots are first packed to the front, then the
+/// new slots are filled from the back, each taking its old contact when the keys meet.
+/// Every touching pair is among the new pairs (it overlaps, so it lies within reach), so
+/// at any point at least as many new slots as old touching ones remain to be written,
+/// and a slot is only written once its old content has been read. A touching contact
+/// missing from the new pairs could only come from a state that was not made by these
+/// lists; it is dropped.
+fn remap(slots: &mut Vec<Contact>, pairs: &[(u32, u32)]) {
+    let mut kept = 0;
+    for k in 0..slots.len() {
+        if slots[k].active {
+            slots[kept] = slots[k];
+            kept += 1;
         }
-        let c = old.get(self.k)?;
-        (c.a == a && c.b == b).then_some(c)
     }
-}
-
-/// The slots of `pairs`, carrying the touching contacts of `slots` (sorted alike) over.
-fn remap(slots: &mut Vec<Contact>, swap: &mut Vec<Contact>, pairs: &[(u32, u32)]) {
-    std::mem::swap(slots, swap);
-    slots.clear();
-    // Exactly: a doubling growth would keep up to twice the slots' memory.
-    slots.reserve_exact(pairs.len());
-    let mut old = Persistent::new(swap);
-    slots.extend(pairs.iter().map(|&(a, b)| match old.find(a, b) {
-        Some(c) if c.active => *c,
-        _ => Contact::inactive(a, b),
-    }));
+    slots.truncate(kept);
+    if pairs.len() > slots.capacity() {
+        // Exactly: a doubling growth would keep up to twice the slots' memory.
+        slots.reserve_exact(pairs.len() - kept);
+    }
+    slots.resize(pairs.len().max(kept), Contact::inactive(0, 0));
+    let mut q = kept;
+    for j in (0..pairs.len()).rev() {
+        let (a, b) = pairs[j];
+        // Old contacts past this key are not among the new pairs: drop them.
+        while q > 0 && (slots[q - 1].a, slots[q - 1].b) > (a, b) {
+            q -= 1;
+        }
+        slots[j] = if q > 0 && (slots[q - 1].a, slots[q - 1].b) == (a, b) {
+            q -= 1;
+            slots[q]
+        } else {
+            Contact::inactive(a, b)
+        };
+    }
+    slots.truncate(pairs.len());
 }
 
 /// Whether `slots` are those of `pairs` (same length and end keys: the slots were made
@@ -140,7 +141,6 @@ impl DemPipeline {
             broad: BroadPhase::new(skin),
             wall_broad: WallBroadPhase::new(skin),
             walls: WallSet::new(&setup.walls),
-            swap: Vec::new(),
             on_b: Vec::new(),
             a_start: Vec::new(),
             b_start: Vec::new(),
@@ -217,12 +217,8 @@ impl DemPipeline {
             || !aligned(&state.contacts, self.broad.pairs())
             || !aligned(&state.wall_contacts, self.wall_broad.pairs())
         {
-            remap(&mut state.contacts, &mut self.swap, self.broad.pairs());
-            remap(
-                &mut state.wall_contacts,
-                &mut self.swap,
-                self.wall_broad.pairs(),
-            );
+            remap(&mut state.contacts, self.broad.pairs());
+            remap(&mut state.wall_contacts, self.wall_broad.pairs());
             self.on_b.clear();
             self.on_b.resize(self.broad.pairs().len(), OnB::default());
             self.list_slots(n);
@@ -552,4 +548,57 @@ pub fn contact_forces(state: &DemState, walls: &WallSet) -> Vec<ContactForce> {
             normal_force: -c.normal_force,
         }))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The in-place remap gives what a merge into a fresh list gives: every touching
+    /// contact carried to its pair with its history, every other new slot apart.
+    #[test]
+    fn remap_in_place_carries_every_touching_contact() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for trial in 0..200 {
+            let universe: Vec<(u32, u32)> = (0..60u32)
+                .flat_map(|a| (a + 1..a + 4).map(move |b| (a, b)))
+                .collect();
+            let old_pairs: Vec<(u32, u32)> = universe
+                .iter()
+                .copied()
+                .filter(|_| rng.gen_bool(0.5))
+                .collect();
+            let mut slots: Vec<Contact> = old_pairs
+                .iter()
+                .map(|&(a, b)| {
+                    let mut c = Contact::inactive(a, b);
+                    if rng.gen_bool(0.6) {
+                        c.active = true;
+                        c.shear = Vector3::new(f64::from(a), f64::from(b), rng.gen());
+                        c.normal_force = -rng.gen::<f64>();
+                    }
+                    c
+                })
+                .collect();
+            // New pairs: every touching pair, and others (in or not in the old list).
+            let new_pairs: Vec<(u32, u32)> = universe
+                .iter()
+                .copied()
+                .filter(|k| slots.iter().any(|c| c.active && (c.a, c.b) == *k) || rng.gen_bool(0.4))
+                .collect();
+            let expected: Vec<Contact> = new_pairs
+                .iter()
+                .map(|&(a, b)| {
+                    slots
+                        .iter()
+                        .find(|c| c.active && (c.a, c.b) == (a, b))
+                        .copied()
+                        .unwrap_or_else(|| Contact::inactive(a, b))
+                })
+                .collect();
+            remap(&mut slots, &new_pairs);
+            assert_eq!(slots, expected, "trial {trial}");
+        }
+    }
 }
