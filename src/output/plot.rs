@@ -194,6 +194,26 @@ const BAND_COLOURS: [RGBColor; 4] = [
 /// Narrowest picture of [`bands_plot`] and [`field_plot`] (room for the title) [px].
 const MIN_WIDTH: u32 = 420;
 
+/// The picture size of a plane view of the rectangle `x` × `z` [m] at `s` pixels per
+/// metre: the drawing with a 20 px margin at the sides and 50 px for the title above.
+fn frame_size(x: (f64, f64), z: (f64, f64), s: f64) -> (u32, u32) {
+    let (pw, ph) = (
+        ((x.1 - x.0) * s).ceil() as u32,
+        ((z.1 - z.0) * s).ceil() as u32,
+    );
+    ((pw + 40).max(MIN_WIDTH), ph + 70)
+}
+
+/// The pixel of the point (x, z) [m] in a [`frame_size`] picture.
+fn to_pixel(x: (f64, f64), z: (f64, f64), s: f64) -> impl Fn(f64, f64) -> (i32, i32) {
+    move |xx, zz| {
+        (
+            20 + ((xx - x.0) * s).round() as i32,
+            50 + ((z.1 - zz) * s).round() as i32,
+        )
+    }
+}
+
 /// Pixels per metre of a plot of the `span` × `height` [m] rectangle at most `max` pixels
 /// tall and `max_w` wide.
 fn scale_to(span: f64, height: f64, max_w: u32, max_h: u32) -> f64 {
@@ -214,23 +234,14 @@ pub fn bands_plot(
         return Err(PlotError::NoData);
     }
     let s = scale_to(x.1 - x.0, z.1 - z.0, 600, 1800);
-    let (pw, ph) = (
-        ((x.1 - x.0) * s).ceil() as u32,
-        ((z.1 - z.0) * s).ceil() as u32,
-    );
-    let (w, h) = ((pw + 40).max(MIN_WIDTH), ph + 70);
+    let (w, h) = frame_size(x, z, s);
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         root.draw_text(title, &(FONT, 18).into_text_style(&root), (10, 8))
             .map_err(draw_err)?;
-        let px = |xx: f64, zz: f64| {
-            (
-                20 + ((xx - x.0) * s).round() as i32,
-                50 + ((z.1 - zz) * s).round() as i32,
-            )
-        };
+        let px = to_pixel(x, z, s);
         for &(cx, cz, r, band) in discs {
             let c = BAND_COLOURS[band as usize % BAND_COLOURS.len()];
             let rad = ((r * s).round() as u32).max(1);
@@ -267,23 +278,14 @@ pub fn field_plot(
     let lo = values.iter().cloned().fold(f64::INFINITY, f64::min);
     let hi = values.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let s = scale_to(x.1 - x.0, z.1 - z.0, 600, 1200);
-    let (pw, ph) = (
-        ((x.1 - x.0) * s).ceil() as u32,
-        ((z.1 - z.0) * s).ceil() as u32,
-    );
-    let (w, h) = ((pw + 40).max(MIN_WIDTH), ph + 70);
+    let (w, h) = frame_size(x, z, s);
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         root.draw_text(title, &(FONT, 16).into_text_style(&root), (10, 8))
             .map_err(draw_err)?;
-        let px = |xx: f64, zz: f64| {
-            (
-                20 + ((xx - x.0) * s).round() as i32,
-                50 + ((z.1 - zz) * s).round() as i32,
-            )
-        };
+        let px = to_pixel(x, z, s);
         let (dx, dz) = ((x.1 - x.0) / nx as f64, (z.1 - z.0) / nz as f64);
         for k in 0..nz {
             for i in 0..nx {
