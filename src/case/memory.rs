@@ -7,9 +7,10 @@
 //! Krylov vectors of the linear solvers and the exchange fields. The coefficients below
 //! are the heap peaks measured per particle and per cell on a native coupled run
 //! (`tests/memory_estimate.rs`, which checks that this estimate covers the measured peak
-//! within a factor 2): 1,180 B per cell (128 → 65,536 cells) and 1,030 B per particle
-//! (768 → 7,680 spheres), taken about 1.27× higher for what the measurement misses
-//! (allocator overhead, longer contact lists of denser packings). External engines (YADE, OpenFOAM) hold their own
+//! within a factor 2): 1,180 B per cell (128 → 65,536 cells) and 903 B per particle
+//! (768 → 7,680 spheres; one contact slot per candidate pair, `dem::pipeline`), taken
+//! about 1.1–1.27× higher for what the measurement misses (allocator overhead, longer
+//! contact lists of denser packings), and 512 KiB for the rest. External engines (YADE, OpenFOAM) hold their own
 //! copies in their own processes, so their runs need more than this: the estimate is a
 //! floor for them.
 
@@ -17,11 +18,11 @@ use crate::case::{CaseError, CoupledCase, LoadedCase};
 use crate::dem::setup::DemSetup;
 
 /// Heap per particle of a native coupled run [bytes].
-pub const BYTES_PER_PARTICLE: u64 = 1300;
+pub const BYTES_PER_PARTICLE: u64 = 1000;
 /// Heap per fluid cell of a native coupled run [bytes].
 pub const BYTES_PER_CELL: u64 = 1500;
 /// Heap of a run independent of its size (buffers, observers, the case) [bytes].
-pub const BYTES_BASE: u64 = 1 << 20;
+pub const BYTES_BASE: u64 = 1 << 19;
 
 /// The estimated heap of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
