@@ -71,8 +71,8 @@ struct BedGeometry {
     weight: f64,
 }
 
-/// The cells adjacent to mesh face `face`.
-fn face_cells(grid: &CellGrid, face: BoxFace) -> Vec<usize> {
+/// The cells adjacent to mesh face `face` (also the `packing` observer's).
+pub(super) fn face_cells(grid: &CellGrid, face: BoxFace) -> Vec<usize> {
     let a = face.axis();
     let k = if face.is_high() { grid.dims[a] - 1 } else { 0 };
     (0..grid.dims.iter().product::<usize>())

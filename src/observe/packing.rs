@@ -51,6 +51,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
+use super::bed::face_cells;
 use super::{
     file_name, pack, unpack, FluidView, ObserveError, Observer, ObserverState, StepView, Verdict,
 };
@@ -111,15 +112,6 @@ struct Geometry {
     width: (f64, f64),
     /// Particles per layer.
     layer: usize,
-}
-
-/// The cells next to mesh face `face`.
-fn face_cells(grid: &CellGrid, face: BoxFace) -> Vec<usize> {
-    let a = face.axis();
-    let k = if face.is_high() { grid.dims[a] - 1 } else { 0 };
-    (0..grid.dims.iter().product::<usize>())
-        .filter(|&c| grid.ijk(c)[a] == k)
-        .collect()
 }
 
 /// Bed bottom and top [m] along axis `a`: the mean of z − r over the lowest `m` and of
