@@ -77,6 +77,31 @@ fn text(o: &Output) -> String {
 /// Start `args` and stop it with `signal` after `delay`; its exit status code and stderr
 /// (`None` if it had finished before the signal).
 fn stop_after(args: &[String], delay: Duration, signal: Signal) -> (Option<i32>, String, bool) {
+    stop_when(args, signal, |t0| t0.elapsed() >= delay)
+}
+
+/// Start `args` and send `signal` once the run folder `dir` holds `bytes` of output (its
+/// files as [`files`] lists them): a stop placed by the run's progress, not by the clock,
+/// so a slow or busy machine moves it in wall time only. Gives up after 300 s.
+fn stop_at_output(
+    args: &[String],
+    dir: &Path,
+    bytes: u64,
+    signal: Signal,
+) -> (Option<i32>, String, bool) {
+    stop_when(args, signal, |t0| {
+        assert!(t0.elapsed() < Duration::from_secs(300), "no progress");
+        output_bytes(dir) >= bytes
+    })
+}
+
+/// Start `args` and send `signal` when `now` says so (it gets the start instant); the
+/// third value is true when the run ended by itself first.
+fn stop_when(
+    args: &[String],
+    signal: Signal,
+    mut now: impl FnMut(Instant) -> bool,
+) -> (Option<i32>, String, bool) {
     let err = tempfile::NamedTempFile::new().unwrap();
     let child = yadefoam()
         .args(args)
@@ -88,7 +113,7 @@ fn stop_after(args: &[String], delay: Duration, signal: Signal) -> (Option<i32>,
     let mut g = Guard(child);
     let t0 = Instant::now();
     let mut finished = false;
-    while t0.elapsed() < delay {
+    while !now(t0) {
         if g.0.try_wait().unwrap().is_some() {
             finished = true;
             break;
@@ -101,6 +126,14 @@ fn stop_after(args: &[String], delay: Duration, signal: Signal) -> (Option<i32>,
     let status = g.0.wait().unwrap();
     let stderr = std::fs::read_to_string(err.path()).unwrap_or_default();
     (status.code(), stderr, finished)
+}
+
+/// The bytes of the files [`files`] compares (0 before the folder exists).
+fn output_bytes(dir: &Path) -> u64 {
+    if !dir.exists() {
+        return 0;
+    }
+    files(dir).iter().map(|(_, b)| b.len() as u64).sum()
 }
 
 /// Every file of a run folder but the lock, the summary and the checkpoint, with its bytes.
@@ -369,16 +402,17 @@ fn kill_after_first_checkpoint(args: &[String], run: &Path) {
 fn interrupted_three_times(sets: &[&str], engines: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let whole = dir.path().join("whole");
-    let t0 = Instant::now();
     let o = output(&run_args("upward_seepage", sets, &whole, engines));
     assert!(o.status.success(), "{}", text(&o));
-    let took = t0.elapsed();
+    let total = output_bytes(&whole);
     let parts = dir.path().join("parts");
     let mut args = run_args("upward_seepage", sets, &parts, engines);
     let mut interrupts = 0;
     for k in 0..3 {
-        // A fifth of a whole run each time: the stops fall in settling and loading.
-        let (code, stderr, finished) = stop_after(&args, took / 5, Signal::SIGINT);
+        // At a quarter, a half and three quarters of the whole run's output: the stops fall
+        // in settling and loading whatever the machine's speed.
+        let share = total * (k + 1) / 4;
+        let (code, stderr, finished) = stop_at_output(&args, &parts, share, Signal::SIGINT);
         if finished {
             assert_eq!(code, Some(0), "attempt {k}: {stderr}");
             break;
@@ -396,7 +430,7 @@ fn interrupted_three_times(sets: &[&str], engines: &[&str]) {
         interrupts += 1;
         args = vec!["resume".into(), parts.display().to_string()];
     }
-    assert!(interrupts >= 2, "only {interrupts} interrupts landed");
+    assert_eq!(interrupts, 3, "only {interrupts} interrupts landed");
     if summary(&parts)["status"] != "completed" {
         let o = output(&args);
         assert!(o.status.success(), "{}", text(&o));
