@@ -410,7 +410,7 @@ pub fn dem_packing(o: &DemBenchOptions) -> anyhow::Result<DemBench> {
 }
 
 /// CPU time of this process so far [s] (0 if the clock cannot be read).
-fn process_cpu_time() -> f64 {
+pub(crate) fn process_cpu_time() -> f64 {
     use nix::time::{clock_gettime, ClockId};
     clock_gettime(ClockId::CLOCK_PROCESS_CPUTIME_ID)
         .map(|t| t.tv_sec() as f64 + 1e-9 * t.tv_nsec() as f64)

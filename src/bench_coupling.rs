@@ -512,28 +512,38 @@ impl ExternalEngines<'_> {
 
     /// Wall time of a file-based `porousIcoFoam` run in `case_dir`.
     fn solver_wall(&self, case_dir: &Path, schedule: &Schedule) -> Result<f64> {
-        let log = std::fs::File::create(case_dir.join("log.porousIcoFoam"))?;
-        let start = Instant::now();
-        let mut child = Command::new(&self.programs.solver)
-            .arg("-case")
-            .arg(case_dir)
-            .env("WM_PROJECT_DIR", &self.programs.wm_project_dir)
-            .stdin(Stdio::null())
-            .stdout(log.try_clone()?)
-            .stderr(log)
-            .spawn()
-            .with_context(|| format!("cannot start {}", self.programs.solver.display()))?;
-        let placed = Placement::place(schedule, &[], &[child.id()]);
-        let status = child.wait()?;
-        let wall = start.elapsed().as_secs_f64();
-        drop(placed);
-        anyhow::ensure!(
-            status.success(),
-            "porousIcoFoam failed ({status}); see {}/log.porousIcoFoam",
-            case_dir.display()
-        );
-        Ok(wall)
+        solver_wall(&self.programs, case_dir, schedule)
     }
+}
+
+/// Wall time [s] of a file-based `porousIcoFoam` run (from its controlDict, no FIFO) in the
+/// prepared case `case_dir`, its log in `log.porousIcoFoam` there.
+pub fn solver_wall(
+    programs: &OpenFoamPrograms,
+    case_dir: &Path,
+    schedule: &Schedule,
+) -> Result<f64> {
+    let log = std::fs::File::create(case_dir.join("log.porousIcoFoam"))?;
+    let start = Instant::now();
+    let mut child = Command::new(&programs.solver)
+        .arg("-case")
+        .arg(case_dir)
+        .env("WM_PROJECT_DIR", &programs.wm_project_dir)
+        .stdin(Stdio::null())
+        .stdout(log.try_clone()?)
+        .stderr(log)
+        .spawn()
+        .with_context(|| format!("cannot start {}", programs.solver.display()))?;
+    let placed = Placement::place(schedule, &[], &[child.id()]);
+    let status = child.wait()?;
+    let wall = start.elapsed().as_secs_f64();
+    drop(placed);
+    anyhow::ensure!(
+        status.success(),
+        "porousIcoFoam failed ({status}); see {}/log.porousIcoFoam",
+        case_dir.display()
+    );
+    Ok(wall)
 }
 
 impl Engines for ExternalEngines<'_> {

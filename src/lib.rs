@@ -20,6 +20,7 @@
 
 pub mod backends;
 pub mod bench;
+pub mod bench_cfd;
 pub mod bench_coupling;
 pub mod box_face;
 pub mod case;

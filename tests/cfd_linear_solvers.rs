@@ -257,3 +257,136 @@ fn stopping_rules_follow_openfoam() {
     assert_eq!(perf.iterations, 3);
     assert!(!perf.converged);
 }
+
+/// The box addressing with some faces left out (baffles) and, if `general`, faces of zero
+/// coefficient from cell 0 to cells 2, 3 and 4: four index offsets or more (the box has at
+/// most three, none of them 2, 3 or 4 here), so the solvers take the face-list path
+/// instead of the structured (stencil) one. `real` marks the box's own faces.
+fn box_with_baffles(cells: [usize; 3], general: bool) -> (LduAddressing, Vec<bool>) {
+    let a = addressing(cells);
+    let (mut l, mut u, mut real) = (Vec::new(), Vec::new(), Vec::new());
+    for f in 0..a.n_faces() {
+        let (lf, uf) = (a.lower_addr()[f], a.upper_addr()[f]);
+        if f % 7 == 3 {
+            continue; // a baffle
+        }
+        l.push(lf);
+        u.push(uf);
+        real.push(true);
+        if general && f == 0 {
+            assert_eq!((lf, uf), (0, 1));
+            for v in [2, 3, 4] {
+                l.push(0);
+                u.push(v);
+                real.push(false);
+            }
+        }
+    }
+    (LduAddressing::new(a.n_cells(), l, u), real)
+}
+
+/// The structured form of the box matrices (three index offsets: solvers gather a cell's
+/// terms in per-offset passes) gives the same bits as the face loops, for both solvers
+/// and every preconditioner, on 3D, 2D and 1D boxes with baffles: a zero-coefficient face
+/// only adds 0·x, so both ways must agree exactly, iterations included.
+#[test]
+fn the_structured_form_gives_the_bits_of_the_face_loops() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for cells in [[7, 5, 4], [9, 1, 6], [1, 1, 13], [33, 3, 2]] {
+        let (st, _) = box_with_baffles(cells, false);
+        let (ge, real) = box_with_baffles(cells, true);
+        assert_eq!(ge.n_faces(), st.n_faces() + 3);
+        for sym in [true, false] {
+            let (diag, upper, lower) = coefficients(&st, sym, &mut rng);
+            // The same coefficients on the general addressing, zero on the extra face.
+            let widen = |v: &[f64]| {
+                let mut it = v.iter();
+                real.iter()
+                    .map(|&r| if r { *it.next().unwrap() } else { 0.0 })
+                    .collect::<Vec<f64>>()
+            };
+            let (gu, gl) = (widen(&upper), widen(&lower));
+            let ms = LduMatrix {
+                addr: &st,
+                diag: &diag,
+                upper: &upper,
+                lower: &lower,
+            };
+            let mg = LduMatrix {
+                addr: &ge,
+                diag: &diag,
+                upper: &gu,
+                lower: &gl,
+            };
+            let n = diag.len();
+            let b: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            for pc in PRECONDITIONERS {
+                let c = controls(1e-12, pc);
+                let (mut xs, mut xg) = (vec![0.0; n], vec![0.0; n]);
+                let (ps, pg) = if sym {
+                    (
+                        Pcg::new(&st, pc).solve(&ms, &mut xs, &b, &c),
+                        Pcg::new(&ge, pc).solve(&mg, &mut xg, &b, &c),
+                    )
+                } else {
+                    (
+                        PBiCgStab::new(&st, pc).solve(&ms, &mut xs, &b, &c),
+                        PBiCgStab::new(&ge, pc).solve(&mg, &mut xg, &b, &c),
+                    )
+                };
+                assert!(
+                    ps.converged && ps.iterations > 0,
+                    "{cells:?} {pc:?}: {ps:?}"
+                );
+                assert_eq!(ps.iterations, pg.iterations, "{cells:?} sym {sym} {pc:?}");
+                assert_eq!(ps.final_residual, pg.final_residual);
+                assert_eq!(xs, xg, "{cells:?} sym {sym} {pc:?}: not the same bits");
+            }
+        }
+    }
+}
+
+/// Inside a rayon pool of two threads the solvers share their loops (the matrix product by
+/// blocks of rows, the incomplete-factorisation sweeps as a two-thread pipeline over the
+/// planes of a 3D box): the same bits as serially, iterations included, for the symmetric
+/// and the asymmetric solver. The box's planes (64 × 40 cells) are above the size from
+/// which the sweeps are pipelined.
+#[test]
+fn two_threads_give_the_bits_of_one() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    for cells in [[64, 40, 6], [64, 40, 1], [50, 1, 60]] {
+        let (addr, _) = box_with_baffles(cells, false);
+        for sym in [true, false] {
+            let (diag, upper, lower) = coefficients(&addr, sym, &mut rng);
+            let m = LduMatrix {
+                addr: &addr,
+                diag: &diag,
+                upper: &upper,
+                lower: &lower,
+            };
+            let n = diag.len();
+            let b: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            let c = controls(1e-10, Preconditioner::Incomplete);
+            let solve = |x: &mut Vec<f64>| {
+                if sym {
+                    Pcg::new(&addr, Preconditioner::Incomplete).solve(&m, x, &b, &c)
+                } else {
+                    PBiCgStab::new(&addr, Preconditioner::Incomplete).solve(&m, x, &b, &c)
+                }
+            };
+            let (mut x1, mut x2) = (vec![0.0; n], vec![0.0; n]);
+            let p1 = solve(&mut x1);
+            let p2 = pool.install(|| solve(&mut x2));
+            assert!(p1.converged && p1.iterations > 2, "{cells:?}: {p1:?}");
+            assert_eq!(p1.iterations, p2.iterations, "{cells:?} sym {sym}");
+            assert_eq!(
+                x1, x2,
+                "{cells:?} sym {sym}: not the same bits on two threads"
+            );
+        }
+    }
+}

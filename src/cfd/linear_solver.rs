@@ -29,12 +29,138 @@ const VSMALL: f64 = 1e-300;
 /// Added to the normalisation factor (OpenFOAM `solverPerformance::small_`).
 const SMALL: f64 = 1e-20;
 
-/// Face-to-cell addressing of an LDU matrix.
+/// Face-to-cell addressing of an LDU matrix, with the cell-to-face lists of OpenFOAM's
+/// `lduAddressing` (`ownerStartAddr`, `losortAddr`, `losortStartAddr`) that let a cell
+/// gather its neighbours' terms instead of the faces scattering them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LduAddressing {
     n_cells: usize,
     l: Vec<usize>,
     u: Vec<usize>,
+    /// Faces with `l[f] == c` are `owner_start[c]..owner_start[c + 1]` (face order is by `l`).
+    owner_start: Vec<usize>,
+    /// Faces sorted by `u`, ascending `l` among equal `u`.
+    losort: Vec<usize>,
+    /// `l[losort[k]]`, the lower neighbour of each entry.
+    losort_l: Vec<usize>,
+    /// Entries with `u == c` are `losort_start[c]..losort_start[c + 1]`.
+    losort_start: Vec<usize>,
+    /// The structured form, when every face joins cells one of at most three index offsets
+    /// apart (the box meshes of `cfd::mesh`).
+    stencil: Option<Stencil>,
+}
+
+/// Faces of an addressing that join cells `c` and `c + offsets[k]`, `k` < 3.
+#[derive(Debug, Clone, PartialEq)]
+struct Stencil {
+    /// Ascending; unused slots hold `n_cells` (no cell has such a neighbour).
+    offsets: [usize; 3],
+    /// `face[k][c]`: the face between `c` and `c + offsets[k]`, or `usize::MAX`.
+    face: [Vec<usize>; 3],
+}
+
+impl Stencil {
+    fn new(n_cells: usize, l: &[usize], u: &[usize]) -> Option<Stencil> {
+        let mut offsets: Vec<usize> = l.iter().zip(u).map(|(l, u)| u - l).collect();
+        offsets.sort_unstable();
+        offsets.dedup();
+        if offsets.len() > 3 || n_cells == 0 {
+            return None;
+        }
+        offsets.resize(3, n_cells);
+        let offsets = [offsets[0], offsets[1], offsets[2]];
+        let mut face = [
+            vec![usize::MAX; n_cells],
+            vec![usize::MAX; n_cells],
+            vec![usize::MAX; n_cells],
+        ];
+        for f in 0..l.len() {
+            let k = offsets.iter().position(|&o| o == u[f] - l[f])?;
+            face[k][l[f]] = f;
+        }
+        Some(Stencil { offsets, face })
+    }
+}
+
+/// A matrix in the structured form of its addressing's [`Stencil`]: `up[k][c]` the
+/// coefficient of `x[c + o_k]` in row `c`, `lo[k][c]` that of `x[c − o_k]` (zero where no
+/// face). Scratch of the solvers, filled once per solve.
+#[derive(Debug, Clone, Default)]
+struct StencilMatrix {
+    offsets: [usize; 3],
+    up: [Vec<f64>; 3],
+    lo: [Vec<f64>; 3],
+}
+
+impl StencilMatrix {
+    fn new(addr: &LduAddressing) -> Option<Self> {
+        let st = addr.stencil.as_ref()?;
+        let n = addr.n_cells;
+        let z = || vec![0.0; n];
+        Some(StencilMatrix {
+            offsets: st.offsets,
+            up: [z(), z(), z()],
+            lo: [z(), z(), z()],
+        })
+    }
+
+    fn load(&mut self, m: &LduMatrix) {
+        let st = m.addr.stencil.as_ref().expect("a stencil addressing");
+        for k in 0..3 {
+            let o = self.offsets[k];
+            for (c, &f) in st.face[k].iter().enumerate() {
+                let (up, lo) = if f == usize::MAX {
+                    (0.0, 0.0)
+                } else {
+                    (m.upper[f], m.lower[f])
+                };
+                self.up[k][c] = up;
+                if c + o < self.lo[k].len() {
+                    self.lo[k][c + o] = lo;
+                }
+            }
+        }
+    }
+
+    /// y = A x, the same sums as [`LduMatrix::amul`] (a missing face adds 0·x): per block
+    /// of rows, one vectorisable pass per term, in the order that loop adds them.
+    fn amul(&self, diag: &[f64], x: &[f64], y: &mut [f64]) {
+        let n = x.len();
+        let (o, up, lo) = (&self.offsets, &self.up, &self.lo);
+        for_blocks(y, |c0, ys| {
+            let c1 = c0 + ys.len();
+            for (y, (d, x)) in ys.iter_mut().zip(diag[c0..c1].iter().zip(&x[c0..c1])) {
+                *y = d * x;
+            }
+            for k in (0..3).rev() {
+                // Rows c ≥ o_k: += lo[k][c]·x[c − o_k].
+                let a = c0.max(o[k]).min(c1);
+                for ((y, l), x) in ys[a - c0..]
+                    .iter_mut()
+                    .zip(&lo[k][a..c1])
+                    .zip(&x[a - o[k].min(a)..])
+                {
+                    *y += l * x;
+                }
+            }
+            for k in 0..3 {
+                // Rows c < n − o_k: += up[k][c]·x[c + o_k].
+                let b = c1.min(n.saturating_sub(o[k])).max(c0);
+                for ((y, u), x) in ys[..b - c0]
+                    .iter_mut()
+                    .zip(&up[k][c0..b])
+                    .zip(&x[(c0 + o[k]).min(n)..])
+                {
+                    *y += u * x;
+                }
+            }
+        });
+    }
+
+    /// Offsets in use (the others are `n`).
+    fn used(&self, n: usize) -> usize {
+        self.offsets.iter().filter(|&&o| o < n).count()
+    }
 }
 
 impl LduAddressing {
@@ -53,7 +179,34 @@ impl LduAddressing {
                 );
             }
         }
-        LduAddressing { n_cells, l, u }
+        let starts = |key: &[usize], order: &[usize]| {
+            let mut start = vec![0; n_cells + 1];
+            for &f in order {
+                start[key[f] + 1] += 1;
+            }
+            for c in 0..n_cells {
+                start[c + 1] += start[c];
+            }
+            start
+        };
+        let faces: Vec<usize> = (0..l.len()).collect();
+        let owner_start = starts(&l, &faces);
+        // A stable sort by u keeps face order (ascending l) among equal u.
+        let mut losort = faces;
+        losort.sort_by_key(|&f| u[f]);
+        let losort_start = starts(&u, &losort);
+        let losort_l = losort.iter().map(|&f| l[f]).collect();
+        let stencil = Stencil::new(n_cells, &l, &u);
+        LduAddressing {
+            stencil,
+            n_cells,
+            l,
+            u,
+            owner_start,
+            losort,
+            losort_l,
+            losort_start,
+        }
     }
 
     /// Number of rows.
@@ -92,16 +245,28 @@ pub struct LduMatrix<'a> {
 }
 
 impl LduMatrix<'_> {
-    /// y = A x.
+    /// y = A x. Each row gathers its terms in the order the face loop
+    /// `y[u] += lower·x[l]; y[l] += upper·x[u]` (faces ascending) adds them — the lower
+    /// neighbours by ascending l, then the upper ones by ascending u — so the sums are the
+    /// same bits as that loop, and rows are independent (computed in parallel, in blocks,
+    /// inside a rayon pool of more than one thread).
     pub fn amul(&self, x: &[f64], y: &mut [f64]) {
-        for ((y, d), x) in y.iter_mut().zip(self.diag).zip(x) {
-            *y = d * x;
-        }
-        let faces = self.addr.l.iter().zip(&self.addr.u);
-        for ((&l, &u), (lo, up)) in faces.zip(self.lower.iter().zip(self.upper)) {
-            y[u] += lo * x[l];
-            y[l] += up * x[u];
-        }
+        let row = |c: usize| {
+            let a = self.addr;
+            let mut s = self.diag[c] * x[c];
+            for k in a.losort_start[c]..a.losort_start[c + 1] {
+                s += self.lower[a.losort[k]] * x[a.losort_l[k]];
+            }
+            for f in a.owner_start[c]..a.owner_start[c + 1] {
+                s += self.upper[f] * x[a.u[f]];
+            }
+            s
+        };
+        for_blocks(y, |c0, ys| {
+            for (i, y) in ys.iter_mut().enumerate() {
+                *y = row(c0 + i);
+            }
+        });
     }
 
     /// y = row sums of A.
@@ -162,6 +327,12 @@ struct Precon {
     r_d: Vec<f64>,
     fwd: Vec<f64>,
     bwd: Vec<f64>,
+    /// `fwd` in `losort` order.
+    fwd_losort: Vec<f64>,
+    /// The sweep coefficients in stencil form (when the addressing has one):
+    /// `sfwd[k][c]` = rD[c]·lo[k][c], `sbwd[k][c]` = rD[c]·up[k][c].
+    sfwd: [Vec<f64>; 3],
+    sbwd: [Vec<f64>; 3],
 }
 
 impl Precon {
@@ -176,17 +347,45 @@ impl Precon {
             r_d: vec![0.0; addr.n_cells()],
             fwd: vec![0.0; nf],
             bwd: vec![0.0; nf],
+            fwd_losort: vec![0.0; nf],
+            sfwd: Default::default(),
+            sbwd: Default::default(),
         }
     }
 
     /// Factorise. DIC/DILU: rD[u] −= upper·lower/rD[l] in face order, then invert
     /// (OpenFOAM `DICPreconditioner` / `DILUPreconditioner::calcReciprocalD`).
-    fn setup(&mut self, m: &LduMatrix) {
+    fn setup(&mut self, m: &LduMatrix, op: Option<&StencilMatrix>) {
         match self.kind {
             Preconditioner::None => {}
             Preconditioner::Jacobi => {
                 for (r, d) in self.r_d.iter_mut().zip(m.diag) {
                     *r = 1.0 / d;
+                }
+            }
+            Preconditioner::Incomplete if op.is_some() => {
+                let op = op.expect("checked");
+                let (n, o) = (m.diag.len(), &op.offsets);
+                for c in 0..n {
+                    // rD[u] −= upper·lower/rD[l] over the faces into c, ascending l.
+                    let mut r = m.diag[c];
+                    for k in (0..3).rev() {
+                        if c >= o[k] {
+                            r -= op.up[k][c - o[k]] * op.lo[k][c] / self.r_d[c - o[k]];
+                        }
+                    }
+                    self.r_d[c] = r;
+                }
+                for r in self.r_d.iter_mut() {
+                    *r = 1.0 / *r;
+                }
+                for k in 0..3 {
+                    self.sfwd[k].resize(n, 0.0);
+                    self.sbwd[k].resize(n, 0.0);
+                    for c in 0..n {
+                        self.sfwd[k][c] = self.r_d[c] * op.lo[k][c];
+                        self.sbwd[k][c] = self.r_d[c] * op.up[k][c];
+                    }
                 }
             }
             Preconditioner::Incomplete => {
@@ -202,13 +401,200 @@ impl Precon {
                     self.fwd[f] = self.r_d[u[f]] * m.lower[f];
                     self.bwd[f] = self.r_d[l[f]] * m.upper[f];
                 }
+                for (k, &f) in m.addr.losort.iter().enumerate() {
+                    self.fwd_losort[k] = self.fwd[f];
+                }
+            }
+        }
+    }
+
+    /// The DIC/DILU sweeps of [`Precon::apply`] in stencil form: the face loops' terms in
+    /// the same order. Cells are taken in chunks of the second offset's length (a row of a
+    /// box): within a chunk only the first offset's term is a recurrence, the others read
+    /// cells of earlier (forward) or later (backward) chunks, final already, and are
+    /// applied in passes first (the larger offset first, as the face loops do).
+    ///
+    /// On a 3D box inside a rayon pool of more than one thread, two threads share each
+    /// sweep as a pipeline: one takes the lower half of the rows of every plane, the other
+    /// the upper half, one plane behind (forward; backward the other way round), so every
+    /// cell sees the values it would see serially — the same bits on any thread count.
+    fn sweeps(&self, o: &[usize; 3], used: usize, r: &[f64], w: &mut [f64]) {
+        let n = w.len();
+        let chunk = if used >= 2 { o[1] } else { n.max(1) };
+        let cells = Cells(w.as_mut_ptr());
+        let box3 = used == 3 && o[0] == 1 && o[2] % o[1] == 0 && n % o[2] == 0;
+        let (ny, nz) = if box3 {
+            (o[2] / o[1], n / o[2])
+        } else {
+            (0, 0)
+        };
+        let parallel = rayon::current_thread_index().is_some() && rayon::current_num_threads() > 1;
+        // SAFETY (all calls below): `cells` points to `w`, of `n` cells; every chunk is
+        // [a, b) ⊂ [0, n) and written by one thread only; a chunk reads only cells of
+        // chunks finished before it (serially, or in the pipeline after the other thread's
+        // Release store of that plane, which the Acquire load below orders before the read).
+        if box3 && parallel && ny >= 2 && nz >= 2 && o[2] >= 2 * BLOCK / 8 {
+            use std::sync::atomic::{AtomicUsize, Ordering};
+            let jh = ny / 2;
+            let row = |k: usize, j: usize| k * o[2] + j * o[1];
+            let done = AtomicUsize::new(0);
+            rayon::join(
+                || {
+                    for k in 0..nz {
+                        for j in 0..jh {
+                            let a = row(k, j);
+                            unsafe { self.forward_chunk(o, used, r, cells, a, a + o[1]) };
+                        }
+                        done.store(k + 1, Ordering::Release);
+                    }
+                },
+                || {
+                    for k in 0..nz {
+                        while done.load(Ordering::Acquire) <= k {
+                            std::hint::spin_loop();
+                        }
+                        for j in jh..ny {
+                            let a = row(k, j);
+                            unsafe { self.forward_chunk(o, used, r, cells, a, a + o[1]) };
+                        }
+                    }
+                },
+            );
+            let done = AtomicUsize::new(0);
+            rayon::join(
+                || {
+                    for k in (0..nz).rev() {
+                        for j in (jh..ny).rev() {
+                            let a = row(k, j);
+                            unsafe { self.backward_chunk(o, used, n, cells, a, a + o[1]) };
+                        }
+                        done.store(nz - k, Ordering::Release);
+                    }
+                },
+                || {
+                    for k in (0..nz).rev() {
+                        while done.load(Ordering::Acquire) < nz - k {
+                            std::hint::spin_loop();
+                        }
+                        for j in (0..jh).rev() {
+                            let a = row(k, j);
+                            unsafe { self.backward_chunk(o, used, n, cells, a, a + o[1]) };
+                        }
+                    }
+                },
+            );
+            return;
+        }
+        let starts = (0..n).step_by(chunk);
+        for a in starts.clone() {
+            unsafe { self.forward_chunk(o, used, r, cells, a, (a + chunk).min(n)) };
+        }
+        for a in starts.rev() {
+            unsafe { self.backward_chunk(o, used, n, cells, a, (a + chunk).min(n)) };
+        }
+    }
+
+    /// Forward sweep over the chunk [a, b): w = rD·r − Σ_k fwd_k·w[c − o_k], k descending.
+    ///
+    /// # Safety
+    /// `w` points to `r.len()` cells; [a, b) is in range, written by no other thread, and
+    /// every cell below `a` that it reads is final.
+    unsafe fn forward_chunk(
+        &self,
+        o: &[usize; 3],
+        used: usize,
+        r: &[f64],
+        w: Cells,
+        a: usize,
+        b: usize,
+    ) {
+        let w = w.0;
+        let now = std::slice::from_raw_parts_mut(w.add(a), b - a);
+        for ((w, rd), r) in now.iter_mut().zip(&self.r_d[a..b]).zip(&r[a..b]) {
+            *w = rd * r;
+        }
+        for k in (1..used).rev() {
+            // Cells [s, b) read [s − o_k, b − o_k), below `a` (o_k ≥ the chunk length):
+            // disjoint slices, so the pass vectorises.
+            let s = a.max(o[k]).min(b);
+            if s == b {
+                continue;
+            }
+            let now = std::slice::from_raw_parts_mut(w.add(s), b - s);
+            let done = std::slice::from_raw_parts(w.add(s - o[k]), b - s);
+            for ((w, f), v) in now.iter_mut().zip(&self.sfwd[k][s..b]).zip(done) {
+                *w -= f * v;
+            }
+        }
+        if used == 0 {
+            return;
+        }
+        let f = &self.sfwd[0];
+        let s = a.max(o[0]);
+        if o[0] == 1 && s < b {
+            // The recurrence with the previous cell's value kept in a register.
+            let mut prev = *w.add(s - 1);
+            for c in s..b {
+                let v = *w.add(c) - f[c] * prev;
+                *w.add(c) = v;
+                prev = v;
+            }
+        } else {
+            for c in s..b {
+                *w.add(c) -= f[c] * *w.add(c - o[0]);
+            }
+        }
+    }
+
+    /// Backward sweep over the chunk [a, b): w −= Σ_k bwd_k·w[c + o_k], k descending,
+    /// cells descending.
+    ///
+    /// # Safety
+    /// As [`Precon::forward_chunk`], with the cells above `b` final; `n` cells.
+    unsafe fn backward_chunk(
+        &self,
+        o: &[usize; 3],
+        used: usize,
+        n: usize,
+        w: Cells,
+        a: usize,
+        b: usize,
+    ) {
+        let w = w.0;
+        for k in (1..used).rev() {
+            // Cells [a, e) read [a + o_k, e + o_k), at or above `b`: disjoint slices.
+            let e = b.min(n.saturating_sub(o[k])).max(a);
+            if e == a {
+                continue;
+            }
+            let now = std::slice::from_raw_parts_mut(w.add(a), e - a);
+            let later = std::slice::from_raw_parts(w.add(a + o[k]).cast_const(), e - a);
+            for ((w, f), v) in now.iter_mut().zip(&self.sbwd[k][a..e]).zip(later) {
+                *w -= f * v;
+            }
+        }
+        if used == 0 {
+            return;
+        }
+        let f = &self.sbwd[0];
+        let e = b.min(n.saturating_sub(o[0])).max(a);
+        if o[0] == 1 && a < e {
+            let mut next = *w.add(e);
+            for c in (a..e).rev() {
+                let v = *w.add(c) - f[c] * next;
+                *w.add(c) = v;
+                next = v;
+            }
+        } else {
+            for c in (a..e).rev() {
+                *w.add(c) -= f[c] * *w.add(c + o[0]);
             }
         }
     }
 
     /// w = M⁻¹ r: w = rD·r, then the forward sweep w[u] −= rD[u]·lower·w[l] and the
     /// backward sweep w[l] −= rD[l]·upper·w[u].
-    fn apply(&self, m: &LduMatrix, r: &[f64], w: &mut [f64]) {
+    fn apply(&self, m: &LduMatrix, op: Option<&StencilMatrix>, r: &[f64], w: &mut [f64]) {
         match self.kind {
             Preconditioner::None => w.copy_from_slice(r),
             Preconditioner::Jacobi => {
@@ -216,19 +602,65 @@ impl Precon {
                     *w = rd * r;
                 }
             }
+            Preconditioner::Incomplete if op.is_some() => {
+                let op = op.expect("checked");
+                self.sweeps(&op.offsets, op.used(w.len()), r, w);
+            }
             Preconditioner::Incomplete => {
-                for ((w, rd), r) in w.iter_mut().zip(&self.r_d).zip(r) {
-                    *w = rd * r;
+                // Each cell gathers the sweep's terms in the order the face loops
+                // (forward: faces ascending, w[u] −= fwd·w[l]; backward: descending,
+                // w[l] −= bwd·w[u]) subtract them, so the same bits; a cell's neighbours
+                // are final when it is reached.
+                let a = m.addr;
+                for c in 0..w.len() {
+                    let mut s = self.r_d[c] * r[c];
+                    for k in a.losort_start[c]..a.losort_start[c + 1] {
+                        s -= self.fwd_losort[k] * w[a.losort_l[k]];
+                    }
+                    w[c] = s;
                 }
-                let (l, u) = (&m.addr.l, &m.addr.u);
-                for ((&l, &u), c) in l.iter().zip(u).zip(&self.fwd) {
-                    w[u] -= c * w[l];
-                }
-                for ((&l, &u), c) in l.iter().zip(u).zip(&self.bwd).rev() {
-                    w[l] -= c * w[u];
+                for c in (0..w.len()).rev() {
+                    let mut s = w[c];
+                    for f in (a.owner_start[c]..a.owner_start[c + 1]).rev() {
+                        s -= self.bwd[f] * w[a.u[f]];
+                    }
+                    w[c] = s;
                 }
             }
         }
+    }
+}
+
+/// The cells of a vector shared by the two threads of a pipelined sweep.
+#[derive(Clone, Copy)]
+struct Cells(*mut f64);
+// SAFETY: the sweeps write disjoint chunks and synchronise their reads (Precon::sweeps).
+unsafe impl Send for Cells {}
+unsafe impl Sync for Cells {}
+
+/// Cells per block of the parallel loops.
+const BLOCK: usize = 8192;
+
+/// `f(first cell, block)` on consecutive blocks of `y`: in parallel inside a rayon pool of
+/// more than one thread, else in order. Each block is written by one call only.
+fn for_blocks(y: &mut [f64], f: impl Fn(usize, &mut [f64]) + Sync) {
+    use rayon::prelude::*;
+    if rayon::current_thread_index().is_some() && rayon::current_num_threads() > 1 {
+        y.par_chunks_mut(BLOCK)
+            .enumerate()
+            .for_each(|(b, ys)| f(b * BLOCK, ys));
+    } else {
+        for (b, ys) in y.chunks_mut(BLOCK).enumerate() {
+            f(b * BLOCK, ys);
+        }
+    }
+}
+
+/// y = A x, in stencil form when the solver has one.
+fn amul(op: Option<&StencilMatrix>, m: &LduMatrix, x: &[f64], y: &mut [f64]) {
+    match op {
+        Some(op) => op.amul(m.diag, x, y),
+        None => m.amul(x, y),
     }
 }
 
@@ -258,6 +690,7 @@ fn norm_factor(m: &LduMatrix, x: &[f64], b: &[f64], ax: &[f64], tmp: &mut [f64])
 #[derive(Debug, Clone)]
 pub struct Pcg {
     precon: Precon,
+    op: Option<StencilMatrix>,
     w: Vec<f64>,
     r: Vec<f64>,
     p: Vec<f64>,
@@ -269,6 +702,7 @@ impl Pcg {
         let n = addr.n_cells();
         Pcg {
             precon: Precon::new(addr, preconditioner),
+            op: StencilMatrix::new(addr),
             w: vec![0.0; n],
             r: vec![0.0; n],
             p: vec![0.0; n],
@@ -286,7 +720,11 @@ impl Pcg {
         let n = x.len();
         assert!(b.len() == n && m.diag.len() == n && self.r.len() == n);
         let mut perf = SolverPerformance::default();
-        m.amul(x, &mut self.w);
+        if let Some(op) = self.op.as_mut() {
+            op.load(m);
+        }
+        let op = self.op.as_ref();
+        amul(op, m, x, &mut self.w);
         for c in 0..n {
             self.r[c] = b[c] - self.w[c];
         }
@@ -297,11 +735,11 @@ impl Pcg {
         if perf.check_convergence(controls) {
             return perf;
         }
-        self.precon.setup(m);
+        self.precon.setup(m, op);
         let mut w_r = 0.0;
         loop {
             let w_r_old = w_r;
-            self.precon.apply(m, &self.r, &mut self.w);
+            self.precon.apply(m, op, &self.r, &mut self.w);
             w_r = dot(&self.w, &self.r);
             if perf.iterations == 0 {
                 self.p.copy_from_slice(&self.w);
@@ -311,20 +749,21 @@ impl Pcg {
                     *p = w + beta * *p;
                 }
             }
-            m.amul(&self.p, &mut self.w);
+            amul(op, m, &self.p, &mut self.w);
             let w_p = dot(&self.w, &self.p);
             if (w_p / nf).abs() < VSMALL {
                 perf.singular = true;
                 break;
             }
             let alpha = w_r / w_p;
-            for (x, p) in x.iter_mut().zip(&self.p) {
+            // x += αp, r −= αw and Σ|r| in one pass (the sum in cell order, as sum_mag).
+            let mut r_mag = 0.0;
+            for (((x, p), r), w) in x.iter_mut().zip(&self.p).zip(&mut self.r).zip(&self.w) {
                 *x += alpha * p;
-            }
-            for (r, w) in self.r.iter_mut().zip(&self.w) {
                 *r -= alpha * w;
+                r_mag += r.abs();
             }
-            perf.final_residual = sum_mag(&self.r) / nf;
+            perf.final_residual = r_mag / nf;
             perf.iterations += 1;
             if perf.iterations >= controls.max_iterations || perf.check_convergence(controls) {
                 break;
@@ -339,6 +778,7 @@ impl Pcg {
 #[derive(Debug, Clone)]
 pub struct PBiCgStab {
     precon: Precon,
+    op: Option<StencilMatrix>,
     r: Vec<f64>,
     r0: Vec<f64>,
     p: Vec<f64>,
@@ -355,6 +795,7 @@ impl PBiCgStab {
         let v = vec![0.0; addr.n_cells()];
         PBiCgStab {
             precon: Precon::new(addr, preconditioner),
+            op: StencilMatrix::new(addr),
             r: v.clone(),
             r0: v.clone(),
             p: v.clone(),
@@ -377,7 +818,11 @@ impl PBiCgStab {
         let n = x.len();
         assert!(b.len() == n && m.diag.len() == n && self.r.len() == n);
         let mut perf = SolverPerformance::default();
-        m.amul(x, &mut self.y);
+        if let Some(op) = self.op.as_mut() {
+            op.load(m);
+        }
+        let op = self.op.as_ref();
+        amul(op, m, x, &mut self.y);
         for c in 0..n {
             self.r[c] = b[c] - self.y[c];
         }
@@ -388,7 +833,7 @@ impl PBiCgStab {
         if perf.check_convergence(controls) {
             return perf;
         }
-        self.precon.setup(m);
+        self.precon.setup(m, op);
         self.r0.copy_from_slice(&self.r);
         let (mut r0r, mut alpha, mut omega) = (0.0f64, 0.0f64, 0.0f64);
         loop {
@@ -410,8 +855,8 @@ impl PBiCgStab {
                     self.p[c] = self.r[c] + beta * (self.p[c] - omega * self.ay[c]);
                 }
             }
-            self.precon.apply(m, &self.p, &mut self.y);
-            m.amul(&self.y, &mut self.ay);
+            self.precon.apply(m, op, &self.p, &mut self.y);
+            amul(op, m, &self.y, &mut self.ay);
             let r0ay = dot(&self.r0, &self.ay);
             alpha = r0r / r0ay;
             for c in 0..n {
@@ -425,8 +870,8 @@ impl PBiCgStab {
                 perf.iterations += 1;
                 return perf;
             }
-            self.precon.apply(m, &self.s, &mut self.z);
-            m.amul(&self.z, &mut self.t);
+            self.precon.apply(m, op, &self.s, &mut self.z);
+            amul(op, m, &self.z, &mut self.t);
             let tt = dot(&self.t, &self.t);
             if tt < VSMALL {
                 for c in 0..n {

@@ -451,8 +451,23 @@ pub fn compare(a: &Path, b: &Path, rtol: f64, atol: f64, tols: &[String]) -> Res
 
 /// `yadefoam bench`.
 pub fn bench(args: &crate::cli::BenchArgs) -> Result<i32> {
-    let (steps, sets) = (args.steps, &args.sets[..]);
+    let (steps, sets) = (args.steps.unwrap_or(200), &args.sets[..]);
     match args.what.as_str() {
+        "cfd" if !sets.is_empty() => bail!("bench cfd has no case keys: --set applies to coupling"),
+        "cfd" => {
+            let r = crate::bench_cfd::cfd_box(&crate::bench_cfd::CfdBenchOptions {
+                cells_per_edge: args.cells,
+                steps: args.steps.unwrap_or(10),
+                threads: args.threads,
+                openfoam: !args.no_openfoam,
+            })?;
+            if args.json {
+                println!("{}", r.summary());
+            } else {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            }
+            Ok(0)
+        }
         "dem" if !sets.is_empty() => bail!("bench dem has no case: --set applies to coupling"),
         "dem" => {
             let r = crate::bench::dem_packing(&crate::bench::DemBenchOptions {
@@ -483,6 +498,6 @@ pub fn bench(args: &crate::cli::BenchArgs) -> Result<i32> {
             println!("{}", serde_json::to_string_pretty(&r)?);
             Ok(if r.not_completed == 0 { 0 } else { 1 })
         }
-        other => bail!("unknown benchmark `{other}`; available: dem, coupling, sweep"),
+        other => bail!("unknown benchmark `{other}`; available: dem, cfd, coupling, sweep"),
     }
 }

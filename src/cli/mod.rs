@@ -104,26 +104,35 @@ pub enum Command {
 /// The arguments of `yadefoam bench`.
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
-    /// What to time: "dem" (native DEM packing against YADE), "coupling" (the coupled loop
-    /// on the upward-seepage column against its engines alone, YADE/OpenFOAM and native)
-    /// or "sweep" (60 runs of reference/sinkhole_3d one at a time and on every core).
+    /// What to time: "dem" (native DEM packing against YADE), "cfd" (the native PISO solver
+    /// against porousIcoFoam on a porous box), "coupling" (the coupled loop on the
+    /// upward-seepage column against its engines alone, YADE/OpenFOAM and native) or "sweep"
+    /// (60 runs of reference/sinkhole_3d one at a time and on every core).
     pub what: String,
     /// Number of spheres for the DEM packing (1 to 1,000,000).
     #[arg(long, default_value_t = 10_000)]
     pub particles: usize,
-    /// Timed steps (DEM steps for "dem", fluid steps for "coupling").
-    #[arg(long, default_value_t = 200)]
-    pub steps: u64,
+    /// Cells per edge of the porous box for "cfd" (N³ cells, 2 to 100).
+    #[arg(long, default_value_t = 40)]
+    pub cells: usize,
+    /// Timed steps (DEM steps for "dem", fluid steps for "coupling" and "cfd"; default 200,
+    /// 10 for "cfd").
+    #[arg(long)]
+    pub steps: Option<u64>,
     /// The DEM packing: a cubic lattice or a random packing poured in a box.
     #[arg(long, value_enum, default_value_t = crate::bench::Packing::Lattice)]
     pub packing: crate::bench::Packing,
-    /// Threads of the native DEM and of YADE's OpenMP ("dem").
+    /// Threads of the native DEM and of YADE's OpenMP ("dem"), of the native fluid solver
+    /// ("cfd").
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
     /// Time the native DEM only ("dem").
     #[arg(long)]
     pub no_yade: bool,
-    /// Print one line of JSON with the headline figures ("dem").
+    /// Time the native fluid solver only ("cfd").
+    #[arg(long)]
+    pub no_openfoam: bool,
+    /// Print one line of JSON with the headline figures ("dem", "cfd").
     #[arg(long)]
     pub json: bool,
     /// Override a key of the benchmark's case ("coupling": reference/upward_seepage,
