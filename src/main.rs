@@ -10,24 +10,8 @@ static HEAP: yadefoam::heap::CountingAllocator = yadefoam::heap::CountingAllocat
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run {
-            case,
-            dem,
-            cfd,
-            sets,
-            out,
-            force,
-            checkpoint_every,
-        } => commands::run(
-            &case,
-            dem,
-            cfd,
-            &sets,
-            out.as_deref(),
-            force,
-            &checkpoint_every,
-        ),
-        Command::Resume { run_dir } => commands::resume(&run_dir),
+        Command::Run(args) => commands::run(&args),
+        Command::Resume { run_dir, threads } => commands::resume(&run_dir, threads.into()),
         Command::Sweep(args) => commands::sweep(args),
         Command::Verify {
             cases,

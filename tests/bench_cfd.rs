@@ -36,7 +36,10 @@ fn bench_cfd_times_native_and_openfoam_on_the_same_box() {
     assert!(wall > 0.0);
     assert!((rate - nc as f64 * (STEPS - 1) as f64 / wall).abs() <= 1e-9 * rate);
     let iterations = n["p_iterations_per_step"].as_f64().unwrap();
-    assert!(iterations >= 2.0, "{iterations} pressure iterations per step");
+    assert!(
+        iterations >= 2.0,
+        "{iterations} pressure iterations per step"
+    );
 
     let f = &r["openfoam"];
     if let Some(reason) = f["not_timed"].as_str() {

@@ -53,6 +53,9 @@ fn measure(cells: [usize; 3], layers: usize) -> (usize, u64) {
         "settle.fluid_force_tolerance=1e9".into(),
         "settle.min_time=5e-5".into(),
         "run.duration=5e-5".into(),
+        // 32 × 32 × 64 cells are finer than the grains (refused by the limits): a run of
+        // 5e-5 s is no physics, but it holds the fluid's share of the memory.
+        "coupling.check_limits=false".into(),
     ];
     let loaded = Case::from_str(&text, path, &sets).unwrap();
     let estimate = yadefoam::case::memory::estimate(&loaded).total();

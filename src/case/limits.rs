@@ -13,6 +13,8 @@
 //! Courant number       Co = (u*/n_min) Δt_f / Δx_inlet-axis ≤ 1             (PISO, SPEC §2.3)
 //! explicit fluid drag  `cfd.drag_treatment = "explicit"`: K_sl Δt_f / n ≤ 2 (forward Euler)
 //! buoyancy             every free particle denser than the fluid (a lighter bed floats)
+//! cell size            Δx_a ≥ 0.8 d̄ along every axis of more than one cell (d̄ the mean
+//!                      diameter of the free grains in the mesh; measured, see `derive`)
 //! porosity jump        "centre": a whole particle enters a cell in one step,
 //!                      δn = V_p,max / V_cell ≤ coupling.porosity_jump_limit (default 0.1);
 //!                      "divided": continuous in the positions (no jump).
@@ -61,6 +63,9 @@ pub struct CoupledLimits {
     /// Settling time τ_s of the bed: the relaxation time of its slowest mode [s].
     pub settling_time_s: f64,
 }
+
+/// The smallest fluid cell along an axis of more than one cell, in mean grain diameters.
+pub const MIN_CELL_OVER_DIAMETER: f64 = 0.8;
 
 /// Factor between τ_c and the default maximum settling time.
 pub const SETTLE_TIME_FACTOR: f64 = 40.0;
@@ -162,6 +167,54 @@ fn derive(
                     ["x", "y", "z"][a],
                     2.0 * p.radius,
                     2.0 * p.radius
+                ),
+            ));
+        }
+    }
+
+    // Cells smaller than the grains. The coupling is unresolved: a cell's porosity and
+    // drag stand for the grains in it, and a cell thinner than a grain sees the grain's
+    // section sweep through it as the bed moves by a fraction of a diameter, so the
+    // porosity and the flow it drives change faster than the bed can settle. Measured on
+    // reference/packed_bed_3d (d = 1 mm lattice): 0.8 d along z or along x and y settles
+    // and loads; 0.67 d along z leaves a flow carrying 130 times the buoyant weight after
+    // the 1 s of settling; 0.4 d along x and y diverges (|U| > 1e3 m/s) at 4 ms. Hence
+    // cells of at least MIN_CELL_OVER_DIAMETER × the mean diameter of the free grains in
+    // the mesh, along every axis of more than one cell (an axis of one cell is the slab
+    // above).
+    let inside = |p: &crate::dem::setup::ParticleInit| {
+        (0..3).all(|b| {
+            p.position[b] >= mesh.origin[b] && p.position[b] <= mesh.origin[b] + mesh.lengths[b]
+        })
+    };
+    let (d_sum, d_count) = setup
+        .particles
+        .iter()
+        .filter(|p| !p.fixed && inside(p))
+        .fold((0.0, 0usize), |(s, n), p| (s + 2.0 * p.radius, n + 1));
+    if d_count > 0 {
+        let d_mean = d_sum / d_count as f64;
+        if let Some(a) = (0..3)
+            .filter(|&a| mesh.cells[a] > 1)
+            .find(|&a| spacing[a] < MIN_CELL_OVER_DIAMETER * d_mean * (1.0 - 1e-9))
+        {
+            let most = (mesh.lengths[a] / (MIN_CELL_OVER_DIAMETER * d_mean) * (1.0 + 1e-9))
+                .floor()
+                .max(1.0);
+            broken.get_or_insert(CaseError::invalid(
+                format!("mesh.cells[{a}]"),
+                format!(
+                    "{} cells over {} m make cells of {:.3e} m along {}, below {} × the mean \
+                     grain diameter {:.3e} m: the unresolved coupling needs cells holding \
+                     grains, and thinner ones make the porosity and the flow swing as the \
+                     bed moves (the run would not settle or would diverge); allowed: \
+                     mesh.cells[{a}] <= {most} (or smaller grains)",
+                    mesh.cells[a],
+                    mesh.lengths[a],
+                    spacing[a],
+                    ["x", "y", "z"][a],
+                    MIN_CELL_OVER_DIAMETER,
+                    d_mean
                 ),
             ));
         }

@@ -450,9 +450,7 @@ impl Precon {
                 },
                 || {
                     for k in 0..nz {
-                        while done.load(Ordering::Acquire) <= k {
-                            std::hint::spin_loop();
-                        }
+                        wait_until(|| done.load(Ordering::Acquire) > k);
                         for j in jh..ny {
                             let a = row(k, j);
                             unsafe { self.forward_chunk(o, used, r, cells, a, a + o[1]) };
@@ -473,9 +471,7 @@ impl Precon {
                 },
                 || {
                     for k in (0..nz).rev() {
-                        while done.load(Ordering::Acquire) < nz - k {
-                            std::hint::spin_loop();
-                        }
+                        wait_until(|| done.load(Ordering::Acquire) >= nz - k);
                         for j in (0..jh).rev() {
                             let a = row(k, j);
                             unsafe { self.backward_chunk(o, used, n, cells, a, a + o[1]) };
@@ -637,6 +633,20 @@ struct Cells(*mut f64);
 // SAFETY: the sweeps write disjoint chunks and synchronise their reads (Precon::sweeps).
 unsafe impl Send for Cells {}
 unsafe impl Sync for Cells {}
+
+/// Spin until `ready`, yielding the core after a while: on a machine with more runnable
+/// threads than cores the thread being waited for may need this one's core.
+fn wait_until(ready: impl Fn() -> bool) {
+    let mut spins = 0u32;
+    while !ready() {
+        if spins < 2000 {
+            std::hint::spin_loop();
+            spins += 1;
+        } else {
+            std::thread::yield_now();
+        }
+    }
+}
 
 /// Cells per block of the parallel loops.
 const BLOCK: usize = 8192;

@@ -41,6 +41,7 @@ pub fn start_dem(
     loaded: &crate::case::LoadedCase,
     run: &RunDir,
     plan: &Plan,
+    threads: usize,
 ) -> Result<Box<dyn DemBackend>> {
     // Every wait for an external engine's reply has at least this deadline; recorded for
     // the fluid engines too, whose factory sees only the coupled part of the case.
@@ -52,6 +53,7 @@ pub fn start_dem(
             let opts = crate::backends::yade::YadeOptions {
                 spin_wait: plan.dem,
                 stall_timeout,
+                threads,
                 ..Default::default()
             };
             Ok(Box::new(crate::backends::yade::YadeDem::start_with(
@@ -83,15 +85,10 @@ pub fn start_cfd<'a>(
 }
 
 /// `yadefoam run`.
-pub fn run(
-    case: &str,
-    dem: DemKind,
-    cfd: CfdKind,
-    sets: &[String],
-    out: Option<&Path>,
-    force: bool,
-    checkpoint_every: &[String],
-) -> Result<i32> {
+pub fn run(args: &crate::cli::RunArgs) -> Result<i32> {
+    let (case, dem, cfd, sets) = (&args.case, args.dem, args.cfd, &args.sets[..]);
+    let (out, force, checkpoint_every) = (args.out.as_deref(), args.force, &args.checkpoint_every);
+    let threads = usize::from(args.threads);
     let cadence = Cadence::parse_all(checkpoint_every).map_err(anyhow::Error::msg)?;
     let path = resolve_case_path(case)?;
     let loaded = Case::load(&path, sets)?;
@@ -110,12 +107,12 @@ pub fn run(
         checkpoints: Some(invocation),
         resume: None,
     };
-    execute(&loaded, dem, cfd, &run_dir, options)
+    execute_on(threads, &loaded, dem, cfd, &run_dir, options)
 }
 
 /// `yadefoam resume`: the run of `dir` from its checkpoint, with the case file, `--set`s,
 /// engines and cadence it was started with.
-pub fn resume(dir: &Path) -> Result<i32> {
+pub fn resume(dir: &Path, threads: usize) -> Result<i32> {
     if !dir.is_dir() {
         bail!(
             "run folder {} does not exist or is not a folder",
@@ -154,7 +151,28 @@ pub fn resume(dir: &Path) -> Result<i32> {
         checkpoints: Some(inv.clone()),
         resume: Some(cp),
     };
-    execute(&loaded, inv.dem, inv.cfd, &run_dir, options)
+    execute_on(threads, &loaded, inv.dem, inv.cfd, &run_dir, options)
+}
+
+/// [`execute`] with `threads` threads: YADE's OpenMP threads, and a rayon pool in which
+/// the whole run (its engines created there, never crossing threads) executes, so that
+/// the native engines' parallel loops take its threads.
+fn execute_on(
+    threads: usize,
+    loaded: &crate::case::LoadedCase,
+    dem: DemKind,
+    cfd: CfdKind,
+    run_dir: &RunDir,
+    options: RunOptions,
+) -> Result<i32> {
+    if threads <= 1 {
+        return execute(loaded, dem, cfd, run_dir, options, 1);
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the engines' threads")?;
+    pool.install(|| execute(loaded, dem, cfd, run_dir, options, threads))
 }
 
 /// Run `loaded` on the engines `dem`, `cfd` into `run_dir` and report the outcome (exit
@@ -165,6 +183,7 @@ fn execute(
     cfd: CfdKind,
     run_dir: &RunDir,
     options: RunOptions,
+    threads: usize,
 ) -> Result<i32> {
     // Who polls, decided before any engine starts (backends::placement).
     let plan = loaded.coupled.as_ref().map_or(Plan::default(), |_| {
@@ -174,7 +193,7 @@ fn execute(
     // engines' start-up included: the run then stops at its first step with a checkpoint
     // (`run_case_with` keeps the same setting for the steps).
     crate::signals::finish_step_on_first_signal(options.checkpoints.is_some());
-    let mut engine = start_dem(dem, loaded, run_dir, &plan)?;
+    let mut engine = start_dem(dem, loaded, run_dir, &plan, threads)?;
     let result = match &loaded.coupled {
         None => run_case_with(loaded, engine.as_mut(), None, run_dir, options),
         Some(cc) => match start_cfd(

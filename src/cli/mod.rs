@@ -20,36 +20,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Run a case file.
-    Run {
-        /// Path to case.toml, or the name of a folder under reference/.
-        case: String,
-        /// DEM engine.
-        #[arg(long, value_enum, default_value = "native")]
-        dem: DemKind,
-        /// Fluid engine.
-        #[arg(long, value_enum, default_value = "native")]
-        cfd: CfdKind,
-        /// Override a case key, e.g. --set dem.dt=1e-4 (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        sets: Vec<String>,
-        /// Run folder (default runs/<case>-<timestamp>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Replace the run already in the --out folder (never a run in progress, never a
-        /// folder that is not a run folder).
-        #[arg(long)]
-        force: bool,
-        /// Write a checkpoint (RUN_DIR/checkpoint.bin) every DURATION of wall-clock time
-        /// (`30s`, `10m`, `2h`) or of simulated time (`0.05s-sim`); both may be given.
-        /// Needs the native DEM (either fluid engine), which also writes one when
-        /// SIGINT/SIGTERM stops a run. Continue with `yadefoam resume RUN_DIR`.
-        #[arg(
-            long = "checkpoint-every",
-            value_name = "DURATION",
-            allow_hyphen_values = true
-        )]
-        checkpoint_every: Vec<String>,
-    },
+    Run(RunArgs),
     /// Independent runs of a case over the values of a case key, each repeated with its own
     /// seed, in parallel: DIR/runs.csv (index, value, repeat, seed, status, wall time,
     /// outcome) and DIR/summary.json (with --fit: the logistic regression of a 0/1 result
@@ -62,6 +33,10 @@ pub enum Command {
     Resume {
         /// The run folder.
         run_dir: PathBuf,
+        /// Threads of the engines, as for `run` (the native engines give the same bits on
+        /// any number, so a resumed run need not use the number it started with).
+        #[arg(long, visible_alias = "dem-threads", default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
+        threads: u16,
     },
     /// Run reference cases and compare them with their analytical or published results.
     Verify {
@@ -99,6 +74,44 @@ pub enum Command {
     },
     /// Benchmarks.
     Bench(BenchArgs),
+}
+
+/// The arguments of `yadefoam run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Path to case.toml, or the name of a folder under reference/.
+    pub case: String,
+    /// DEM engine.
+    #[arg(long, value_enum, default_value = "native")]
+    pub dem: DemKind,
+    /// Fluid engine.
+    #[arg(long, value_enum, default_value = "native")]
+    pub cfd: CfdKind,
+    /// Override a case key, e.g. --set dem.dt=1e-4 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Run folder (default runs/<case>-<timestamp>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace the run already in the --out folder (never a run in progress, never a
+    /// folder that is not a run folder).
+    #[arg(long)]
+    pub force: bool,
+    /// Write a checkpoint (RUN_DIR/checkpoint.bin) every DURATION of wall-clock time
+    /// (`30s`, `10m`, `2h`) or of simulated time (`0.05s-sim`); both may be given.
+    /// Needs the native DEM (either fluid engine), which also writes one when
+    /// SIGINT/SIGTERM stops a run. Continue with `yadefoam resume RUN_DIR`.
+    #[arg(
+        long = "checkpoint-every",
+        value_name = "DURATION",
+        allow_hyphen_values = true
+    )]
+    pub checkpoint_every: Vec<String>,
+    /// Threads of the native engines (a rayon pool: the DEM's contact and integration
+    /// loops, the fluid solver's matrix products and sweeps; the same bits on any
+    /// number) and of YADE's OpenMP (whose force sums then depend on the thread count).
+    #[arg(long, visible_alias = "dem-threads", default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
+    pub threads: u16,
 }
 
 /// The arguments of `yadefoam bench`.
