@@ -7,7 +7,9 @@
 //! field: fluid density 1–1900 kg/m³ (below 0.8 ρ_p: the beds sink), viscosity
 //! 1.8e-5–0.1 Pa·s, grain diameter 0.1–5 mm and density 1000–8000 kg/m³, NDF 1–50, and
 //! the inlet at 0.3, 0.7 or 1.5 times the critical superficial velocity u*_c (Ergun at the
-//! lattice porosity equals the buoyant weight). The case is what a user writes after
+//! lattice porosity equals the buoyant weight), and in water the three meshes refined 2×
+//! (cells of one diameter: they run) and 3× (cells of 2/3 of a diameter: refused, they would
+//! not settle or would diverge). The case is what a user writes after
 //! reading the refusals: the contact stiffness proportional to the grain, k_n = 1e5 Pa · d
 //! (the reference column's 100 N/m at 1 mm), and Δt = 0.8 × the smaller of the critical
 //! step and the dashpot limit (both printed by a refusal); everything else default,
@@ -54,6 +56,9 @@ struct Params {
     ndf: u64,
     /// u*/u*_c.
     load: f64,
+    /// The mesh refined this many times along every axis of more than one cell (a user's
+    /// "finer mesh"; 1: cells of two diameters).
+    refine: usize,
 }
 
 impl Params {
@@ -106,6 +111,7 @@ impl Params {
             Geometry::Slab => ("blocked_dofs = \"yXZ\"", [4, 1, 6], 0.0, 12.0 * d),
             Geometry::Box3d => ("", [2, 2, 6], 0.0, 12.0 * d),
         };
+        let cells = cells.map(|c| if c > 1 { c * self.refine } else { 1 });
         let mut walls = String::from(
             "[[dem.walls]]\nkind = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\n",
         );
@@ -229,6 +235,7 @@ fn cases() -> Vec<Params> {
         mu,
         ndf,
         load,
+        refine: 1,
     };
     // Air, water, a light alcohol, a heavy oil; the extremes of the grain.
     v.push(corner(Geometry::Column, 1e-3, 2650.0, 1.2, 1.8e-5, 1, 0.7));
@@ -274,6 +281,21 @@ fn cases() -> Vec<Params> {
             mu,
             ndf,
             load,
+            refine: 1,
+        });
+    }
+    // Finer meshes: cells of one diameter run (2×); cells of 2/3 of a diameter (3×) are
+    // refused before the run (they would not settle, or diverge).
+    for (geometry, refine) in [
+        (Geometry::Column, 2),
+        (Geometry::Slab, 2),
+        (Geometry::Box3d, 2),
+        (Geometry::Column, 3),
+        (Geometry::Box3d, 3),
+    ] {
+        v.push(Params {
+            refine,
+            ..corner(geometry, 1e-3, 2650.0, 1000.0, 1e-3, 1, 0.7)
         });
     }
     v

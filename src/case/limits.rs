@@ -204,17 +204,17 @@ fn derive(
             broken.get_or_insert(CaseError::invalid(
                 format!("mesh.cells[{a}]"),
                 format!(
-                    "{} cells over {} m make cells of {:.3e} m along {}, below {} × the mean \
-                     grain diameter {:.3e} m: the unresolved coupling needs cells holding \
-                     grains, and thinner ones make the porosity and the flow swing as the \
-                     bed moves (the run would not settle or would diverge); allowed: \
-                     mesh.cells[{a}] <= {most} (or smaller grains)",
+                    "{} cells over {} m: the count exceeds the {most} that keep cells of at least {} × the mean \
+                     grain diameter {:.3e} m along {} (these are {:.3e} m): the unresolved \
+                     coupling needs cells holding grains, and thinner ones make the porosity \
+                     and the flow swing as the bed moves (the run would not settle or would \
+                     diverge); allowed: mesh.cells[{a}] <= {most} (or smaller grains)",
                     mesh.cells[a],
                     mesh.lengths[a],
-                    spacing[a],
-                    ["x", "y", "z"][a],
                     MIN_CELL_OVER_DIAMETER,
-                    d_mean
+                    d_mean,
+                    ["x", "y", "z"][a],
+                    spacing[a],
                 ),
             ));
         }
