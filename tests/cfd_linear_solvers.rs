@@ -258,6 +258,22 @@ fn stopping_rules_follow_openfoam() {
     assert!(!perf.converged);
 }
 
+/// PCG on a symmetric matrix, PBiCGStab on another, from x.
+fn solve(
+    sym: bool,
+    m: &LduMatrix,
+    pc: Preconditioner,
+    x: &mut [f64],
+    b: &[f64],
+    c: &SolverControls,
+) -> yadefoam::cfd::SolverPerformance {
+    if sym {
+        Pcg::new(m.addr, pc).solve(m, x, b, c)
+    } else {
+        PBiCgStab::new(m.addr, pc).solve(m, x, b, c)
+    }
+}
+
 /// The box addressing with some faces left out (baffles) and, if `general`, faces of zero
 /// coefficient from cell 0 to cells 2, 3 and 4: four index offsets or more (the box has at
 /// most three, none of them 2, 3 or 4 here), so the solvers take the face-list path
@@ -323,17 +339,8 @@ fn the_structured_form_gives_the_bits_of_the_face_loops() {
             for pc in PRECONDITIONERS {
                 let c = controls(1e-12, pc);
                 let (mut xs, mut xg) = (vec![0.0; n], vec![0.0; n]);
-                let (ps, pg) = if sym {
-                    (
-                        Pcg::new(&st, pc).solve(&ms, &mut xs, &b, &c),
-                        Pcg::new(&ge, pc).solve(&mg, &mut xg, &b, &c),
-                    )
-                } else {
-                    (
-                        PBiCgStab::new(&st, pc).solve(&ms, &mut xs, &b, &c),
-                        PBiCgStab::new(&ge, pc).solve(&mg, &mut xg, &b, &c),
-                    )
-                };
+                let ps = solve(sym, &ms, pc, &mut xs, &b, &c);
+                let pg = solve(sym, &mg, pc, &mut xg, &b, &c);
                 assert!(
                     ps.converged && ps.iterations > 0,
                     "{cells:?} {pc:?}: {ps:?}"
@@ -371,16 +378,10 @@ fn two_threads_give_the_bits_of_one() {
             let n = diag.len();
             let b: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
             let c = controls(1e-10, Preconditioner::Incomplete);
-            let solve = |x: &mut Vec<f64>| {
-                if sym {
-                    Pcg::new(&addr, Preconditioner::Incomplete).solve(&m, x, &b, &c)
-                } else {
-                    PBiCgStab::new(&addr, Preconditioner::Incomplete).solve(&m, x, &b, &c)
-                }
-            };
             let (mut x1, mut x2) = (vec![0.0; n], vec![0.0; n]);
-            let p1 = solve(&mut x1);
-            let p2 = pool.install(|| solve(&mut x2));
+            let pc = Preconditioner::Incomplete;
+            let p1 = solve(sym, &m, pc, &mut x1, &b, &c);
+            let p2 = pool.install(|| solve(sym, &m, pc, &mut x2, &b, &c));
             assert!(p1.converged && p1.iterations > 2, "{cells:?}: {p1:?}");
             assert_eq!(p1.iterations, p2.iterations, "{cells:?} sym {sym}");
             assert_eq!(

@@ -468,6 +468,20 @@ pub fn compare(a: &Path, b: &Path, rtol: f64, atol: f64, tols: &[String]) -> Res
     }
 }
 
+/// A benchmark's report: its one-line summary (`--json`) or the whole of it, pretty.
+fn print_report(
+    json: bool,
+    summary: serde_json::Value,
+    full: &impl serde::Serialize,
+) -> Result<i32> {
+    if json {
+        println!("{summary}");
+    } else {
+        println!("{}", serde_json::to_string_pretty(full)?);
+    }
+    Ok(0)
+}
+
 /// `yadefoam bench`.
 pub fn bench(args: &crate::cli::BenchArgs) -> Result<i32> {
     let (steps, sets) = (args.steps.unwrap_or(200), &args.sets[..]);
@@ -480,12 +494,7 @@ pub fn bench(args: &crate::cli::BenchArgs) -> Result<i32> {
                 threads: args.threads,
                 openfoam: !args.no_openfoam,
             })?;
-            if args.json {
-                println!("{}", r.summary());
-            } else {
-                println!("{}", serde_json::to_string_pretty(&r)?);
-            }
-            Ok(0)
+            print_report(args.json, r.summary(), &r)
         }
         "dem" if !sets.is_empty() => bail!("bench dem has no case: --set applies to coupling"),
         "dem" => {
@@ -496,12 +505,7 @@ pub fn bench(args: &crate::cli::BenchArgs) -> Result<i32> {
                 threads: args.threads,
                 yade: !args.no_yade,
             })?;
-            if args.json {
-                println!("{}", r.summary());
-            } else {
-                println!("{}", serde_json::to_string_pretty(&r)?);
-            }
-            Ok(0)
+            print_report(args.json, r.summary(), &r)
         }
         "coupling" => {
             let r = crate::bench_coupling::coupling(steps, sets)?;
