@@ -342,14 +342,23 @@ impl Precon {
         } else {
             0
         };
+        let stencil_arrays = || {
+            let n = if kind == Preconditioner::Incomplete && addr.stencil.is_some() {
+                addr.n_cells
+            } else {
+                0
+            };
+            [vec![0.0; n], vec![0.0; n], vec![0.0; n]]
+        };
         Precon {
             kind,
             r_d: vec![0.0; addr.n_cells()],
             fwd: vec![0.0; nf],
             bwd: vec![0.0; nf],
             fwd_losort: vec![0.0; nf],
-            sfwd: Default::default(),
-            sbwd: Default::default(),
+            // Sized here, not in `setup`: a solve does not allocate.
+            sfwd: stencil_arrays(),
+            sbwd: stencil_arrays(),
         }
     }
 
@@ -380,8 +389,6 @@ impl Precon {
                     *r = 1.0 / *r;
                 }
                 for k in 0..3 {
-                    self.sfwd[k].resize(n, 0.0);
-                    self.sbwd[k].resize(n, 0.0);
                     for c in 0..n {
                         self.sfwd[k][c] = self.r_d[c] * op.lo[k][c];
                         self.sbwd[k][c] = self.r_d[c] * op.up[k][c];
