@@ -245,8 +245,8 @@ fi
 step "build $SOLVER_NAME"
 [ -f "$SOLVER_SRC_DIR/$SOLVER_NAME.C" ] || { log "missing $SOLVER_SRC_DIR/$SOLVER_NAME.C" >&2; false; }
 S="$FOAM_SRC_DIR/src"
-CXXFLAGS=(-std=c++11 -m64 -pthread -DOPENFOAM=1912 -DWM_DP -DWM_LABEL_SIZE=32 -O2 -DNoRepository
-    -ftemplate-depth-100 -fPIC -Wall -Wno-old-style-cast -Wno-unused-local-typedefs)
+CXXFLAGS=(-std=c++14 -m64 -pthread -DOPENFOAM=1912 -DWM_DP -DWM_LABEL_SIZE=32 -O2 -DNoRepository
+    -ftemplate-depth-100 -fPIC -Wall -Wno-old-style-cast -Wno-unused-local-typedefs -Wno-attributes)
 INCLUDES=(-I"$S/finiteVolume/lnInclude" -I"$S/meshTools/lnInclude" -I"$SOLVER_SRC_DIR"
     -I"$S/OpenFOAM/lnInclude" -I"$S/OSspecific/POSIX/lnInclude")
 LDFLAGS=(-Xlinker --add-needed -Xlinker --no-as-needed -lfiniteVolume -lmeshTools -lOpenFOAM -ldl -lm)

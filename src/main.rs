@@ -11,7 +11,11 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => commands::run(&args),
-        Command::Resume { run_dir, threads } => commands::resume(&run_dir, threads.into()),
+        Command::Resume {
+            run_dir,
+            threads,
+            cfd_procs,
+        } => commands::resume(&run_dir, threads.into(), cfd_procs.map(usize::from)),
         Command::Sweep(args) => commands::sweep(args),
         Command::Verify {
             cases,

@@ -249,9 +249,10 @@ def write_all(fd, data):
 
 
 def read_snapshot(fd):
-    """The rest of a SNAP frame (FRAMES.md): time index, time, then U, p, phi."""
+    """The rest of a SNAP frame (FRAMES.md): time index, time, then U, p, phi and phi
+    between ranks."""
     out = bytearray(read_upto(fd, 16))
-    for comps in (3, 1, 1):
+    for comps in (3, 1, 1, 1):
         head = read_upto(fd, 8)
         out += head
         (k,) = struct.unpack("<Q", head)

@@ -95,6 +95,7 @@ fn column_case(end_time: f64) -> FoamCase {
         },
         log_interval: 50,
         spin_wait: 0.0,
+        procs: 1,
         max_velocity: 1e3,
         inlet_schedule: None,
     }

@@ -42,6 +42,46 @@ if (faceFluxCoupling)
         const scalar xn = (hRest[nb] & nf) + q/n[nb];
         pfi[facei] = (co*(p[o] + d*xo) + cn*(p[nb] - d*xn))/(co + cn);
     }
+    // The faces between two ranks of a parallel run (processor patches) are internal faces
+    // of the undecomposed mesh: the same face pressure, with the neighbour cell's values
+    // from the other rank (the formula is symmetric in the two cells, so both ranks agree).
+    if (Pstream::parRun())
+    {
+        volScalarField n2rAUc("n2rAUc", n2rAU);
+        n2rAUc.correctBoundaryConditions();
+        volVectorField hRestc("hRestc", hRest);
+        hRestc.correctBoundaryConditions();
+        volScalarField nc("nc", n);
+        nc.correctBoundaryConditions();
+        const volScalarField& pc = p;
+        forAll(mesh.boundary(), patchi)
+        {
+            const fvPatch& fp = mesh.boundary()[patchi];
+            if (!isA<processorFvPatch>(fp)) continue;
+            const labelUList& fc = fp.faceCells();
+            const vectorField delta(fp.delta());
+            const vectorField& Sfp = fp.Sf();
+            const scalarField& magSfp = fp.magSf();
+            const scalarField& phi0p = phi.oldTime().boundaryField()[patchi];
+            const scalarField cnb(n2rAUc.boundaryField()[patchi].patchNeighbourField());
+            const vectorField hnb(hRestc.boundaryField()[patchi].patchNeighbourField());
+            const scalarField nnb(nc.boundaryField()[patchi].patchNeighbourField());
+            const scalarField pnb(pc.boundaryField()[patchi].patchNeighbourField());
+            scalarField& pfp = pf.boundaryFieldRef()[patchi];
+            forAll(fc, k)
+            {
+                const label o = fc[k];
+                const vector nf = Sfp[k]/magSfp[k];
+                const scalar d = 0.5*mag(delta[k]);
+                const scalar q = phi0p[k]/(dtv*magSfp[k]);
+                const scalar co = n2rAU[o];
+                const scalar cn = cnb[k];
+                const scalar xo = (hRest[o] & nf) + q/n[o];
+                const scalar xn = (hnb[k] & nf) + q/nnb[k];
+                pfp[k] = (co*(p[o] + d*xo) + cn*(pnb[k] - d*xn))/(co + cn);
+            }
+        }
+    }
     gradp = fvc::grad(pf);
 }
 else

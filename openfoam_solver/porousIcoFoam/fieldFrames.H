@@ -72,6 +72,33 @@ void getField
     }
 }
 
+
+//- Reads a field of a LOAD frame that a serial solver does not use (the fourth field,
+//  FRAMES.md: the flux between the ranks of a parallel run): its internal values are
+//  returned, its patches (none are written) skipped. At most 64 M values.
+inline Foam::scalarList readSkippable(FifoChannel& channel, const char* name)
+{
+    const std::uint64_t k = channel.read<std::uint64_t>("LOAD count");
+    if (k > (std::uint64_t(1) << 26))
+    {
+        fail(std::string("LOAD frame: ") + name + " has " + std::to_string(k) + " values", exitFrame);
+    }
+    Foam::scalarList v(static_cast<Foam::label>(k));
+    channel.readExact(v.data(), sizeof(double)*v.size(), "LOAD field");
+    const std::uint64_t np = channel.read<std::uint64_t>("LOAD count");
+    for (std::uint64_t i = 0; i < np; ++i)
+    {
+        const std::uint64_t n = channel.read<std::uint64_t>("LOAD count");
+        if (n > (std::uint64_t(1) << 26))
+        {
+            fail(std::string("LOAD frame: ") + name + " patch too large", exitFrame);
+        }
+        std::vector<double> skip(n);
+        channel.readExact(skip.data(), sizeof(double)*n, "LOAD patch");
+    }
+    return v;
+}
+
 } // namespace porousCoupling
 
 #endif

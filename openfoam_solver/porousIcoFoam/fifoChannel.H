@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -51,10 +52,19 @@ constexpr std::uint32_t magicLoad = 0x44414F4C;    // "LOAD"
 constexpr int exitPipe = 2;
 constexpr int exitFrame = 3;
 
+//- Called by fail() with the exit code before it exits (a parallel run sets it to end every
+//  rank: UPstream::exit, i.e. MPI_Abort with the code).
+inline std::function<void(int)>& failExitHook()
+{
+    static std::function<void(int)> hook;
+    return hook;
+}
+
 [[noreturn]] inline void fail(const std::string& msg, int code)
 {
     std::cout.flush();
     std::cerr << "porousIcoFoam: coupling error: " << msg << std::endl;
+    if (failExitHook()) failExitHook()(code);
     std::exit(code);
 }
 

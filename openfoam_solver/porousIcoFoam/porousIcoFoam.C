@@ -45,6 +45,7 @@ Description
 #include "pisoControl.H"
 #include "fifoChannel.H"
 #include "fieldFrames.H"
+#include "parallelExchange.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 

@@ -73,6 +73,7 @@ pub fn start_cfd<'a>(
     run: &RunDir,
     plan: &Plan,
     stall_timeout: std::time::Duration,
+    cfd_procs: usize,
 ) -> Result<Box<dyn CfdFactory + 'a>> {
     Ok(cfd_factory(
         kind,
@@ -81,17 +82,70 @@ pub fn start_cfd<'a>(
         &run.path,
         plan,
         stall_timeout,
+        cfd_procs,
     )?)
+}
+
+/// How a run spreads over the cores: threads of the native engines and of YADE
+/// (`--threads`), MPI ranks of each porousIcoFoam (`--cfd-procs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Parallel {
+    pub threads: usize,
+    pub cfd_procs: usize,
+}
+
+impl Parallel {
+    /// One thread, a serial fluid solver.
+    pub const SERIAL: Parallel = Parallel {
+        threads: 1,
+        cfd_procs: 1,
+    };
+
+    /// Refuses, before anything starts, ranks that the run cannot use: a native fluid
+    /// engine, a case without fluid, more ranks than cells along the mesh's longest axis.
+    pub fn check(&self, cfd: CfdKind, loaded: &crate::case::LoadedCase) -> Result<()> {
+        let p = self.cfd_procs;
+        if p <= 1 {
+            return Ok(());
+        }
+        if cfd != CfdKind::Openfoam {
+            bail!(
+                "--cfd-procs {p} needs --cfd openfoam: the native fluid solver runs on the \
+                 run's --threads"
+            );
+        }
+        let Some(cc) = &loaded.coupled else {
+            bail!(
+                "--cfd-procs {p}: the case {} has no fluid",
+                loaded.path.display()
+            );
+        };
+        let most = cc.mesh.cells.iter().copied().max().unwrap_or(1);
+        if p > most {
+            bail!(
+                "--cfd-procs {p}: {} has mesh.cells = {:?}; the solver's ranks take slabs \
+                 of at least one cell along the axis with the most cells, so at most {most} \
+                 ranks",
+                loaded.path.display(),
+                cc.mesh.cells
+            );
+        }
+        Ok(())
+    }
 }
 
 /// `yadefoam run`.
 pub fn run(args: &crate::cli::RunArgs) -> Result<i32> {
     let (case, dem, cfd, sets) = (&args.case, args.dem, args.cfd, &args.sets[..]);
     let (out, force, checkpoint_every) = (args.out.as_deref(), args.force, &args.checkpoint_every);
-    let threads = usize::from(args.threads);
+    let par = Parallel {
+        threads: usize::from(args.threads),
+        cfd_procs: usize::from(args.cfd_procs),
+    };
     let cadence = Cadence::parse_all(checkpoint_every).map_err(anyhow::Error::msg)?;
     let path = resolve_case_path(case)?;
     let loaded = Case::load(&path, sets)?;
+    par.check(cfd, &loaded)?;
     let reuse = if force { Reuse::Replace } else { Reuse::Refuse };
     // SIGINT/SIGTERM end the run at the end of a step, not the process in the middle of one.
     crate::signals::install().context("cannot install the SIGINT/SIGTERM handlers")?;
@@ -102,17 +156,20 @@ pub fn run(args: &crate::cli::RunArgs) -> Result<i32> {
         dem,
         cfd,
         cadence,
+        cfd_procs: par.cfd_procs,
     };
     let options = RunOptions {
         checkpoints: Some(invocation),
         resume: None,
     };
-    execute_on(threads, &loaded, dem, cfd, &run_dir, options)
+    execute_on(par, &loaded, dem, cfd, &run_dir, options)
 }
 
 /// `yadefoam resume`: the run of `dir` from its checkpoint, with the case file, `--set`s,
-/// engines and cadence it was started with.
-pub fn resume(dir: &Path, threads: usize) -> Result<i32> {
+/// engines and cadence it was started with, on `threads` and on `cfd_procs` solver ranks
+/// (default: those it was started with; the fluid state of a checkpoint is that of the
+/// whole mesh, so any number of ranks may take it up).
+pub fn resume(dir: &Path, threads: usize, cfd_procs: Option<usize>) -> Result<i32> {
     if !dir.is_dir() {
         bail!(
             "run folder {} does not exist or is not a folder",
@@ -140,6 +197,11 @@ pub fn resume(dir: &Path, threads: usize) -> Result<i32> {
             run_dir.file(checkpoint::FILE).display()
         )
     })?;
+    let par = Parallel {
+        threads,
+        cfd_procs: cfd_procs.unwrap_or(inv.cfd_procs),
+    };
+    par.check(inv.cfd, &loaded)?;
     eprintln!(
         "resuming {} from its checkpoint ({} stage, t = {:.6e} s of the stage, {} fluid steps)",
         run_dir.path.display(),
@@ -148,31 +210,34 @@ pub fn resume(dir: &Path, threads: usize) -> Result<i32> {
         cp.fluid_steps
     );
     let options = RunOptions {
-        checkpoints: Some(inv.clone()),
+        checkpoints: Some(Invocation {
+            cfd_procs: par.cfd_procs,
+            ..inv.clone()
+        }),
         resume: Some(cp),
     };
-    execute_on(threads, &loaded, inv.dem, inv.cfd, &run_dir, options)
+    execute_on(par, &loaded, inv.dem, inv.cfd, &run_dir, options)
 }
 
 /// [`execute`] with `threads` threads: YADE's OpenMP threads, and a rayon pool in which
 /// the whole run (its engines created there, never crossing threads) executes, so that
 /// the native engines' parallel loops take its threads.
 fn execute_on(
-    threads: usize,
+    par: Parallel,
     loaded: &crate::case::LoadedCase,
     dem: DemKind,
     cfd: CfdKind,
     run_dir: &RunDir,
     options: RunOptions,
 ) -> Result<i32> {
-    if threads <= 1 {
-        return execute(loaded, dem, cfd, run_dir, options, 1);
+    if par.threads <= 1 {
+        return execute(loaded, dem, cfd, run_dir, options, par);
     }
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
+        .num_threads(par.threads)
         .build()
         .context("cannot start the engines' threads")?;
-    pool.install(|| execute(loaded, dem, cfd, run_dir, options, threads))
+    pool.install(|| execute(loaded, dem, cfd, run_dir, options, par))
 }
 
 /// Run `loaded` on the engines `dem`, `cfd` into `run_dir` and report the outcome (exit
@@ -183,7 +248,7 @@ fn execute(
     cfd: CfdKind,
     run_dir: &RunDir,
     options: RunOptions,
-    threads: usize,
+    par: Parallel,
 ) -> Result<i32> {
     // Who polls, decided before any engine starts (backends::placement).
     let plan = loaded.coupled.as_ref().map_or(Plan::default(), |_| {
@@ -193,7 +258,7 @@ fn execute(
     // engines' start-up included: the run then stops at its first step with a checkpoint
     // (`run_case_with` keeps the same setting for the steps).
     crate::signals::finish_step_on_first_signal(options.checkpoints.is_some());
-    let mut engine = start_dem(dem, loaded, run_dir, &plan, threads)?;
+    let mut engine = start_dem(dem, loaded, run_dir, &plan, par.threads)?;
     let result = match &loaded.coupled {
         None => run_case_with(loaded, engine.as_mut(), None, run_dir, options),
         Some(cc) => match start_cfd(
@@ -203,6 +268,7 @@ fn execute(
             run_dir,
             &plan,
             std::time::Duration::from_secs_f64(loaded.case.run.stall_timeout),
+            par.cfd_procs,
         ) {
             Ok(mut factory) => run_case_with(
                 loaded,

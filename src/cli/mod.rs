@@ -37,6 +37,10 @@ pub enum Command {
         /// any number, so a resumed run need not use the number it started with).
         #[arg(long, visible_alias = "dem-threads", default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
         threads: u16,
+        /// MPI ranks of each porousIcoFoam, as for `run` (default: the number the run was
+        /// started with; another number continues the same state, to the solver tolerance).
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..=64))]
+        cfd_procs: Option<u16>,
     },
     /// Run reference cases and compare them with their analytical or published results.
     Verify {
@@ -112,6 +116,13 @@ pub struct RunArgs {
     /// number) and of YADE's OpenMP (whose force sums then depend on the thread count).
     #[arg(long, visible_alias = "dem-threads", default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
     pub threads: u16,
+    /// MPI ranks of each porousIcoFoam (`--cfd openfoam`): its case is decomposed into P
+    /// slabs along the mesh axis with the most cells (decomposePar) and run with
+    /// `mpirun -np P porousIcoFoam -parallel`; the exchange fields are gathered and
+    /// scattered by the solver's master rank, so the run sees one global field. 1 to 64,
+    /// at most the cells along that axis.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=64))]
+    pub cfd_procs: u16,
 }
 
 /// The arguments of `yadefoam bench`.

@@ -159,6 +159,14 @@ pub struct Invocation {
     pub dem: DemKind,
     pub cfd: CfdKind,
     pub cadence: Cadence,
+    /// MPI ranks of each porousIcoFoam (`--cfd-procs`; a resume takes the same unless told
+    /// otherwise). 1 in checkpoints written before the option existed.
+    #[serde(default = "one_rank")]
+    pub cfd_procs: usize,
+}
+
+fn one_rank() -> usize {
+    1
 }
 
 /// The run loop's position inside a stage.

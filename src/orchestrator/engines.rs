@@ -61,6 +61,8 @@ pub struct OpenFoamCfdFactory<'a> {
     pub plan: Plan,
     /// Floor of the deadlines of the solvers' frames (`run.stall_timeout`).
     pub stall_timeout: Duration,
+    /// MPI ranks of each solver (1: serial; `FoamCase::procs`).
+    pub procs: usize,
 }
 
 impl<'a> OpenFoamCfdFactory<'a> {
@@ -79,6 +81,7 @@ impl<'a> OpenFoamCfdFactory<'a> {
             programs: crate::backends::openfoam::OpenFoamPrograms::locate()?,
             plan,
             stall_timeout,
+            procs: 1,
         })
     }
 }
@@ -106,8 +109,11 @@ impl CfdFactory for OpenFoamCfdFactory<'_> {
         .map_err(|e| BackendError::Other(format!("OpenFOAM case: {e}")))?;
         let foam = FoamCase {
             spin_wait: self.plan.cfd.as_secs_f64(),
+            procs: self.procs,
             ..foam
         };
+        foam.validate()
+            .map_err(|e| BackendError::Other(format!("OpenFOAM case: {e}")))?;
         let dir = self.run_dir.join(match (stage, level) {
             (StageName::Settle, _) => "openfoam-settle".to_string(),
             (StageName::Run, None) => "openfoam-load".to_string(),
@@ -145,7 +151,8 @@ impl CfdFactory for OpenFoamCfdFactory<'_> {
 }
 
 /// The fluid-engine factory of a coupled case by engine name; its OpenFOAM solvers'
-/// frames are awaited at least `stall_timeout` (the case's `run.stall_timeout`).
+/// frames are awaited at least `stall_timeout` (the case's `run.stall_timeout`) and they
+/// run on `procs` MPI ranks (the native solver takes its threads from the rayon pool).
 pub fn cfd_factory<'a>(
     kind: crate::backends::CfdKind,
     cc: &'a CoupledCase,
@@ -153,15 +160,14 @@ pub fn cfd_factory<'a>(
     run_dir: &std::path::Path,
     plan: &Plan,
     stall_timeout: Duration,
+    procs: usize,
 ) -> Result<Box<dyn CfdFactory + 'a>, RunError> {
     Ok(match kind {
         crate::backends::CfdKind::Native => Box::new(NativeCfdFactory { case: cc }),
-        crate::backends::CfdKind::Openfoam => Box::new(OpenFoamCfdFactory::new(
-            cc,
-            dem_dt,
-            run_dir,
-            *plan,
-            stall_timeout,
-        )?),
+        crate::backends::CfdKind::Openfoam => {
+            let mut f = OpenFoamCfdFactory::new(cc, dem_dt, run_dir, *plan, stall_timeout)?;
+            f.procs = procs;
+            Box::new(f)
+        }
     })
 }

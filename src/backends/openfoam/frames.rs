@@ -143,6 +143,12 @@ pub struct Snapshot {
     pub p: FieldValues,
     /// Superficial face flux φ [m³/s] (internal faces, then patches).
     pub phi: FieldValues,
+    /// A parallel solver's flux on the faces between its ranks, as each rank holds it
+    /// (ranks in order; no patches): what a run resumed on the same decomposition needs
+    /// to continue with the same bits. Empty from a serial solver (and in checkpoints
+    /// written before it existed).
+    #[serde(default)]
+    pub phi_processor: FieldValues,
 }
 
 fn read_field<R: Read>(r: &mut R, components: usize, max: u64) -> Result<FieldValues, FrameError> {
@@ -196,12 +202,13 @@ pub fn read_snapshot<R: Read>(r: &mut R, cells: usize) -> Result<Snapshot, Frame
         u: read_field(r, 3, max)?,
         p: read_field(r, 1, max)?,
         phi: read_field(r, 1, max)?,
+        phi_processor: read_field(r, 1, max)?,
     })
 }
 
 /// The bytes of a SNAP or LOAD frame (`magic`) of `s`.
 fn snapshot_bytes(magic: u32, s: &Snapshot) -> Buf {
-    let values: usize = [&s.u, &s.p, &s.phi]
+    let values: usize = [&s.u, &s.p, &s.phi, &s.phi_processor]
         .iter()
         .map(|f| f.internal.len() + f.patches.iter().map(Vec::len).sum::<usize>())
         .sum();
@@ -212,6 +219,7 @@ fn snapshot_bytes(magic: u32, s: &Snapshot) -> Buf {
     put_field(&mut b, &s.u, 3);
     put_field(&mut b, &s.p, 1);
     put_field(&mut b, &s.phi, 1);
+    put_field(&mut b, &s.phi_processor, 1);
     b
 }
 
@@ -553,6 +561,10 @@ mod tests {
             phi: FieldValues {
                 internal: vec![1e-9],
                 patches: vec![vec![2e-9, 3e-9], vec![]],
+            },
+            phi_processor: FieldValues {
+                internal: vec![4e-9, -5e-9],
+                patches: vec![],
             },
         };
         let mut b = Vec::new();

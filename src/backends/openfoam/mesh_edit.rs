@@ -43,7 +43,7 @@ fn locate(programs: &OpenFoamPrograms, name: &str) -> Result<PathBuf, BackendErr
 }
 
 /// Runs `utility -case <case_dir> [args]` with its output in `log.<utility>`.
-fn run_utility(
+pub(super) fn run_utility(
     programs: &OpenFoamPrograms,
     name: &str,
     args: &[&str],

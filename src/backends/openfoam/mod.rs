@@ -197,6 +197,42 @@ pub fn prepare_case(
     }
 }
 
+/// `mpirun -np <procs> … porousIcoFoam -parallel` (the solver's arguments follow), run on
+/// the local machine:
+///
+/// * `--oversubscribe`: more ranks than cores is allowed (a 2-core machine also runs the
+///   driver and the DEM engine);
+/// * `--bind-to none`: the ranks are not pinned to cores, so they share the cores with the
+///   other engines as the placement plan assumes (`backends::placement`);
+/// * `mpi_yield_when_idle`: a rank waiting for the master (which waits for the driver)
+///   yields its core instead of polling at full speed;
+/// * `btl_vader_single_copy_mechanism none`: shared-memory transfers without cross-memory
+///   attach, which containers often forbid;
+/// * as root (a CI machine), Open MPI's refusal to run as root is lifted.
+///
+/// Open MPI puts each rank in a process group of its own; [`ChildProcess`] ends the
+/// ranks with `mpirun` (it kills the descendants of the processes it started).
+fn parallel_command(programs: &OpenFoamPrograms, procs: usize) -> Result<Command, BackendError> {
+    let mpirun = find_in_path("mpirun").ok_or_else(|| BackendError::Unavailable {
+        program: "mpirun".into(),
+        reason: "not in PATH; install the Debian package openmpi-bin (OpenFOAM depends on it)"
+            .into(),
+    })?;
+    let mut cmd = Command::new(mpirun);
+    cmd.arg("-np")
+        .arg(procs.to_string())
+        .args(["--oversubscribe", "--bind-to", "none"])
+        .arg(&programs.solver)
+        .arg("-parallel")
+        .env("OMPI_MCA_mpi_yield_when_idle", "1")
+        .env("OMPI_MCA_btl_vader_single_copy_mechanism", "none");
+    if nix::unistd::geteuid().is_root() {
+        cmd.env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
+    }
+    Ok(cmd)
+}
+
 /// A running `porousIcoFoam` in coupled mode.
 pub struct OpenFoamBackend {
     layout: CellLayout,
@@ -213,6 +249,10 @@ pub struct OpenFoamBackend {
     frame_bytes: Vec<u8>,
     output: FluidOutput,
     finished: bool,
+    /// Ranks of the solver (1: serial).
+    procs: usize,
+    /// For the reconstruction of a parallel run's time folders.
+    programs: OpenFoamPrograms,
 }
 
 impl OpenFoamBackend {
@@ -248,7 +288,12 @@ impl OpenFoamBackend {
         make_fifo(&output)?;
         // Open our read end before the solver starts, non-blocking (no writer yet).
         let from_solver = open_fifo_reader(&output)?;
-        let mut cmd = Command::new(&programs.solver);
+        let mut cmd = if case.procs > 1 {
+            mesh_edit::run_utility(programs, "decomposePar", &["-force"], &case_dir)?;
+            parallel_command(programs, case.procs)?
+        } else {
+            Command::new(&programs.solver)
+        };
         cmd.arg("-case")
             .arg(&case_dir)
             .arg("-fifo")
@@ -281,6 +326,8 @@ impl OpenFoamBackend {
             frame_bytes: Vec::new(),
             output: FluidOutput::default(),
             finished: false,
+            procs: case.procs,
+            programs: programs.clone(),
         };
         let deadline = backend
             .child
@@ -712,6 +759,11 @@ impl CfdBackend for OpenFoamBackend {
         // Writing the last time folder takes a moment on big meshes.
         const LIMIT: Duration = Duration::from_secs(120);
         match self.child.wait_timeout(LIMIT) {
+            // The time folders of the ranks (processor*/) joined into the case folder, as
+            // a serial run leaves them.
+            Some(s) if s.success() && self.procs > 1 => {
+                mesh_edit::run_utility(&self.programs, "reconstructPar", &[], &self.case_dir)
+            }
             Some(s) if s.success() => Ok(()),
             Some(s) => Err(BackendError::ChildFailed {
                 program: PROGRAM.into(),

@@ -448,6 +448,12 @@ impl ChildProcess {
 
     fn kill_group(&mut self) {
         if self.status.is_none() {
+            // Descendants that left the group (Open MPI gives each rank a group of its
+            // own) first, while they are still the child's: killing the child first would
+            // hand them to init.
+            for pid in descendants(self.child.id()) {
+                let _ = nix::sys::signal::kill(Pid::from_raw(pid as i32), Signal::SIGKILL);
+            }
             // The child is alive or a zombie, so its process-group id is still ours.
             let _ = killpg(Pid::from_raw(self.child.id() as i32), Signal::SIGKILL);
         }
@@ -459,6 +465,33 @@ impl ChildProcess {
         }
         self.status
     }
+}
+
+/// The processes descended from `pid` (children, their children, …) from
+/// `/proc/<pid>/task/<tid>/children`; empty where that file does not exist.
+fn descendants(pid: u32) -> Vec<u32> {
+    let mut out = Vec::new();
+    let mut todo = vec![pid];
+    while let Some(p) = todo.pop() {
+        let Ok(tasks) = std::fs::read_dir(format!("/proc/{p}/task")) else {
+            continue;
+        };
+        for task in tasks.flatten() {
+            let Ok(text) = std::fs::read_to_string(task.path().join("children")) else {
+                continue;
+            };
+            for c in text
+                .split_whitespace()
+                .filter_map(|t| t.parse::<u32>().ok())
+            {
+                if !out.contains(&c) && out.len() < 4096 {
+                    out.push(c);
+                    todo.push(c);
+                }
+            }
+        }
+    }
+    out
 }
 
 impl Drop for ChildProcess {

@@ -217,6 +217,9 @@ pub struct FoamCase {
     pub spin_wait: f64,
     /// Velocity magnitude [m/s] above which the backend reports a diverged step.
     pub max_velocity: f64,
+    /// MPI ranks of the solver (1: a serial run; P > 1: decomposePar into P slabs along
+    /// the axis with the most cells, then `mpirun -np P porousIcoFoam -parallel`).
+    pub procs: usize,
     /// A superficial inlet following a time table (rendered as `uniformFixedValue` with a
     /// `table` of the inlet velocity over the stage time; the face's conditions are
     /// otherwise those of its `SuperficialInlet`).
@@ -227,5 +230,12 @@ impl FoamCase {
     /// Number of cells.
     pub fn n_cells(&self) -> usize {
         self.layout.dims.iter().product()
+    }
+
+    /// The axis the ranks of a parallel run split (the one with the most cells; the last
+    /// of equals, which keeps each rank's cells contiguous in the cell order).
+    pub fn decompose_axis(&self) -> usize {
+        let d = self.layout.dims;
+        (0..3).rev().max_by_key(|&a| (d[a], a)).unwrap_or(2)
     }
 }

@@ -39,6 +39,7 @@ pub(super) fn column() -> FoamCase {
         initial: FoamInitial::default(),
         log_interval: 1,
         spin_wait: 0.0,
+        procs: 1,
         max_velocity: 1e3,
         inlet_schedule: None,
     }

@@ -136,6 +136,7 @@ impl FoamCase {
             initial,
             log_interval: 1,
             spin_wait: 0.0,
+            procs: 1,
             max_velocity: cfd.max_velocity,
             inlet_schedule: cfd.inlet_schedule.clone(),
         };

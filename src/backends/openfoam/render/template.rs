@@ -53,6 +53,10 @@ pub const BOX_TEMPLATE: &[(&str, &str)] = &[
         "system/fvSolution",
         include_str!("../../../../openfoam_case_templates/box/system/fvSolution"),
     ),
+    (
+        "system/decomposeParDict",
+        include_str!("../../../../openfoam_case_templates/box/system/decomposeParDict"),
+    ),
 ];
 
 /// A placeholder without a value is an error (nothing is half-rendered silently).

@@ -80,6 +80,14 @@ impl FoamCase {
                 self.spin_wait
             ));
         }
+        let axis = self.decompose_axis();
+        if self.procs == 0 || self.procs > self.layout.dims[axis] {
+            return bad(format!(
+                "{} solver ranks for a mesh of {:?} cells: 1 to {} (the cells along the \
+                 axis with the most)",
+                self.procs, self.layout.dims, self.layout.dims[axis]
+            ));
+        }
         if self.log_interval == 0 {
             return bad("log_interval = 0, must be >= 1".into());
         }

@@ -45,6 +45,13 @@ pub fn box_values(case: &FoamCase) -> Result<BTreeMap<String, String>, RenderErr
     set("COUPLING_OUTPUT", String::new());
     set("COUPLING_LOG_INTERVAL", case.log_interval.to_string());
     set("COUPLING_SPIN_WAIT", format!("{:e}", case.spin_wait));
+    set("PROCS", case.procs.to_string());
+    let mut split = [1usize; 3];
+    split[case.decompose_axis()] = case.procs;
+    set(
+        "DECOMPOSE_N",
+        format!("{} {} {}", split[0], split[1], split[2]),
+    );
     let num = &case.numerics;
     set(
         "DIV_SCHEME",
