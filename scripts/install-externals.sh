@@ -3,7 +3,8 @@
 #
 # What it does (each step is skipped quickly when its result is already present):
 #   1. apt packages: yade, openfoam (Debian 12 ships OpenFOAM v1912 without headers), g++, bzip2,
-#      python3-vtk9 (VTK for /usr/bin/python3: tests/vtk_readback.rs reads the ParaView files back).
+#      python3-vtk9 (VTK for /usr/bin/python3: tests/vtk_readback.rs reads the ParaView files back),
+#      openmpi-bin (mpirun for `--cfd-procs`; OpenFOAM already depends on it).
 #   2. a deb-src entry for bookworm/main, derived from the existing `deb` entry
 #      (/etc/apt/sources.list.d/debian.sources, deb822; fallback /etc/apt/sources.list).
 #   3. `apt-get source --download-only openfoam` (the source of the installed binary version)
@@ -38,7 +39,7 @@ FOAM_BASHRC="/usr/share/openfoam/etc/bashrc"
 FOAM_PROJECT_DIR="/usr/share/openfoam"
 DEBSRC_FILE="/etc/apt/sources.list.d/yadefoam-bookworm-src.sources"
 DEBSRC_LIST_FILE="/etc/apt/sources.list.d/yadefoam-bookworm-src.list"
-APT_PACKAGES=(yade openfoam g++ bzip2 python3-vtk9)
+APT_PACKAGES=(yade openfoam g++ bzip2 python3-vtk9 openmpi-bin)
 # Library folders (relative to the source tree root) that need lnInclude/ folders.
 FOAM_LIBS=(src/OpenFOAM src/finiteVolume src/meshTools src/OSspecific/POSIX)
 # Everything unpacked from the orig tarball.
@@ -294,6 +295,11 @@ EOF
 # Check the env file under the strictest shell options, then that the solver starts.
 bash -c "set -euo pipefail; . '$ENV_FILE'; command -v $SOLVER_NAME >/dev/null; command -v blockMesh >/dev/null; $SOLVER_NAME -help >/dev/null"
 log "env file sources cleanly under set -euo pipefail; $SOLVER_NAME -help runs"
+# Parallel solver runs (yadefoam run --cfd-procs P) need mpirun and the two mesh utilities.
+for prog in mpirun decomposePar reconstructPar; do
+    command -v "$prog" >/dev/null || { log "$prog is not on PATH" >&2; false; }
+done
+log "mpirun: $(mpirun --version 2>/dev/null | head -n 1)"
 # Debian's python3-vtk9 is built for the system interpreter, not for a python3 earlier on PATH.
 /usr/bin/python3 -c "import vtk" || { log "python3-vtk9 is installed but /usr/bin/python3 cannot import vtk" >&2; false; }
 log "VTK $(/usr/bin/python3 -c 'import vtk; print(vtk.vtkVersion.GetVTKVersion())') imports under /usr/bin/python3"
