@@ -15,7 +15,9 @@
 //! reading and the final write are outside): the native steps are timed in-process; for
 //! porousIcoFoam the same case runs twice from its controlDict, S steps and 1 step, each
 //! writing its fields once at its end, and wall(S) − wall(1) is the time of S − 1 steps.
-//! The native solver runs in a rayon pool of `--threads` threads.
+//! The native solver runs in a rayon pool of `--threads` threads; porousIcoFoam serially, or
+//! with `--cfd-procs P` on P MPI ranks (decomposePar into slabs before the timed runs,
+//! reconstructPar after them), so that both use the same cores.
 //!
 //! Agreement: the pressure field OpenFOAM writes after S steps against the native one,
 //! max|Δp| / max|p|; both solvers stop their pressure iterations at the same normalised
@@ -30,7 +32,7 @@ use rand::{Rng, SeedableRng};
 use serde::Serialize;
 
 use crate::backends::openfoam::render::{CellValues, FoamCase, FoamInitial, WriteControl};
-use crate::backends::openfoam::{prepare_case, OpenFoamPrograms};
+use crate::backends::openfoam::{prepare_case, reconstruct, solver_command, OpenFoamPrograms};
 use crate::backends::placement::Schedule;
 use crate::cfd::{FluidInput, PisoSolver};
 use crate::coupling::drag::{DragLaw, DragModel};
@@ -56,6 +58,8 @@ pub struct CfdBenchOptions {
     pub threads: usize,
     /// Whether to time porousIcoFoam too.
     pub openfoam: bool,
+    /// MPI ranks of porousIcoFoam (1: serial).
+    pub openfoam_procs: usize,
 }
 
 /// The native solver's figures.
@@ -81,9 +85,11 @@ pub enum OpenFoamOutcome {
     NotTimed { not_timed: String },
 }
 
-/// porousIcoFoam serial, file-based.
+/// porousIcoFoam, file-based, serial or on MPI ranks.
 #[derive(Debug, Clone, Serialize)]
 pub struct OpenFoamCfdTiming {
+    /// MPI ranks (1: serial).
+    pub procs: usize,
     /// wall(S steps) − wall(1 step) [s].
     pub wall_time_s: f64,
     /// Wall time of the one-step run: start-up, mesh and fields, one step, one write [s].
@@ -112,15 +118,20 @@ pub struct CfdBench {
 impl CfdBench {
     /// The one-line JSON summary (`--json`).
     pub fn summary(&self) -> serde_json::Value {
-        let (foam, diff) = match &self.openfoam {
-            OpenFoamOutcome::Timed(t) => (Some(t.cell_steps_per_s), Some(t.pressure_difference)),
-            OpenFoamOutcome::NotTimed { .. } => (None, None),
+        let (foam, diff, procs) = match &self.openfoam {
+            OpenFoamOutcome::Timed(t) => (
+                Some(t.cell_steps_per_s),
+                Some(t.pressure_difference),
+                Some(t.procs),
+            ),
+            OpenFoamOutcome::NotTimed { .. } => (None, None, None),
         };
         serde_json::json!({
             "cells": self.cells,
             "threads": self.native.threads,
             "native_cell_steps_per_s": self.native.cell_steps_per_s,
             "openfoam_cell_steps_per_s": foam,
+            "openfoam_procs": procs,
             "ratio": self.ratio,
             "pressure_difference": diff,
             "native_cpu_time_s": self.native.cpu_time_s,
@@ -207,6 +218,14 @@ pub fn cfd_box(o: &CfdBenchOptions) -> Result<CfdBench> {
         o.steps
     );
     anyhow::ensure!(o.threads >= 1, "--threads must be at least 1");
+    anyhow::ensure!(
+        (1..=o.cells_per_edge).contains(&o.openfoam_procs),
+        "--cfd-procs must be in 1..={} for a box of {} cells per edge (got {}): each rank \
+         takes a slab of at least one cell",
+        o.cells_per_edge,
+        o.cells_per_edge,
+        o.openfoam_procs
+    );
     let bx = PorousBox::new(o.cells_per_edge)?;
     let nc = bx.porosity.len();
     let pool = rayon::ThreadPoolBuilder::new()
@@ -222,9 +241,13 @@ pub fn cfd_box(o: &CfdBenchOptions) -> Result<CfdBench> {
             Err(e) => OpenFoamOutcome::NotTimed {
                 not_timed: e.to_string(),
             },
-            Ok(programs) => {
-                OpenFoamOutcome::Timed(time_openfoam(&programs, &bx, o.steps, &pressure)?)
-            }
+            Ok(programs) => OpenFoamOutcome::Timed(time_openfoam(
+                &programs,
+                &bx,
+                o.steps,
+                o.openfoam_procs,
+                &pressure,
+            )?),
         }
     };
     let ratio = match &openfoam {
@@ -283,6 +306,7 @@ fn time_openfoam(
     programs: &OpenFoamPrograms,
     bx: &PorousBox,
     steps: u64,
+    procs: usize,
     native_pressure: &[f64],
 ) -> Result<OpenFoamCfdTiming> {
     let tmp = tempfile::Builder::new()
@@ -308,14 +332,20 @@ fn time_openfoam(
             WriteControl::TimeStep(n),
             initial.clone(),
         )?;
+        let foam = FoamCase { procs, ..foam };
         prepare_case(programs, &foam, &dir)?;
-        walls.push(crate::bench_coupling::solver_wall(
+        let command = solver_command(programs, &foam, &dir)?;
+        walls.push(crate::bench_coupling::solver_wall_of(
             programs,
+            command,
             &dir,
             &Schedule::NONE,
         )?);
     }
     let dir = tmp.path().join("openfoam-steps");
+    if procs > 1 {
+        reconstruct(programs, &dir)?;
+    }
     let p = read_internal_scalar(&last_time_folder(&dir)?.join("p"))?;
     anyhow::ensure!(
         p.len() == native_pressure.len(),
@@ -338,6 +368,7 @@ fn time_openfoam(
     };
     let wall = (walls[0] - walls[1]).max(1e-9);
     Ok(OpenFoamCfdTiming {
+        procs,
         wall_time_s: wall,
         one_step_run_s: walls[1],
         cell_steps_per_s: bx.porosity.len() as f64 * (steps - 1) as f64 / wall,

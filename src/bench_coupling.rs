@@ -523,9 +523,20 @@ pub fn solver_wall(
     case_dir: &Path,
     schedule: &Schedule,
 ) -> Result<f64> {
+    solver_wall_of(programs, Command::new(&programs.solver), case_dir, schedule)
+}
+
+/// [`solver_wall`] of the solver started by `command` (`openfoam::solver_command`: on
+/// several MPI ranks, `mpirun` over it).
+pub fn solver_wall_of(
+    programs: &OpenFoamPrograms,
+    mut command: Command,
+    case_dir: &Path,
+    schedule: &Schedule,
+) -> Result<f64> {
     let log = std::fs::File::create(case_dir.join("log.porousIcoFoam"))?;
     let start = Instant::now();
-    let mut child = Command::new(&programs.solver)
+    let mut child = command
         .arg("-case")
         .arg(case_dir)
         .env("WM_PROJECT_DIR", &programs.wm_project_dir)

@@ -61,6 +61,36 @@ fn bench_cfd_times_native_and_openfoam_on_the_same_box() {
     assert!((ratio - rate / f_rate).abs() <= 1e-9 * ratio);
 }
 
+/// porousIcoFoam on two MPI ranks (`--cfd-procs 2`: the box decomposed into two slabs):
+/// the same problem, so the same pressure field to the solver tolerance. The iteration
+/// counts may differ (each rank's DIC preconditions its own block) and are not compared;
+/// the pressures are held to 1e-7 of max|p| (the p tolerance 1e-10 on the normalised
+/// residual times the condition number of the 14³ Laplacian, ~1e2–1e3; measured 2.8e-13).
+#[test]
+fn bench_cfd_times_openfoam_on_two_ranks() {
+    let r = common::yadefoam_json(&[
+        "bench",
+        "cfd",
+        "--cells",
+        &CELLS.to_string(),
+        "--steps",
+        &STEPS.to_string(),
+        "--cfd-procs",
+        "2",
+    ]);
+    let f = &r["openfoam"];
+    if let Some(reason) = f["not_timed"].as_str() {
+        common::part_not_run("bench cfd --cfd-procs 2: porousIcoFoam part", reason);
+        return;
+    }
+    common::record_external("OpenFOAM (bench cfd --cfd-procs 2)");
+    assert_eq!(f["procs"], 2);
+    assert!(f["p_iterations_per_step"].as_f64().unwrap() >= 2.0, "{f}");
+    let dp = f["pressure_difference"].as_f64().unwrap();
+    assert!(dp < 1e-7, "max|p_native − p_openfoam| / max|p| = {dp:e}");
+    assert!(f["cell_steps_per_s"].as_f64().unwrap() > 0.0);
+}
+
 /// Out-of-range options are refused before anything runs.
 #[test]
 fn bench_cfd_refuses_out_of_range_options() {
@@ -69,6 +99,8 @@ fn bench_cfd_refuses_out_of_range_options() {
         (&["--cells", "101"][..], "--cells"),
         (&["--steps", "1"][..], "--steps"),
         (&["--threads", "0"][..], "--threads"),
+        (&["--cells", "4", "--cfd-procs", "5"][..], "--cfd-procs"),
+        (&["--cfd-procs", "0"][..], "--cfd-procs"),
         (&["--set", "mesh.cells=[2,2,2]"][..], "--set"),
     ] {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_yadefoam"))

@@ -65,14 +65,7 @@ fn output(args: &[String]) -> Output {
         .expect("start yadefoam")
 }
 
-fn text(o: &Output) -> String {
-    format!(
-        "exit {:?}\n--- stdout\n{}\n--- stderr\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use common::text;
 
 /// Start `args` and stop it with `signal` after `delay`; its exit status code and stderr
 /// (`None` if it had finished before the signal).

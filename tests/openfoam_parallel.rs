@@ -25,7 +25,7 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// Relative tolerance of the comparisons of one-rank and two-rank runs (module docs).
@@ -55,14 +55,7 @@ fn run_args(case: &str, engines: &[&str], sets: &[&str], procs: usize, out: &Pat
     c
 }
 
-fn text(o: &Output) -> String {
-    format!(
-        "exit {:?}\n--- stdout\n{}\n--- stderr\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use common::text;
 
 fn run(case: &str, engines: &[&str], sets: &[&str], procs: usize, out: &Path) -> PathBuf {
     let o = run_args(case, engines, sets, procs, out).output().unwrap();

@@ -26,6 +26,21 @@ if (faceFluxCoupling)
     const scalarField& magSf = mesh.magSf().primitiveField();
     const vectorField& centres = mesh.C().primitiveField();
 
+    // The face pressure of one face: owner cell o (its values here), the neighbour's
+    // C, hRest, n, p; the face's unit normal, centre-to-face distance, |Sf| and old flux.
+    auto facePressure = [&]
+    (
+        label o, scalar cn, const vector& hn, scalar nn, scalar pn,
+        const vector& nf, scalar d, scalar magSff, scalar phi0f
+    )
+    {
+        const scalar q = phi0f/(dtv*magSff);
+        const scalar co = n2rAU[o];
+        const scalar xo = (hRest[o] & nf) + q/n[o];
+        const scalar xn = (hn & nf) + q/nn;
+        return (co*(p[o] + d*xo) + cn*(pn - d*xn))/(co + cn);
+    };
+
     // Boundary faces keep the boundary values of p (interpolate(p) there).
     surfaceScalarField pf("pf", fvc::interpolate(p));
     scalarField& pfi = pf.primitiveFieldRef();
@@ -33,14 +48,12 @@ if (faceFluxCoupling)
     {
         const label o = own[facei];
         const label nb = nei[facei];
-        const vector nf = Sf[facei]/magSf[facei];
-        const scalar d = 0.5*mag(centres[nb] - centres[o]);
-        const scalar q = phi0[facei]/(dtv*magSf[facei]);
-        const scalar co = n2rAU[o];
-        const scalar cn = n2rAU[nb];
-        const scalar xo = (hRest[o] & nf) + q/n[o];
-        const scalar xn = (hRest[nb] & nf) + q/n[nb];
-        pfi[facei] = (co*(p[o] + d*xo) + cn*(p[nb] - d*xn))/(co + cn);
+        pfi[facei] = facePressure
+        (
+            o, n2rAU[nb], hRest[nb], n[nb], p[nb],
+            Sf[facei]/magSf[facei], 0.5*mag(centres[nb] - centres[o]),
+            magSf[facei], phi0[facei]
+        );
     }
     // The faces between two ranks of a parallel run (processor patches) are internal faces
     // of the undecomposed mesh: the same face pressure, with the neighbour cell's values
@@ -70,15 +83,11 @@ if (faceFluxCoupling)
             scalarField& pfp = pf.boundaryFieldRef()[patchi];
             forAll(fc, k)
             {
-                const label o = fc[k];
-                const vector nf = Sfp[k]/magSfp[k];
-                const scalar d = 0.5*mag(delta[k]);
-                const scalar q = phi0p[k]/(dtv*magSfp[k]);
-                const scalar co = n2rAU[o];
-                const scalar cn = cnb[k];
-                const scalar xo = (hRest[o] & nf) + q/n[o];
-                const scalar xn = (hnb[k] & nf) + q/nnb[k];
-                pfp[k] = (co*(p[o] + d*xo) + cn*(pnb[k] - d*xn))/(co + cn);
+                pfp[k] = facePressure
+                (
+                    fc[k], cnb[k], hnb[k], nnb[k], pnb[k],
+                    Sfp[k]/magSfp[k], 0.5*mag(delta[k]), magSfp[k], phi0p[k]
+                );
             }
         }
     }

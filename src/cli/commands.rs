@@ -559,6 +559,7 @@ pub fn bench(args: &crate::cli::BenchArgs) -> Result<i32> {
                 steps: args.steps.unwrap_or(10),
                 threads: args.threads,
                 openfoam: !args.no_openfoam,
+                openfoam_procs: args.cfd_procs,
             })?;
             print_report(args.json, r.summary(), &r)
         }

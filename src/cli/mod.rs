@@ -156,6 +156,9 @@ pub struct BenchArgs {
     /// Time the native fluid solver only ("cfd").
     #[arg(long)]
     pub no_openfoam: bool,
+    /// MPI ranks of porousIcoFoam ("cfd"; 1: serial), at most the cells per edge.
+    #[arg(long, default_value_t = 1)]
+    pub cfd_procs: usize,
     /// Print one line of JSON with the headline figures ("dem", "cfd").
     #[arg(long)]
     pub json: bool,

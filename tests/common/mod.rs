@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
 
 mod ledger;
 pub use ledger::record_external;
@@ -148,4 +148,15 @@ pub fn openfoam_programs(test: &str) -> Option<yadefoam::backends::openfoam::Ope
             None
         }
     }
+}
+
+/// A finished command's exit code, standard output and standard error, for a failure
+/// message.
+pub fn text(o: &Output) -> String {
+    format!(
+        "exit {:?}\n--- stdout\n{}\n--- stderr\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }

@@ -233,6 +233,27 @@ fn parallel_command(programs: &OpenFoamPrograms, procs: usize) -> Result<Command
     Ok(cmd)
 }
 
+/// The command that starts the solver of `case` (its arguments follow): the solver itself,
+/// or, on `case.procs` > 1 ranks, `mpirun` over it after `decomposePar` has split the case
+/// folder `case_dir` (made by [`prepare_case`]) into the ranks' `processor*/` folders.
+pub fn solver_command(
+    programs: &OpenFoamPrograms,
+    case: &FoamCase,
+    case_dir: &Path,
+) -> Result<Command, BackendError> {
+    if case.procs > 1 {
+        mesh_edit::run_utility(programs, "decomposePar", &["-force"], case_dir)?;
+        parallel_command(programs, case.procs)
+    } else {
+        Ok(Command::new(&programs.solver))
+    }
+}
+
+/// Joins the time folders of a parallel run's ranks into `case_dir` (`reconstructPar`).
+pub fn reconstruct(programs: &OpenFoamPrograms, case_dir: &Path) -> Result<(), BackendError> {
+    mesh_edit::run_utility(programs, "reconstructPar", &[], case_dir)
+}
+
 /// A running `porousIcoFoam` in coupled mode.
 pub struct OpenFoamBackend {
     layout: CellLayout,
@@ -288,12 +309,7 @@ impl OpenFoamBackend {
         make_fifo(&output)?;
         // Open our read end before the solver starts, non-blocking (no writer yet).
         let from_solver = open_fifo_reader(&output)?;
-        let mut cmd = if case.procs > 1 {
-            mesh_edit::run_utility(programs, "decomposePar", &["-force"], &case_dir)?;
-            parallel_command(programs, case.procs)?
-        } else {
-            Command::new(&programs.solver)
-        };
+        let mut cmd = solver_command(programs, case, &case_dir)?;
         cmd.arg("-case")
             .arg(&case_dir)
             .arg("-fifo")
@@ -761,9 +777,7 @@ impl CfdBackend for OpenFoamBackend {
         match self.child.wait_timeout(LIMIT) {
             // The time folders of the ranks (processor*/) joined into the case folder, as
             // a serial run leaves them.
-            Some(s) if s.success() && self.procs > 1 => {
-                mesh_edit::run_utility(&self.programs, "reconstructPar", &[], &self.case_dir)
-            }
+            Some(s) if s.success() && self.procs > 1 => reconstruct(&self.programs, &self.case_dir),
             Some(s) if s.success() => Ok(()),
             Some(s) => Err(BackendError::ChildFailed {
                 program: PROGRAM.into(),
