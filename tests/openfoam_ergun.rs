@@ -212,6 +212,9 @@ fn column_values(drag: &str, ddt_corr: bool) -> BTreeMap<String, String> {
     set("COUPLING_OUTPUT", String::new());
     set("COUPLING_LOG_INTERVAL", "1".into());
     set("COUPLING_SPIN_WAIT", "0".into());
+    // A serial run: decomposePar (and so system/decomposeParDict) is not used.
+    set("PROCS", "1".into());
+    set("DECOMPOSE_N", "1 1 1".into());
     set("DIV_SCHEME", "upwind".into());
     set("MOMENTUM_PREDICTOR", "yes".into());
     set("N_CORRECTORS", "2".into());
