@@ -20,7 +20,8 @@
 //!   tolerance above.
 //! * A rank killed in a run fails the run with the solver's last log lines; no process of
 //!   the run is left.
-//! * Ranks that cannot be used are refused before anything starts.
+//! * Ranks that cannot be used are refused before anything starts; a parallel run waits
+//!   without polling (`run.lock_step = "free"` instead of the default `spin`).
 
 mod common;
 
@@ -174,6 +175,16 @@ fn a_3d_bed_on_two_ranks_gives_the_one_rank_results() {
         &two,
         &["series.csv", "pressure_profiles.csv", "bed.csv"],
     );
+    // The ranks take the cores that the default `spin` policy would give to pollers: a
+    // parallel run waits without polling, and says so.
+    let policy = |d: &Path| {
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
+                .unwrap();
+        s["results"]["lock_step"]["policy"].clone()
+    };
+    assert_eq!(policy(&two), "free");
+    assert_ne!(policy(&one), "free");
 }
 
 /// The comparison of the tests above catches a pressure off by a thousandth of its scale.

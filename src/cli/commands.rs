@@ -6,6 +6,7 @@ use anyhow::{bail, Context, Result};
 
 use crate::backends::placement::{Plan, Schedule};
 use crate::backends::{CfdKind, DemBackend, DemKind};
+use crate::case::coupled::LockStep;
 use crate::case::{Case, CoupledCase};
 use crate::cli::SweepArgs;
 use crate::dem::NativeDem;
@@ -132,6 +133,24 @@ impl Parallel {
         }
         Ok(())
     }
+
+    /// The waiting policy for a parallel solver, instead of the case's: `run.lock_step =
+    /// "spin"` (the default) gives each external engine a core of its own, which P ≥ 2
+    /// ranks do not have, and its pollers then take cores from the ranks (on 2 cores the
+    /// coupled 3D bed of 48 × 48 × 16 cells took 67 s under `spin` against 52 s with
+    /// blocking waits). Such a run waits as under `free` (blocking, no placement), which
+    /// `summary.json` records under `results.lock_step`; `one_core` and `free` stay.
+    pub fn lock_step(&self, run: &crate::case::coupled::RunSection) -> Option<LockStep> {
+        (self.cfd_procs > 1 && run.lock_step == LockStep::Spin).then(|| {
+            eprintln!(
+                "--cfd-procs {}: the solver's ranks share the cores with the other engines, \
+                 so the engines wait for one another without polling (run.lock_step = \
+                 \"free\" instead of \"spin\")",
+                self.cfd_procs
+            );
+            LockStep::Free
+        })
+    }
 }
 
 /// `yadefoam run`.
@@ -161,6 +180,7 @@ pub fn run(args: &crate::cli::RunArgs) -> Result<i32> {
     let options = RunOptions {
         checkpoints: Some(invocation),
         resume: None,
+        lock_step: par.lock_step(&loaded.case.run),
     };
     execute_on(par, &loaded, dem, cfd, &run_dir, options)
 }
@@ -215,6 +235,7 @@ pub fn resume(dir: &Path, threads: usize, cfd_procs: Option<usize>) -> Result<i3
             ..inv.clone()
         }),
         resume: Some(cp),
+        lock_step: par.lock_step(&loaded.case.run),
     };
     execute_on(par, &loaded, inv.dem, inv.cfd, &run_dir, options)
 }
@@ -252,7 +273,14 @@ fn execute(
 ) -> Result<i32> {
     // Who polls, decided before any engine starts (backends::placement).
     let plan = loaded.coupled.as_ref().map_or(Plan::default(), |_| {
-        Schedule::of_run(&loaded.case.run).plan(dem == DemKind::Yade, cfd == CfdKind::Openfoam)
+        let run = &loaded.case.run;
+        options
+            .lock_step
+            .map_or_else(
+                || Schedule::of_run(run),
+                |l| Schedule::resolve(l, run.spin_wait),
+            )
+            .plan(dem == DemKind::Yade, cfd == CfdKind::Openfoam)
     });
     // A run that checkpoints lets the first SIGINT/SIGTERM finish what is under way, the
     // engines' start-up included: the run then stops at its first step with a checkpoint

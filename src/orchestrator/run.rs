@@ -49,6 +49,9 @@ pub struct RunOptions {
     /// Continue from this checkpoint (read by [`checkpoint::read`] and checked against the
     /// case); the run folder's files are rewound to it first.
     pub resume: Option<Checkpoint>,
+    /// How the engines wait for one another instead of the case's `run.lock_step` (a
+    /// parallel fluid solver's ranks take the cores the `spin` policy gives to pollers).
+    pub lock_step: Option<crate::case::coupled::LockStep>,
 }
 
 /// Run `case` on `dem` (with the fluid engines of `cfds` for a coupled case) into `out`.
@@ -159,7 +162,9 @@ pub fn run_case_with(
         fluid_steps,
         step: None,
         placed: None,
-        schedule: None,
+        schedule: options
+            .lock_step
+            .map(|l| Schedule::resolve(l, case.case.run.spin_wait)),
         progress: Progress::new(
             case.settle.as_ref().map_or(0.0, |s| s.max_time)
                 + case
