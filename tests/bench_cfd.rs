@@ -10,21 +10,20 @@ mod common;
 const CELLS: usize = 14;
 const STEPS: u64 = 4;
 
+/// The full report of `yadefoam bench cfd --cells CELLS --steps STEPS OPTIONS...`.
+fn bench_cfd(options: &[&str]) -> serde_json::Value {
+    let (cells, steps) = (CELLS.to_string(), STEPS.to_string());
+    let mut args = vec!["bench", "cfd", "--cells", &cells, "--steps", &steps];
+    args.extend_from_slice(options);
+    common::yadefoam_json(&args)
+}
+
 /// On two threads (the native solver's matrix products and the pipelined sweeps of its
 /// incomplete factorisations; the box's 14 × 14 planes are below the pipeline's size, so
 /// 3D pipelining is tested in `cfd_linear_solvers`), against porousIcoFoam serial.
 #[test]
 fn bench_cfd_times_native_and_openfoam_on_the_same_box() {
-    let r = common::yadefoam_json(&[
-        "bench",
-        "cfd",
-        "--cells",
-        &CELLS.to_string(),
-        "--steps",
-        &STEPS.to_string(),
-        "--threads",
-        "2",
-    ]);
+    let r = bench_cfd(&["--threads", "2"]);
     let nc = CELLS.pow(3);
     assert_eq!(r["cells"], nc);
     assert_eq!(r["timed_steps"], STEPS - 1);
@@ -68,16 +67,7 @@ fn bench_cfd_times_native_and_openfoam_on_the_same_box() {
 /// residual times the condition number of the 14³ Laplacian, ~1e2–1e3; measured 2.8e-13).
 #[test]
 fn bench_cfd_times_openfoam_on_two_ranks() {
-    let r = common::yadefoam_json(&[
-        "bench",
-        "cfd",
-        "--cells",
-        &CELLS.to_string(),
-        "--steps",
-        &STEPS.to_string(),
-        "--cfd-procs",
-        "2",
-    ]);
+    let r = bench_cfd(&["--cfd-procs", "2"]);
     let f = &r["openfoam"];
     if let Some(reason) = f["not_timed"].as_str() {
         common::part_not_run("bench cfd --cfd-procs 2: porousIcoFoam part", reason);

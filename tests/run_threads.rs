@@ -6,23 +6,13 @@
 //! the 3D packed bed in a box of 48 × 48 × 8 fluid cells (18,432 cells and planes of 2,304:
 //! the matrix product runs in blocks and the sweeps as a pipeline).
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
 fn run(case: &str, sets: &[&str], threads: &str, out: &Path) {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_yadefoam"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["run", case, "--threads", threads, "--out"])
-        .arg(out);
-    for s in sets {
-        c.args(["--set", s]);
-    }
-    let o = c.output().expect("yadefoam runs");
-    assert!(
-        o.status.success(),
-        "{case} --threads {threads}:\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::run_with(case, &["--threads", threads], sets, out);
 }
 
 fn same_on_one_and_two_threads(case: &str, sets: &[&str]) {

@@ -89,9 +89,17 @@ fn yade_probe() -> Result<(), String> {
 
 /// Run `yadefoam run CASE ...` and return the run folder; panics with stderr on failure.
 pub fn run(case: &str, dem: &str, cfd: &str, sets: &[&str], out: &Path) -> PathBuf {
+    run_with(case, &["--dem", dem, "--cfd", cfd], sets, out)
+}
+
+/// Run `yadefoam run CASE OPTIONS... --out OUT --set S...` from the project root and return
+/// the run folder; panics with stderr on failure.
+pub fn run_with(case: &str, options: &[&str], sets: &[&str], out: &Path) -> PathBuf {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_yadefoam"));
     cmd.current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["run", case, "--dem", dem, "--cfd", cfd, "--out"])
+        .args(["run", case])
+        .args(options)
+        .arg("--out")
         .arg(out);
     for s in sets {
         cmd.args(["--set", s]);
@@ -99,7 +107,7 @@ pub fn run(case: &str, dem: &str, cfd: &str, sets: &[&str], out: &Path) -> PathB
     let o = cmd.output().expect("run yadefoam");
     assert!(
         o.status.success(),
-        "yadefoam run {case} --dem {dem} --cfd {cfd} {sets:?} failed:\n{}",
+        "yadefoam run {case} {options:?} {sets:?} failed:\n{}",
         String::from_utf8_lossy(&o.stderr)
     );
     out.to_path_buf()
