@@ -419,11 +419,20 @@ pub(crate) fn process_cpu_time() -> f64 {
 
 /// YADE (`threads` OpenMP threads) doing `steps` steps from the settled state of `dem`.
 fn time_yade(dem: &NativeDem, steps: u64, threads: usize) -> Result<YadeTiming, BackendError> {
+    // The engine's scene without its particles (they live in its state), and the
+    // particles as they are now (the benchmark's spheres carry no tags).
     let mut setup = dem.setup.clone();
-    for (i, p) in setup.particles.iter_mut().enumerate() {
-        p.position = dem.positions()[i];
-        p.velocity = dem.velocities()[i];
-    }
+    let p = &dem.state.particles;
+    setup.particles = (0..p.len())
+        .map(|i| ParticleInit {
+            position: p.position[i],
+            velocity: p.velocity[i],
+            radius: p.radius[i],
+            material: p.material[i] as usize,
+            fixed: p.fixed[i],
+            tag: 0,
+        })
+        .collect();
     let tmp = tempfile::Builder::new()
         .prefix("yadefoam-bench-dem-")
         .tempdir()?;

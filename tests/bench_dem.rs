@@ -133,3 +133,32 @@ fn bench_dem_refuses_out_of_range_options() {
         );
     }
 }
+
+/// The native engine's heap stays below 512 bytes per particle (issue target at 10⁶
+/// spheres; the share of the walls and the grid is no larger at 8,000, measured 506 B):
+/// the state (149 B: six vectors, three scalars, material and flag; no list of zero
+/// external forces in a dry run), one 88 B slot per candidate pair (≈ 3.3 per particle
+/// on the lattice) with its 8 B pair, the neighbour lists' reference positions and grid.
+/// Heap counts do not depend on the machine's speed: the same packing gives the same
+/// bytes, so the bound is exact and a slot or array added per particle fails it.
+#[test]
+fn native_peak_heap_per_particle_is_below_512_bytes() {
+    let r = common::yadefoam_json(&[
+        "bench",
+        "dem",
+        "--particles",
+        "8000",
+        "--steps",
+        "10",
+        "--no-yade",
+        "--json",
+    ]);
+    let bytes = r["native_peak_bytes_per_particle"]
+        .as_f64()
+        .expect("the binary counts its heap");
+    assert!(bytes < 512.0, "{bytes} B per particle");
+    assert!(
+        bytes > 200.0,
+        "{bytes} B per particle: the count lost the state"
+    );
+}

@@ -3,7 +3,8 @@
 //! order of its partners whatever the thread count (`src/dem/pipeline.rs`). Checked on a
 //! lattice packing of 5,000 spheres (several parallel chunks of particles and of contact
 //! slots) set moving with random velocities, so that contacts open and close and the
-//! neighbour lists are rebuilt during the steps compared.
+//! neighbour lists are rebuilt during the steps compared, and on a run that switches
+//! between one thread and two.
 
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
@@ -57,7 +58,7 @@ fn bits(s: &DemState) -> Vec<u64> {
     }
     for c in s.contacts.iter().chain(&s.wall_contacts) {
         out.push(u64::from(c.a) << 32 | u64::from(c.b));
-        out.push(u64::from(c.active));
+        out.push(u64::from(c.is_active()));
         out.extend(c.shear.iter().map(|x| x.to_bits()));
         out.push(c.normal_force.to_bits());
     }
@@ -81,4 +82,31 @@ fn one_and_two_threads_give_the_same_bits() {
         "a pool of one thread changed the result"
     );
     assert!(bits(&two) == reference, "two threads changed the result");
+}
+
+/// A run that changes its thread count between steps (one thread: one pass with the
+/// second bodies' shares added at once; several: two passes through a scratch of
+/// shares) gives the bits of a run on one thread all along: both ways sum the same terms
+/// in the same order, and the scratch is rebuilt when the step goes back to two threads.
+#[test]
+fn switching_between_one_and_two_threads_keeps_the_bits() {
+    let steps = 400;
+    let (serial, _) = run(None, steps);
+    let mut dem = shaken(5000);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    for leg in 0..4 {
+        let n = steps / 4;
+        if leg % 2 == 0 {
+            pool.install(|| (0..n).for_each(|_| dem.step()));
+        } else {
+            (0..n).for_each(|_| dem.step());
+        }
+    }
+    assert!(
+        bits(&dem.state) == bits(&serial),
+        "switching thread counts changed the result"
+    );
 }

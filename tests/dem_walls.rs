@@ -244,9 +244,9 @@ cap_start = true
         for _ in 0..50 {
             steps(&mut d, 1000);
             for c in d.state.active_wall_contacts() {
-                let p = &d.setup.particles[c.a as usize];
+                let r = d.state.particles.radius[c.a as usize];
                 let kn = 2e4;
-                max_overlap = max_overlap.max(-c.normal_force / kn / p.radius);
+                max_overlap = max_overlap.max(-c.normal_force / kn / r);
             }
         }
         let p = &d.state.particles;

@@ -20,17 +20,21 @@ impl DemBackend for NativeDem {
         steps: u64,
         external_forces: &[Vector3<f64>],
     ) -> Result<(), BackendError> {
-        if external_forces.len() != self.state.particles.len() {
+        let n = self.state.particles.len();
+        if !external_forces.is_empty() && external_forces.len() != n {
             return Err(BackendError::Other(format!(
-                "{} external forces given for {} particles",
+                "{} external forces given for {n} particles",
                 external_forces.len(),
-                self.state.particles.len()
             )));
         }
-        self.state
-            .particles
-            .external_force
-            .copy_from_slice(external_forces);
+        // None given, or all zero: the state holds none (an empty list, no memory).
+        let held = &mut self.state.particles.external_force;
+        if external_forces.iter().all(|f| *f == Vector3::zeros()) {
+            held.clear();
+        } else {
+            held.clear();
+            held.extend_from_slice(external_forces);
+        }
         for _ in 0..steps {
             NativeDem::step(self);
         }
@@ -70,13 +74,20 @@ impl DemBackend for NativeDem {
     fn restore_state(&mut self, state: &[u8]) -> Result<(), BackendError> {
         let state: crate::dem::state::DemState = rmp_serde::from_slice(state)
             .map_err(|e| BackendError::Other(format!("native DEM state: {e}")))?;
-        let (n, w) = (self.setup.particles.len(), self.setup.walls.len());
+        let (n, w) = (self.state.particles.len(), self.setup.walls.len());
+        let held = state.particles.external_force.len();
         if state.particles.len() != n || state.wall_enabled.len() != w {
             return Err(BackendError::Other(format!(
                 "the checkpointed DEM state has {} particles and {} walls; the scene has {n} \
                  and {w}",
                 state.particles.len(),
                 state.wall_enabled.len()
+            )));
+        }
+        if held != 0 && held != n {
+            return Err(BackendError::Other(format!(
+                "the checkpointed DEM state holds {held} external forces for {n} particles \
+                 (one per particle, or none)"
             )));
         }
         self.restore(state);

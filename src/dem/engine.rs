@@ -9,15 +9,19 @@ use super::stats::{ContactForce, DemStats};
 /// Native engine: the scene, its state and the step scratch.
 #[derive(Debug, Clone)]
 pub struct NativeDem {
+    /// The scene without its particle list: [`NativeDem::new`] moves the particles into
+    /// `state` (radius, mass, material and the fixed flag live there), so that a scene of
+    /// a million spheres is not held twice. `setup.particles` is empty.
     pub setup: DemSetup,
     pub state: DemState,
     pipeline: DemPipeline,
 }
 
 impl NativeDem {
-    pub fn new(setup: DemSetup) -> Self {
+    pub fn new(mut setup: DemSetup) -> Self {
         let state = DemState::new(&setup);
-        let pipeline = DemPipeline::new(&setup);
+        setup.particles = Vec::new();
+        let pipeline = DemPipeline::new(&setup, &state);
         NativeDem {
             setup,
             state,
@@ -34,7 +38,7 @@ impl NativeDem {
     /// (the neighbour lists are rebuilt at the next step).
     pub fn restore(&mut self, state: DemState) {
         self.state = state;
-        self.pipeline = DemPipeline::new(&self.setup);
+        self.pipeline = DemPipeline::new(&self.setup, &self.state);
     }
 
     /// One step.

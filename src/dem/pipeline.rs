@@ -6,20 +6,26 @@
 //! part) pairs from [`WallBroadPhase`], rebuilt together. The state keeps one contact
 //! slot per candidate pair ([`Contact`], sorted as the lists), so between rebuilds a
 //! step updates the slots in place; at a rebuild the touching contacts are carried to
-//! the new lists by a merge walk. A step runs in two passes over the particles:
+//! the new lists by a merge walk. Each particle i visits its slots as the first body, in
+//! the lists' order (particles k > i by index, then wall parts), and runs the one
+//! [`resolve_contact`] of each overlapping pair (its law, kept from when it first touched
+//! or fixed now; the relative velocity at the contact point; the force and torques).
+//! The force on particle i is summed in two parts, in a fixed order:
 //!
-//! 1. each particle i: gravity + the held external force, then its slots as the first
-//!    body, in the lists' order (particles k > i by index, then wall parts): the one
-//!    [`resolve_contact`] of each overlapping pair (its law, kept from when it first
-//!    touched or fixed now; the relative velocity at the contact point; the force and
-//!    torques). What a slot puts on its second particle is left in the slot's scratch;
-//! 2. each particle: the scratch of its slots as the second body, in partner order
-//!    (particles j < i by index), listed at the rebuild.
+//! * F_a(i) = gravity + the held external force, then its slots as the first body, in
+//!   the lists' order;
+//! * F_b(i) = from zero, what each slot with i as the second body puts on i, in partner
+//!   order (particles j < i by index);
 //!
-//! Neither pass writes what another particle reads, so both (and the leap-frog) run in
-//! parallel when the step is called inside a rayon pool of several threads
-//! (`bench dem --threads`), on blocks of particles; each force is summed in the same
-//! order whatever the thread count, so the results are the same bits on 1 and on T
+//! and F(i) = F_a(i) + F_b(i) (torques alike). On one thread the step makes one pass:
+//! particles in index order, each slot adding its share to F_b of its second particle at
+//! once (every j < i has passed before i is finished). Inside a rayon pool of several
+//! threads (`bench dem --threads`, `run --threads`) it makes two: pass 1 in parallel on
+//! blocks of particles, each slot leaving its second particle's share in a scratch slot;
+//! pass 2, each particle summing the scratch of its slots as the second body, listed at
+//! the rebuild. Neither pass writes what another particle reads, and both ways sum the
+//! same terms in the same order, so the results are the same bits on 1 and on T
+//! threads; the scratch of pass 2 (48 B per candidate pair) exists only on several
 //! threads.
 //!
 //! [`DemPipeline`] owns only scratch buffers (the broad phases, the partner lists, the
@@ -57,13 +63,17 @@ pub struct DemPipeline {
     broad: BroadPhase,
     wall_broad: WallBroadPhase,
     walls: WallSet,
-    /// Per particle–particle slot, what it puts on its second particle.
+    /// Per particle–particle slot, what it puts on its second particle (on several
+    /// threads only; `second_listed` tells whether it and the lists below belong to the
+    /// current slots).
     on_b: Vec<OnB>,
     /// The slots of particle i as the first body: `a_start[i]..a_start[i + 1]`.
     a_start: Vec<u32>,
-    /// Its slots as the second body: `b_slots[b_start[i]..b_start[i + 1]]`.
+    /// Its slots as the second body: `b_slots[b_start[i]..b_start[i + 1]]` (on several
+    /// threads only).
     b_start: Vec<u32>,
     b_slots: Vec<u32>,
+    second_listed: bool,
     /// Its wall slots: `wall_start[i]..wall_start[i + 1]`.
     wall_start: Vec<u32>,
     /// Per block of the leap-frog, its statistics.
@@ -92,7 +102,7 @@ enum Partner {
 fn remap(slots: &mut Vec<Contact>, pairs: &[(u32, u32)]) {
     let mut kept = 0;
     for k in 0..slots.len() {
-        if slots[k].active {
+        if slots[k].is_active() {
             slots[kept] = slots[k];
             kept += 1;
         }
@@ -120,6 +130,18 @@ fn remap(slots: &mut Vec<Contact>, pairs: &[(u32, u32)]) {
     slots.truncate(pairs.len());
 }
 
+/// `v[i]..v[i + 1]`: the range of key i in a list sorted by `keys` (n keys).
+fn starts(v: &mut Vec<u32>, n: usize, keys: impl Iterator<Item = u32>) {
+    v.clear();
+    v.resize(n + 1, 0);
+    for k in keys {
+        v[k as usize + 1] += 1;
+    }
+    for i in 0..n {
+        v[i + 1] += v[i];
+    }
+}
+
 /// Whether `slots` are those of `pairs` (same length and end keys: the slots were made
 /// from these lists and nothing but a step changes them).
 fn aligned(slots: &[Contact], pairs: &[(u32, u32)]) -> bool {
@@ -129,12 +151,15 @@ fn aligned(slots: &[Contact], pairs: &[(u32, u32)]) -> bool {
 }
 
 impl DemPipeline {
-    /// Scratch for `setup`. `blocked_dofs` must have been validated (case loader).
-    pub fn new(setup: &DemSetup) -> Self {
-        let rmin = setup
+    /// Scratch for `setup` and the particles of `state` (the skin of the neighbour
+    /// lists is a fifth of the smallest radius). `blocked_dofs` must have been validated
+    /// (case loader).
+    pub fn new(setup: &DemSetup, state: &DemState) -> Self {
+        let rmin = state
             .particles
+            .radius
             .iter()
-            .map(|p| p.radius)
+            .copied()
             .fold(f64::INFINITY, f64::min);
         let skin = if rmin.is_finite() { 0.2 * rmin } else { 0.0 };
         DemPipeline {
@@ -145,6 +170,7 @@ impl DemPipeline {
             a_start: Vec::new(),
             b_start: Vec::new(),
             b_slots: Vec::new(),
+            second_listed: false,
             wall_start: Vec::new(),
             block_sums: Vec::new(),
             blocked: BlockedDofs::parse(&setup.blocked_dofs).unwrap_or_default(),
@@ -167,26 +193,25 @@ impl DemPipeline {
         &self.walls
     }
 
-    /// The slot lists of the current pairs (see the fields).
+    /// The first-body slot lists of the current pairs (see the fields).
     fn list_slots(&mut self, n: usize) {
-        fn starts(v: &mut Vec<u32>, n: usize, keys: impl Iterator<Item = u32>) {
-            v.clear();
-            v.resize(n + 1, 0);
-            for k in keys {
-                v[k as usize + 1] += 1;
-            }
-            for i in 0..n {
-                v[i + 1] += v[i];
-            }
-        }
         let pairs = self.broad.pairs();
         starts(&mut self.a_start, n, pairs.iter().map(|p| p.0));
-        starts(&mut self.b_start, n, pairs.iter().map(|p| p.1));
         starts(
             &mut self.wall_start,
             n,
             self.wall_broad.pairs().iter().map(|p| p.0),
         );
+        self.second_listed = false;
+    }
+
+    /// The scratch of the two-pass step: zero shares, and each particle's slots as the
+    /// second body.
+    fn list_second_bodies(&mut self, n: usize) {
+        let pairs = self.broad.pairs();
+        self.on_b.clear();
+        self.on_b.resize(pairs.len(), OnB::default());
+        starts(&mut self.b_start, n, pairs.iter().map(|p| p.1));
         // Pairs are sorted by (a, b): each particle's list fills in increasing a.
         self.b_slots.clear();
         self.b_slots.resize(pairs.len(), 0);
@@ -195,6 +220,7 @@ impl DemPipeline {
             self.b_slots[fill[b as usize] as usize] = k as u32;
             fill[b as usize] += 1;
         }
+        self.second_listed = true;
     }
 
     /// Advance `state` by one step of `setup.dt`.
@@ -219,14 +245,20 @@ impl DemPipeline {
         {
             remap(&mut state.contacts, self.broad.pairs());
             remap(&mut state.wall_contacts, self.wall_broad.pairs());
-            self.on_b.clear();
-            self.on_b.resize(self.broad.pairs().len(), OnB::default());
             self.list_slots(n);
         }
+        if parallel && !self.second_listed {
+            self.list_second_bodies(n);
+        } else if !parallel && self.second_listed {
+            // The shares are not kept up to date on one thread.
+            self.second_listed = false;
+            self.on_b = Vec::new();
+            self.b_slots = Vec::new();
+        }
 
-        // Pass 1: each particle and its slots as the first body. The force and torque
-        // arrays are taken out of the state for the pass (no copy), so the rest of the
-        // particles can be read while they are written.
+        // Each particle and its slots as the first body. The force and torque arrays are
+        // taken out of the state for the pass (no copy), so the rest of the particles can
+        // be read while they are written.
         let mut force = std::mem::take(&mut state.particles.force);
         let mut torque = std::mem::take(&mut state.particles.torque);
         let first_body = FirstBody {
@@ -239,38 +271,48 @@ impl DemPipeline {
             suppress_damping,
             parallel,
         };
-        let (max_force2, contacts) = first_body.run(
-            0,
-            &mut state.contacts,
-            &mut state.wall_contacts,
-            &mut self.on_b,
-            &mut force,
-            &mut torque,
-        );
+        let (max_force2, contacts) = if parallel {
+            first_body.run(
+                0,
+                &mut state.contacts,
+                &mut state.wall_contacts,
+                &mut self.on_b,
+                &mut force,
+                &mut torque,
+            )
+        } else {
+            first_body.run_serial(
+                &mut state.contacts,
+                &mut state.wall_contacts,
+                &mut force,
+                &mut torque,
+            )
+        };
         state.particles.force = force;
         state.particles.torque = torque;
 
-        // Pass 2: each particle and its slots as the second body.
+        // Pass 2 (several threads): each particle and its slots as the second body.
         let p = &mut state.particles;
-        let (on_b, b_start, b_slots) = (&self.on_b, &self.b_start, &self.b_slots);
-        let second = |base: usize, force: &mut [Vector3<f64>], torque: &mut [Vector3<f64>]| {
-            for (k, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-                let i = base + k;
-                for &slot in &b_slots[b_start[i] as usize..b_start[i + 1] as usize] {
-                    let s = &on_b[slot as usize];
-                    *f += s.force;
-                    *t += s.torque;
-                }
-            }
-        };
         if parallel {
+            let (on_b, b_start, b_slots) = (&self.on_b, &self.b_start, &self.b_slots);
+            let second = |base: usize, force: &mut [Vector3<f64>], torque: &mut [Vector3<f64>]| {
+                for (k, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+                    let i = base + k;
+                    let (mut fb, mut tb) = (Vector3::zeros(), Vector3::zeros());
+                    for &slot in &b_slots[b_start[i] as usize..b_start[i + 1] as usize] {
+                        let s = &on_b[slot as usize];
+                        fb += s.force;
+                        tb += s.torque;
+                    }
+                    *f += fb;
+                    *t += tb;
+                }
+            };
             p.force
                 .par_chunks_mut(CHUNK)
                 .zip(p.torque.par_chunks_mut(CHUNK))
                 .enumerate()
                 .for_each(|(c, (f, t))| second(c * CHUNK, f, t));
-        } else {
-            second(0, &mut p.force, &mut p.torque);
         }
 
         let control = StepControl {
@@ -343,82 +385,140 @@ impl FirstBody<'_> {
             );
             return (x.0.max(y.0), x.1 + y.1);
         }
-        let (setup, p) = (self.setup, self.p);
-        let gravity = setup.gravity;
         let (mut max, mut count) = (0.0f64, 0usize);
         let (mut k, mut kw) = (0usize, 0usize);
         for (i, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
             let ia = base + i;
-            let mut fi = gravity * p.mass[ia] + p.external_force[ia];
-            let mut ti = Vector3::zeros();
             let end = (self.a_start[ia + 1] - self.a_start[base]) as usize;
-            while k < end {
-                let (c, o) = (&mut slots[k], &mut on_b[k]);
-                k += 1;
-                let ib = c.b as usize;
-                let g = if p.fixed[ia] && p.fixed[ib] {
-                    None
-                } else {
-                    contact_sphere_sphere(
-                        &p.position[ia],
-                        p.radius[ia],
-                        &p.position[ib],
-                        p.radius[ib],
-                    )
-                };
-                let Some(g) = g else {
-                    // Separated now (a slot that stays apart is left as it is).
-                    if c.active {
-                        *c = Contact::inactive(c.a, c.b);
-                        *o = OnB::default();
-                    }
-                    continue;
-                };
-                let r = resolve_contact(
-                    setup,
-                    p,
-                    self.suppress_damping,
-                    c,
-                    Partner::Particle(ib),
-                    &g,
-                );
-                fi += r.force;
-                ti += r.torque_a;
-                *o = OnB {
-                    force: -r.force,
-                    torque: r.torque_b,
-                };
-                max = max.max(r.force.norm_squared());
-                count += 1;
-            }
-            let end = (self.wall_start[ia + 1] - self.wall_start[base]) as usize;
-            while kw < end {
-                let c = &mut wall_slots[kw];
-                kw += 1;
-                let wall = self.walls.wall_of(c.b as usize);
-                let g = if self.enabled.get(wall).copied().unwrap_or(true) {
-                    self.walls
-                        .contact(c.b as usize, &p.position[ia], p.radius[ia])
-                } else {
-                    None
-                };
-                let Some(g) = g else {
-                    if c.active {
-                        *c = Contact::inactive(c.a, c.b);
-                    }
-                    continue;
-                };
-                let r =
-                    resolve_contact(setup, p, self.suppress_damping, c, Partner::Wall(wall), &g);
-                fi += r.force;
-                ti += r.torque_a;
-                max = max.max(r.force.norm_squared());
-                count += 1;
-            }
+            let wall_end = (self.wall_start[ia + 1] - self.wall_start[base]) as usize;
+            let own = &mut on_b[k..end];
+            let (fi, ti, m, c) = self.particle(
+                ia,
+                &mut slots[k..end],
+                &mut wall_slots[kw..wall_end],
+                |s, share| {
+                    own[s] =
+                        share.map_or(OnB::default(), |(_, force, torque)| OnB { force, torque })
+                },
+            );
+            (k, kw) = (end, wall_end);
             *f = fi;
             *t = ti;
+            max = max.max(m);
+            count += c;
         }
         (max, count)
+    }
+
+    /// Every particle on one thread: what a slot puts on its second particle is added
+    /// to that particle's F_b at once (see the module documentation). Returns what
+    /// [`FirstBody::run`] returns.
+    fn run_serial(
+        &self,
+        slots: &mut [Contact],
+        wall_slots: &mut [Contact],
+        force: &mut [Vector3<f64>],
+        torque: &mut [Vector3<f64>],
+    ) -> (f64, usize) {
+        // F_b and its torque, from zero.
+        force.fill(Vector3::zeros());
+        torque.fill(Vector3::zeros());
+        let (mut max, mut count) = (0.0f64, 0usize);
+        for ia in 0..force.len() {
+            let (s0, s1) = (self.a_start[ia] as usize, self.a_start[ia + 1] as usize);
+            let (w0, w1) = (
+                self.wall_start[ia] as usize,
+                self.wall_start[ia + 1] as usize,
+            );
+            let (fi, ti, m, c) = self.particle(
+                ia,
+                &mut slots[s0..s1],
+                &mut wall_slots[w0..w1],
+                |_, share| {
+                    if let Some((ib, f, t)) = share {
+                        force[ib] += f;
+                        torque[ib] += t;
+                    }
+                },
+            );
+            force[ia] = fi + force[ia];
+            torque[ia] = ti + torque[ia];
+            max = max.max(m);
+            count += c;
+        }
+        (max, count)
+    }
+
+    /// Particle `ia` and its slots as the first body (`slots`, `wall_slots`): returns
+    /// F_a and its torque, the largest squared contact force and the number of touching
+    /// slots. `share(s, Some((b, force, torque)))` receives what its particle slot `s`
+    /// puts on the second particle `b`; `share(s, None)` that slot `s` has just
+    /// separated (a slot that stays apart gets no call).
+    #[inline(always)]
+    fn particle(
+        &self,
+        ia: usize,
+        slots: &mut [Contact],
+        wall_slots: &mut [Contact],
+        mut share: impl FnMut(usize, Option<(usize, Vector3<f64>, Vector3<f64>)>),
+    ) -> (Vector3<f64>, Vector3<f64>, f64, usize) {
+        let (setup, p) = (self.setup, self.p);
+        let (mut max, mut count) = (0.0f64, 0usize);
+        let mut fi = setup.gravity * p.mass[ia];
+        if let Some(e) = p.external_force.get(ia) {
+            fi += e;
+        }
+        let mut ti = Vector3::zeros();
+        for (s, c) in slots.iter_mut().enumerate() {
+            let ib = c.b as usize;
+            let g = if p.fixed[ia] && p.fixed[ib] {
+                None
+            } else {
+                contact_sphere_sphere(&p.position[ia], p.radius[ia], &p.position[ib], p.radius[ib])
+            };
+            let Some(g) = g else {
+                // Separated now (a slot that stays apart is left as it is).
+                if c.is_active() {
+                    *c = Contact::inactive(c.a, c.b);
+                    share(s, None);
+                }
+                continue;
+            };
+            let r = resolve_contact(
+                setup,
+                p,
+                self.suppress_damping,
+                c,
+                Partner::Particle(ib),
+                &g,
+            );
+            fi += r.force;
+            ti += r.torque_a;
+            share(s, Some((ib, -r.force, r.torque_b)));
+            max = max.max(r.force.norm_squared());
+            count += 1;
+        }
+        for c in wall_slots.iter_mut() {
+            let wall = self.walls.wall_of(c.b as usize);
+            let g = if self.enabled.get(wall).copied().unwrap_or(true) {
+                self.walls
+                    .contact(c.b as usize, &p.position[ia], p.radius[ia])
+            } else {
+                None
+            };
+            let Some(g) = g else {
+                if c.is_active() {
+                    *c = Contact::inactive(c.a, c.b);
+                }
+                continue;
+            };
+            let r = resolve_contact(setup, p, self.suppress_damping, c, Partner::Wall(wall), &g);
+            fi += r.force;
+            ti += r.torque_a;
+            max = max.max(r.force.norm_squared());
+            count += 1;
+        }
+        (fi, ti, max, count)
     }
 }
 
@@ -443,10 +543,9 @@ fn resolve_contact(
     g: &ContactGeometry,
 ) -> Resolved {
     let a = c.a as usize;
-    if !c.active {
+    if !c.is_active() {
         // A new contact: no shear history (an inactive slot holds zeros).
         c.params = new_contact_law(setup, p, a, partner);
-        c.active = true;
     }
     let arm_a = g.normal * g.arm_a;
     let va = p.velocity[a] + p.angular_velocity[a].cross(&arm_a);
@@ -482,22 +581,20 @@ fn resolve_contact(
 /// The law of a new contact between particle `ia` and `partner` (SPEC §3.2 stiffness,
 /// §3.3 friction, §3.4 c = β_v·2√(m_eq k)).
 fn new_contact_law(setup: &DemSetup, p: &ParticleState, ia: usize, partner: Partner) -> ContactLaw {
-    let pa = &setup.particles[ia];
-    let mat_a = &setup.materials[pa.material];
+    let mat_a = &setup.materials[p.material[ia] as usize];
     let ma = p.mass[ia];
     let (pair, m_eq) = match partner {
         Partner::Particle(ib) => {
             let mb = p.mass[ib];
-            let pb = &setup.particles[ib];
             let pair = setup.stiffness.pair(
-                pa.radius,
+                p.radius[ia],
                 mat_a,
-                Some((pb.radius, &setup.materials[pb.material])),
+                Some((p.radius[ib], &setup.materials[p.material[ib] as usize])),
                 None,
                 setup.friction_pp,
             );
             // A fixed partner acts like a wall for the equivalent mass.
-            let m_eq = match (setup.damping.viscous_mass, pa.fixed, pb.fixed) {
+            let m_eq = match (setup.damping.viscous_mass, p.fixed[ia], p.fixed[ib]) {
                 (_, false, true) => ma,
                 (_, true, false) => mb,
                 (DampingMass::Equivalent, _, _) => ma * mb / (ma + mb),
@@ -510,7 +607,7 @@ fn new_contact_law(setup: &DemSetup, p: &ParticleState, ia: usize, partner: Part
             (
                 setup
                     .stiffness
-                    .pair(pa.radius, mat_a, None, Some(mw), setup.friction_pw),
+                    .pair(p.radius[ia], mat_a, None, Some(mw), setup.friction_pw),
                 ma,
             )
         }
@@ -574,7 +671,14 @@ mod tests {
                 .map(|&(a, b)| {
                     let mut c = Contact::inactive(a, b);
                     if rng.gen_bool(0.6) {
-                        c.active = true;
+                        c.params = ContactLaw::LinearSpringDashpot(LinearSpringDashpot {
+                            kn: 1.0,
+                            ks: 1.0,
+                            friction: 0.5,
+                            cn: 0.0,
+                            cs: 0.0,
+                            clamp_tension: false,
+                        });
                         c.shear = Vector3::new(f64::from(a), f64::from(b), rng.gen());
                         c.normal_force = -rng.gen::<f64>();
                     }
@@ -585,14 +689,16 @@ mod tests {
             let new_pairs: Vec<(u32, u32)> = universe
                 .iter()
                 .copied()
-                .filter(|k| slots.iter().any(|c| c.active && (c.a, c.b) == *k) || rng.gen_bool(0.4))
+                .filter(|k| {
+                    slots.iter().any(|c| c.is_active() && (c.a, c.b) == *k) || rng.gen_bool(0.4)
+                })
                 .collect();
             let expected: Vec<Contact> = new_pairs
                 .iter()
                 .map(|&(a, b)| {
                     slots
                         .iter()
-                        .find(|c| c.active && (c.a, c.b) == (a, b))
+                        .find(|c| c.is_active() && (c.a, c.b) == (a, b))
                         .copied()
                         .unwrap_or_else(|| Contact::inactive(a, b))
                 })

@@ -29,7 +29,8 @@ pub struct ParticleState {
     pub material: Vec<u32>,
     /// Fixed particles do not move.
     pub fixed: Vec<bool>,
-    /// External force held by the coupling between exchanges [N].
+    /// External force held by the coupling between exchanges [N]: one per particle, or
+    /// empty when there is none (a dry run holds no list of zeros).
     pub external_force: Vec<Vector3<f64>>,
     /// Force resultant of the last step without damping (unbalanced force) [N].
     pub force: Vec<Vector3<f64>>,
@@ -51,23 +52,27 @@ impl ParticleState {
 /// `b` (a scene part of `geometry::walls::WallSet`: a plane, a facet, one face of a
 /// container, …; parts are numbered from the resolved walls, so the state and the setup
 /// alone restore every contact). There is one slot per pair of the neighbour lists; the
-/// pair touches when `active`, and only then do `shear`, `normal_force` and `params`
-/// mean anything (an inactive slot holds zeros: a pair that separates loses its history,
-/// and its law is fixed again when it touches again).
+/// pair touches when its law is set ([`Contact::is_active`]), and only then do `shear`
+/// and `normal_force` mean anything (a slot apart holds zeros and [`ContactLaw::Apart`]:
+/// a pair that separates loses its history, and its law is fixed again when it touches
+/// again). 88 bytes: the law's variant is stored in a spare bit pattern of its own
+/// fields, so the slot needs no flag of its own.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(from = "ContactRecord", into = "ContactRecord")]
 pub struct Contact {
     pub a: u32,
     pub b: u32,
-    /// The bodies touch.
-    pub active: bool,
     /// Shear force on `a` [N], kept in the current tangent plane.
     pub shear: Vector3<f64>,
     /// Normal force on `a` along the normal from `a` to `b`, signed: negative in
     /// compression (spring + dashpot) [N]. Recorded for outputs.
     pub normal_force: f64,
-    /// Law and constants fixed when the contact was created.
+    /// Law and constants fixed when the contact was created; [`ContactLaw::Apart`] while
+    /// the pair does not touch.
     pub params: ContactLaw,
 }
+
+const _: () = assert!(std::mem::size_of::<Contact>() == 88);
 
 impl Contact {
     /// The slot of a pair that does not touch.
@@ -75,10 +80,61 @@ impl Contact {
         Contact {
             a,
             b,
-            active: false,
             shear: Vector3::zeros(),
             normal_force: 0.0,
-            params: ContactLaw::none(),
+            params: ContactLaw::Apart,
+        }
+    }
+
+    /// The bodies touch.
+    #[inline]
+    pub fn is_active(&self) -> bool {
+        !matches!(self.params, ContactLaw::Apart)
+    }
+}
+
+/// A contact as checkpoints store it: with an explicit flag, and the law of a slot apart
+/// written as a law of zero constants (the form of earlier versions, whose checkpoints
+/// therefore still load).
+#[derive(Serialize, Deserialize)]
+struct ContactRecord {
+    a: u32,
+    b: u32,
+    active: bool,
+    shear: Vector3<f64>,
+    normal_force: f64,
+    params: ContactLaw,
+}
+
+impl From<ContactRecord> for Contact {
+    fn from(r: ContactRecord) -> Self {
+        Contact {
+            a: r.a,
+            b: r.b,
+            shear: r.shear,
+            normal_force: r.normal_force,
+            params: if r.active {
+                r.params
+            } else {
+                ContactLaw::Apart
+            },
+        }
+    }
+}
+
+impl From<Contact> for ContactRecord {
+    fn from(c: Contact) -> Self {
+        ContactRecord {
+            a: c.a,
+            b: c.b,
+            active: c.is_active(),
+            shear: c.shear,
+            normal_force: c.normal_force,
+            params: if c.is_active() {
+                c.params
+            } else {
+                ContactLaw::none()
+            },
         }
     }
 }
@@ -105,22 +161,22 @@ pub struct DemState {
 impl DemState {
     /// Particle–particle contacts touching now.
     pub fn contact_count(&self) -> usize {
-        self.contacts.iter().filter(|c| c.active).count()
+        self.contacts.iter().filter(|c| c.is_active()).count()
     }
 
     /// Particle–wall contacts touching now.
     pub fn wall_contact_count(&self) -> usize {
-        self.wall_contacts.iter().filter(|c| c.active).count()
+        self.wall_contacts.iter().filter(|c| c.is_active()).count()
     }
 
     /// The particle–particle contacts touching now.
     pub fn active_contacts(&self) -> impl Iterator<Item = &Contact> {
-        self.contacts.iter().filter(|c| c.active)
+        self.contacts.iter().filter(|c| c.is_active())
     }
 
     /// The particle–wall contacts touching now.
     pub fn active_wall_contacts(&self) -> impl Iterator<Item = &Contact> {
-        self.wall_contacts.iter().filter(|c| c.active)
+        self.wall_contacts.iter().filter(|c| c.is_active())
     }
 
     /// The initial state of a scene.
@@ -135,7 +191,7 @@ impl DemState {
             inertia: Vec::with_capacity(n),
             material: Vec::with_capacity(n),
             fixed: Vec::with_capacity(n),
-            external_force: vec![Vector3::zeros(); n],
+            external_force: Vec::new(),
             force: vec![Vector3::zeros(); n],
             torque: vec![Vector3::zeros(); n],
         };

@@ -73,16 +73,12 @@ fn damp(a: &mut Vector3<f64>, v: &Vector3<f64>, alpha: f64, mode: LocalDampingVe
     }
 }
 
-/// sgn with sgn(0) = 0 (SPEC §3.5).
+/// sgn with sgn(0) = 0 (and 0 for NaN) (SPEC §3.5). Without branches: the signs of a
+/// packing's accelerations are random, and a branch on each would be mispredicted half
+/// the time.
 #[inline]
 fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+    f64::from(i8::from(x > 0.0) - i8::from(x < 0.0))
 }
 
 /// Particles per parallel task of [`leap_frog`].

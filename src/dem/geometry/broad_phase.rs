@@ -16,7 +16,6 @@ pub struct BroadPhase {
     reference: Vec<Vector3<f64>>,
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
-    cell_of: Vec<u32>,
     scratch: Vec<u32>,
     builds: u64,
 }
@@ -93,12 +92,12 @@ impl BroadPhase {
         // Counting sort of particles into cells.
         self.cell_start.clear();
         self.cell_start.resize(ncell + 1, 0);
-        self.cell_of.clear();
-        for x in position {
+        let id = |x: &Vector3<f64>| {
             let c = cell(x);
-            let id = c[0] + dims[0] * (c[1] + dims[1] * c[2]);
-            self.cell_of.push(id as u32);
-            self.cell_start[id + 1] += 1;
+            c[0] + dims[0] * (c[1] + dims[1] * c[2])
+        };
+        for x in position {
+            self.cell_start[id(x) + 1] += 1;
         }
         for c in 0..ncell {
             self.cell_start[c + 1] += self.cell_start[c];
@@ -106,10 +105,12 @@ impl BroadPhase {
         self.cell_items.clear();
         self.cell_items.resize(n, 0);
         {
+            // The cells again (recomputed: cheaper in memory than a list of them).
             let mut fill: Vec<u32> = self.cell_start[..ncell].to_vec();
-            for (i, &c) in self.cell_of.iter().enumerate() {
-                self.cell_items[fill[c as usize] as usize] = i as u32;
-                fill[c as usize] += 1;
+            for (i, x) in position.iter().enumerate() {
+                let c = id(x);
+                self.cell_items[fill[c] as usize] = i as u32;
+                fill[c] += 1;
             }
         }
         for i in 0..n {

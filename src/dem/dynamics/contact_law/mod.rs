@@ -24,6 +24,8 @@ pub use linear_spring_dashpot::LinearSpringDashpot;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactLaw {
+    /// The slot of a pair that does not touch: no law yet (never evaluated).
+    Apart,
     LinearSpringDashpot(LinearSpringDashpot),
 }
 
@@ -53,11 +55,15 @@ impl ContactLaw {
     ) -> ContactForceOnA {
         match self {
             ContactLaw::LinearSpringDashpot(p) => p.force(normal, overlap, v_rel, shear_old, dt),
+            ContactLaw::Apart => ContactForceOnA {
+                force: Vector3::zeros(),
+                shear: Vector3::zeros(),
+                normal: 0.0,
+            },
         }
     }
 
-    /// The same law without any dashpot (a PFC first step, SPEC §3.6).
-    /// The placeholder law of a contact slot whose pair does not touch (all constants 0).
+    /// A law of zero constants: how checkpoints write the law of a slot apart.
     pub fn none() -> Self {
         ContactLaw::LinearSpringDashpot(LinearSpringDashpot {
             kn: 0.0,
@@ -69,8 +75,10 @@ impl ContactLaw {
         })
     }
 
+    /// The same law without any dashpot (a PFC first step, SPEC §3.6).
     pub fn undamped(&self) -> Self {
         match *self {
+            ContactLaw::Apart => ContactLaw::Apart,
             ContactLaw::LinearSpringDashpot(p) => {
                 ContactLaw::LinearSpringDashpot(LinearSpringDashpot {
                     cn: 0.0,
