@@ -76,12 +76,17 @@ fn one_and_two_threads_give_the_same_bits() {
     assert!(serial.contact_count() > 1000, "a packing in contact");
     let (one, _) = run(Some(1), steps);
     let (two, _) = run(Some(2), steps);
+    let (three, _) = run(Some(3), steps);
     let reference = bits(&serial);
     assert!(
         bits(&one) == reference,
         "a pool of one thread changed the result"
     );
     assert!(bits(&two) == reference, "two threads changed the result");
+    assert!(
+        bits(&three) == reference,
+        "three threads changed the result"
+    );
 }
 
 /// A run that changes its thread count between steps (one thread: one pass with the

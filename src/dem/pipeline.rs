@@ -17,24 +17,25 @@
 //! * F_b(i) = from zero, what each slot with i as the second body puts on i, in partner
 //!   order (particles j < i by index);
 //!
-//! and F(i) = F_a(i) + F_b(i) (torques alike). On one thread the step makes one pass:
-//! particles in index order, each slot adding its share to F_b of its second particle at
-//! once (every j < i has passed before i is finished). Inside a rayon pool of several
-//! threads (`bench dem --threads`, `run --threads`) it makes two: pass 1 in parallel on
-//! blocks of particles, each slot leaving its second particle's share in a scratch slot;
-//! pass 2, each particle summing the scratch of its slots as the second body, listed at
-//! the rebuild. Neither pass writes what another particle reads, and both ways sum the
-//! same terms in the same order, so the results are the same bits on 1 and on T
-//! threads; the scratch of pass 2 (48 B per candidate pair) exists only on several
-//! threads.
+//! and F(i) = F_a(i) + F_b(i) (torques alike). The step visits the particles in index
+//! order, each slot adding its share to F_b of its second particle at once (every j < i
+//! has passed before i is finished). Inside a rayon pool of T > 1 threads (`bench dem
+//! --threads`, `run --threads`) the particles are cut into T blocks of consecutive
+//! indices holding about as many slots each, and each block runs that same loop on its
+//! own thread. A slot whose second particle lies in a later block ("crossing": few,
+//! along the cuts, since particles are numbered along a space-filling curve) is resolved
+//! first, on its own, and its results kept; each block then starts F_b of its particles
+//! from the crossing shares (partners in earlier blocks, so first in partner order) and
+//! takes the kept result wherever its loop meets a crossing slot. Every force is thus
+//! the same sum in the same order as on one thread: the results are the same bits on 1
+//! and on T threads.
 //!
-//! [`DemPipeline`] owns only scratch buffers (the broad phases, the partner lists, the
-//! second bodies' shares); everything that evolves lives in
+//! [`DemPipeline`] owns only scratch buffers (the broad phases, the slot lists, the
+//! blocks and their crossing slots); everything that evolves lives in
 //! [`DemState`], passed by reference, so a checkpoint is a serialisation of the state
 //! alone. Once the sizes are stable a step allocates nothing.
 
 use nalgebra::Vector3;
-use rayon::prelude::*;
 
 use super::dynamics::contact_law::{ContactLaw, LinearSpringDashpot};
 use super::dynamics::integrator::{leap_frog, BlockedDofs, StepControl};
@@ -46,15 +47,86 @@ use super::setup::{DampingMass, DemSetup, FirstStepMode};
 use super::state::{Contact, DemState, ParticleState};
 use super::stats::{ContactForce, DemStats};
 
-/// Particles per parallel task.
-const CHUNK: usize = 512;
+/// The result of a touching particle–particle slot this step: the force and torque on
+/// its first particle and the share of its second.
+#[derive(Debug, Clone, Copy)]
+struct Pair {
+    force_a: Vector3<f64>,
+    torque_a: Vector3<f64>,
+    force_b: Vector3<f64>,
+    torque_b: Vector3<f64>,
+}
 
-/// What a particle–particle slot puts on its second particle this step (zero when the
-/// pair does not touch).
-#[derive(Debug, Clone, Copy, Default)]
-struct OnB {
-    force: Vector3<f64>,
-    torque: Vector3<f64>,
+/// The cut of the particles into blocks for a step on several threads, with the
+/// crossing slots (see the module documentation). Made for the current slot lists and
+/// thread count.
+#[derive(Debug, Clone, Default)]
+struct Blocks {
+    threads: usize,
+    /// Block k holds particles `bounds[k]..bounds[k + 1]`.
+    bounds: Vec<usize>,
+    /// The crossing slots (indices into the particle slots), in slot order; those of
+    /// block k as the first body are `cross[cross_start[k]..cross_start[k + 1]]`.
+    cross: Vec<u32>,
+    cross_start: Vec<usize>,
+    /// Per crossing slot, its result this step (`None`: apart).
+    result: Vec<Option<Pair>>,
+    /// Particle i's crossing slots as the second body, in partner order:
+    /// `second[second_start[i]..second_start[i + 1]]` (indices into `cross`).
+    second_start: Vec<u32>,
+    second: Vec<u32>,
+}
+
+impl Blocks {
+    /// Blocks for `threads` threads over the slots listed by `a_start` (particle slot
+    /// ranges) with second particles `b`.
+    fn new(threads: usize, a_start: &[u32], slots: &[Contact]) -> Self {
+        let n = a_start.len() - 1;
+        let total = slots.len();
+        let mut bounds = vec![0usize];
+        for k in 1..threads {
+            let target = (total * k / threads) as u32;
+            let i = a_start[..n].partition_point(|&s| s < target);
+            bounds.push(i.max(*bounds.last().unwrap_or(&0)).min(n));
+        }
+        bounds.push(n);
+        let mut cross = Vec::new();
+        let mut cross_start = Vec::with_capacity(threads + 1);
+        for k in 0..threads {
+            cross_start.push(cross.len());
+            let (lo, hi) = (bounds[k], bounds[k + 1]);
+            let slot_range = a_start[lo] as usize..a_start[hi] as usize;
+            for s in slot_range {
+                if slots[s].b as usize >= hi {
+                    cross.push(s as u32);
+                }
+            }
+        }
+        cross_start.push(cross.len());
+        let mut second_start = Vec::new();
+        starts(
+            &mut second_start,
+            n,
+            cross.iter().map(|&s| slots[s as usize].b),
+        );
+        // `cross` is in slot order, so each particle's list fills in increasing a.
+        let mut second = vec![0u32; cross.len()];
+        let mut fill = second_start.clone();
+        for (x, &s) in cross.iter().enumerate() {
+            let b = slots[s as usize].b as usize;
+            second[fill[b] as usize] = x as u32;
+            fill[b] += 1;
+        }
+        Blocks {
+            threads,
+            bounds,
+            result: vec![None; cross.len()],
+            cross,
+            cross_start,
+            second_start,
+            second,
+        }
+    }
 }
 
 /// Scratch of the DEM step.
@@ -63,17 +135,11 @@ pub struct DemPipeline {
     broad: BroadPhase,
     wall_broad: WallBroadPhase,
     walls: WallSet,
-    /// Per particle–particle slot, what it puts on its second particle (on several
-    /// threads only; `second_listed` tells whether it and the lists below belong to the
-    /// current slots).
-    on_b: Vec<OnB>,
     /// The slots of particle i as the first body: `a_start[i]..a_start[i + 1]`.
     a_start: Vec<u32>,
-    /// Its slots as the second body: `b_slots[b_start[i]..b_start[i + 1]]` (on several
-    /// threads only).
-    b_start: Vec<u32>,
-    b_slots: Vec<u32>,
-    second_listed: bool,
+    /// The blocks of a step on several threads (`None` until one runs, and after the
+    /// lists change).
+    blocks: Option<Blocks>,
     /// Its wall slots: `wall_start[i]..wall_start[i + 1]`.
     wall_start: Vec<u32>,
     /// Per block of the leap-frog, its statistics.
@@ -166,11 +232,8 @@ impl DemPipeline {
             broad: BroadPhase::new(skin),
             wall_broad: WallBroadPhase::new(skin),
             walls: WallSet::new(&setup.walls),
-            on_b: Vec::new(),
             a_start: Vec::new(),
-            b_start: Vec::new(),
-            b_slots: Vec::new(),
-            second_listed: false,
+            blocks: None,
             wall_start: Vec::new(),
             block_sums: Vec::new(),
             blocked: BlockedDofs::parse(&setup.blocked_dofs).unwrap_or_default(),
@@ -202,25 +265,7 @@ impl DemPipeline {
             n,
             self.wall_broad.pairs().iter().map(|p| p.0),
         );
-        self.second_listed = false;
-    }
-
-    /// The scratch of the two-pass step: zero shares, and each particle's slots as the
-    /// second body.
-    fn list_second_bodies(&mut self, n: usize) {
-        let pairs = self.broad.pairs();
-        self.on_b.clear();
-        self.on_b.resize(pairs.len(), OnB::default());
-        starts(&mut self.b_start, n, pairs.iter().map(|p| p.1));
-        // Pairs are sorted by (a, b): each particle's list fills in increasing a.
-        self.b_slots.clear();
-        self.b_slots.resize(pairs.len(), 0);
-        let mut fill = self.b_start.clone();
-        for (k, &(_, b)) in pairs.iter().enumerate() {
-            self.b_slots[fill[b as usize] as usize] = k as u32;
-            fill[b as usize] += 1;
-        }
-        self.second_listed = true;
+        self.blocks = None;
     }
 
     /// Advance `state` by one step of `setup.dt`.
@@ -247,13 +292,13 @@ impl DemPipeline {
             remap(&mut state.wall_contacts, self.wall_broad.pairs());
             self.list_slots(n);
         }
-        if parallel && !self.second_listed {
-            self.list_second_bodies(n);
-        } else if !parallel && self.second_listed {
-            // The shares are not kept up to date on one thread.
-            self.second_listed = false;
-            self.on_b = Vec::new();
-            self.b_slots = Vec::new();
+        let threads = if parallel {
+            rayon::current_num_threads()
+        } else {
+            1
+        };
+        if threads > 1 && self.blocks.as_ref().map(|b| b.threads) != Some(threads) {
+            self.blocks = Some(Blocks::new(threads, &self.a_start, &state.contacts));
         }
 
         // Each particle and its slots as the first body. The force and torque arrays are
@@ -269,51 +314,27 @@ impl DemPipeline {
             a_start: &self.a_start,
             wall_start: &self.wall_start,
             suppress_damping,
-            parallel,
         };
-        let (max_force2, contacts) = if parallel {
-            first_body.run(
+        let (max_force2, contacts) = match self.blocks.as_mut().filter(|_| threads > 1) {
+            None => first_body.block(
                 0,
                 &mut state.contacts,
                 &mut state.wall_contacts,
-                &mut self.on_b,
                 &mut force,
                 &mut torque,
-            )
-        } else {
-            first_body.run_serial(
+                Crossing::NONE,
+            ),
+            Some(blocks) => first_body.blocks(
+                blocks,
                 &mut state.contacts,
                 &mut state.wall_contacts,
                 &mut force,
                 &mut torque,
-            )
+            ),
         };
         state.particles.force = force;
         state.particles.torque = torque;
-
-        // Pass 2 (several threads): each particle and its slots as the second body.
         let p = &mut state.particles;
-        if parallel {
-            let (on_b, b_start, b_slots) = (&self.on_b, &self.b_start, &self.b_slots);
-            let second = |base: usize, force: &mut [Vector3<f64>], torque: &mut [Vector3<f64>]| {
-                for (k, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-                    let i = base + k;
-                    let (mut fb, mut tb) = (Vector3::zeros(), Vector3::zeros());
-                    for &slot in &b_slots[b_start[i] as usize..b_start[i + 1] as usize] {
-                        let s = &on_b[slot as usize];
-                        fb += s.force;
-                        tb += s.torque;
-                    }
-                    *f += fb;
-                    *t += tb;
-                }
-            };
-            p.force
-                .par_chunks_mut(CHUNK)
-                .zip(p.torque.par_chunks_mut(CHUNK))
-                .enumerate()
-                .for_each(|(c, (f, t))| second(c * CHUNK, f, t));
-        }
 
         let control = StepControl {
             dt,
@@ -343,7 +364,29 @@ impl DemPipeline {
     }
 }
 
-/// Pass 1 of the step over a block of particles (see the module documentation).
+/// The crossing slots a block meets (see the module documentation): the kept results
+/// of its own crossing slots as the first body, in slot order, and, for its particles
+/// as second bodies, the lists into all kept results.
+#[derive(Clone, Copy)]
+struct Crossing<'a> {
+    own: &'a [Option<Pair>],
+    /// Its particles' lists (`second_start` indexed by particle, into `results`).
+    second_start: &'a [u32],
+    second: &'a [u32],
+    results: &'a [Option<Pair>],
+}
+
+impl Crossing<'_> {
+    /// A block without crossing slots (the whole scene on one thread).
+    const NONE: Crossing<'static> = Crossing {
+        own: &[],
+        second_start: &[],
+        second: &[],
+        results: &[],
+    };
+}
+
+/// Each particle and its slots as the first body (see the module documentation).
 struct FirstBody<'a> {
     setup: &'a DemSetup,
     p: &'a ParticleState,
@@ -352,173 +395,211 @@ struct FirstBody<'a> {
     a_start: &'a [u32],
     wall_start: &'a [u32],
     suppress_damping: bool,
-    parallel: bool,
 }
 
 impl FirstBody<'_> {
-    /// Particles `base..base + force.len()`, whose slots are `slots` and `wall_slots`
-    /// (and `on_b`, alongside `slots`). Returns the largest squared contact force and
-    /// the number of touching slots. Halves the block on the rayon pool while it is
-    /// larger than [`CHUNK`] and the step runs in parallel.
-    fn run(
+    /// The step on several threads: the crossing slots first, then every block on its
+    /// own thread. Returns what [`FirstBody::block`] returns, for all particles.
+    fn blocks(
+        &self,
+        blocks: &mut Blocks,
+        slots: &mut [Contact],
+        wall_slots: &mut [Contact],
+        force: &mut [Vector3<f64>],
+        torque: &mut [Vector3<f64>],
+    ) -> (f64, usize) {
+        let (mut max, mut count) = (0.0f64, 0usize);
+        for (x, &s) in blocks.cross.iter().enumerate() {
+            let c = &mut slots[s as usize];
+            let r = self.pair(c.a as usize, c);
+            if let Some(r) = &r {
+                max = max.max(r.force_a.norm_squared());
+                count += 1;
+            }
+            blocks.result[x] = r;
+        }
+        let (m, c) = self.split(
+            &*blocks,
+            0,
+            blocks.threads,
+            slots,
+            wall_slots,
+            force,
+            torque,
+        );
+        (max.max(m), count + c)
+    }
+
+    /// Blocks `k0..k1` of `blocks` (their slots and arrays given), halved on the rayon
+    /// pool down to single blocks (no allocation).
+    #[allow(clippy::too_many_arguments)]
+    fn split(
+        &self,
+        blocks: &Blocks,
+        k0: usize,
+        k1: usize,
+        slots: &mut [Contact],
+        wall_slots: &mut [Contact],
+        force: &mut [Vector3<f64>],
+        torque: &mut [Vector3<f64>],
+    ) -> (f64, usize) {
+        let b = &blocks.bounds;
+        if k1 - k0 == 1 {
+            let own = &blocks.result[blocks.cross_start[k0]..blocks.cross_start[k1]];
+            let crossing = Crossing {
+                own,
+                second_start: &blocks.second_start,
+                second: &blocks.second,
+                results: &blocks.result,
+            };
+            return self.block(b[k0], slots, wall_slots, force, torque, crossing);
+        }
+        let mid = (k0 + k1) / 2;
+        let cut = (self.a_start[b[mid]] - self.a_start[b[k0]]) as usize;
+        let wall_cut = (self.wall_start[b[mid]] - self.wall_start[b[k0]]) as usize;
+        let (s0, s1) = slots.split_at_mut(cut);
+        let (w0, w1) = wall_slots.split_at_mut(wall_cut);
+        let (f0, f1) = force.split_at_mut(b[mid] - b[k0]);
+        let (t0, t1) = torque.split_at_mut(b[mid] - b[k0]);
+        let (x, y) = rayon::join(
+            || self.split(blocks, k0, mid, s0, w0, f0, t0),
+            || self.split(blocks, mid, k1, s1, w1, f1, t1),
+        );
+        (x.0.max(y.0), x.1 + y.1)
+    }
+
+    /// Particles `base..base + force.len()`, whose slots are `slots` and `wall_slots`,
+    /// in index order: F_b of each from zero (after the kept shares of `crossing`), each
+    /// slot's share added to its second particle at once, then F = F_a + F_b. Returns the
+    /// largest squared contact force and the number of touching slots (crossing slots
+    /// not counted: [`FirstBody::blocks`] counts them).
+    fn block(
         &self,
         base: usize,
         slots: &mut [Contact],
         wall_slots: &mut [Contact],
-        on_b: &mut [OnB],
         force: &mut [Vector3<f64>],
         torque: &mut [Vector3<f64>],
+        crossing: Crossing<'_>,
     ) -> (f64, usize) {
-        let n = force.len();
-        if self.parallel && n > CHUNK {
-            let mid = n / 2;
-            let cut = (self.a_start[base + mid] - self.a_start[base]) as usize;
-            let wall_cut = (self.wall_start[base + mid] - self.wall_start[base]) as usize;
-            let (s0, s1) = slots.split_at_mut(cut);
-            let (w0, w1) = wall_slots.split_at_mut(wall_cut);
-            let (o0, o1) = on_b.split_at_mut(cut);
-            let (f0, f1) = force.split_at_mut(mid);
-            let (t0, t1) = torque.split_at_mut(mid);
-            let (x, y) = rayon::join(
-                || self.run(base, s0, w0, o0, f0, t0),
-                || self.run(base + mid, s1, w1, o1, f1, t1),
-            );
-            return (x.0.max(y.0), x.1 + y.1);
-        }
-        let (mut max, mut count) = (0.0f64, 0usize);
-        let (mut k, mut kw) = (0usize, 0usize);
-        for (i, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-            let ia = base + i;
-            let end = (self.a_start[ia + 1] - self.a_start[base]) as usize;
-            let wall_end = (self.wall_start[ia + 1] - self.wall_start[base]) as usize;
-            let own = &mut on_b[k..end];
-            let (fi, ti, m, c) = self.particle(
-                ia,
-                &mut slots[k..end],
-                &mut wall_slots[kw..wall_end],
-                |s, share| {
-                    own[s] =
-                        share.map_or(OnB::default(), |(_, force, torque)| OnB { force, torque })
-                },
-            );
-            (k, kw) = (end, wall_end);
-            *f = fi;
-            *t = ti;
-            max = max.max(m);
-            count += c;
-        }
-        (max, count)
-    }
-
-    /// Every particle on one thread: what a slot puts on its second particle is added
-    /// to that particle's F_b at once (see the module documentation). Returns what
-    /// [`FirstBody::run`] returns.
-    fn run_serial(
-        &self,
-        slots: &mut [Contact],
-        wall_slots: &mut [Contact],
-        force: &mut [Vector3<f64>],
-        torque: &mut [Vector3<f64>],
-    ) -> (f64, usize) {
-        // F_b and its torque, from zero.
-        force.fill(Vector3::zeros());
-        torque.fill(Vector3::zeros());
-        let (mut max, mut count) = (0.0f64, 0usize);
-        for ia in 0..force.len() {
-            let (s0, s1) = (self.a_start[ia] as usize, self.a_start[ia + 1] as usize);
-            let (w0, w1) = (
-                self.wall_start[ia] as usize,
-                self.wall_start[ia + 1] as usize,
-            );
-            let (fi, ti, m, c) = self.particle(
-                ia,
-                &mut slots[s0..s1],
-                &mut wall_slots[w0..w1],
-                |_, share| {
-                    if let Some((ib, f, t)) = share {
-                        force[ib] += f;
-                        torque[ib] += t;
+        let (p, n) = (self.p, force.len());
+        let end = base + n;
+        // F_b and its torque: from zero, the shares of partners in earlier blocks first.
+        for (k, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+            let (mut fb, mut tb) = (Vector3::zeros(), Vector3::zeros());
+            if !crossing.second_start.is_empty() {
+                let i = base + k;
+                let list = crossing.second_start[i] as usize..crossing.second_start[i + 1] as usize;
+                for &x in &crossing.second[list] {
+                    if let Some(r) = &crossing.results[x as usize] {
+                        fb += r.force_b;
+                        tb += r.torque_b;
                     }
-                },
-            );
-            force[ia] = fi + force[ia];
-            torque[ia] = ti + torque[ia];
-            max = max.max(m);
-            count += c;
+                }
+            }
+            *f = fb;
+            *t = tb;
+        }
+        let (mut max, mut count) = (0.0f64, 0usize);
+        let mut own = crossing.own.iter();
+        let s_base = self.a_start[base] as usize;
+        let w_base = self.wall_start[base] as usize;
+        for ia in base..end {
+            let mut fi = self.setup.gravity * p.mass[ia];
+            if let Some(e) = p.external_force.get(ia) {
+                fi += e;
+            }
+            let mut ti = Vector3::zeros();
+            let range = self.a_start[ia] as usize - s_base..self.a_start[ia + 1] as usize - s_base;
+            for c in &mut slots[range] {
+                let ib = c.b as usize;
+                let r = if ib >= end {
+                    // Crossing: resolved before the blocks.
+                    match own.next() {
+                        Some(Some(r)) => *r,
+                        _ => continue,
+                    }
+                } else {
+                    let Some(r) = self.pair(ia, c) else {
+                        continue;
+                    };
+                    force[ib - base] += r.force_b;
+                    torque[ib - base] += r.torque_b;
+                    max = max.max(r.force_a.norm_squared());
+                    count += 1;
+                    r
+                };
+                fi += r.force_a;
+                ti += r.torque_a;
+            }
+            let range =
+                self.wall_start[ia] as usize - w_base..self.wall_start[ia + 1] as usize - w_base;
+            for c in &mut wall_slots[range] {
+                let wall = self.walls.wall_of(c.b as usize);
+                let g = if self.enabled.get(wall).copied().unwrap_or(true) {
+                    self.walls
+                        .contact(c.b as usize, &p.position[ia], p.radius[ia])
+                } else {
+                    None
+                };
+                let Some(g) = g else {
+                    if c.is_active() {
+                        *c = Contact::inactive(c.a, c.b);
+                    }
+                    continue;
+                };
+                let r = resolve_contact(
+                    self.setup,
+                    p,
+                    self.suppress_damping,
+                    c,
+                    Partner::Wall(wall),
+                    &g,
+                );
+                fi += r.force;
+                ti += r.torque_a;
+                max = max.max(r.force.norm_squared());
+                count += 1;
+            }
+            let k = ia - base;
+            force[k] = fi + force[k];
+            torque[k] = ti + torque[k];
         }
         (max, count)
     }
 
-    /// Particle `ia` and its slots as the first body (`slots`, `wall_slots`): returns
-    /// F_a and its torque, the largest squared contact force and the number of touching
-    /// slots. `share(s, Some((b, force, torque)))` receives what its particle slot `s`
-    /// puts on the second particle `b`; `share(s, None)` that slot `s` has just
-    /// separated (a slot that stays apart gets no call).
+    /// The particle–particle slot `c` of particle `ia` as the first body: its result if
+    /// the pair touches (the slot updated), `None` if not (a slot that has just
+    /// separated is emptied).
     #[inline(always)]
-    fn particle(
-        &self,
-        ia: usize,
-        slots: &mut [Contact],
-        wall_slots: &mut [Contact],
-        mut share: impl FnMut(usize, Option<(usize, Vector3<f64>, Vector3<f64>)>),
-    ) -> (Vector3<f64>, Vector3<f64>, f64, usize) {
-        let (setup, p) = (self.setup, self.p);
-        let (mut max, mut count) = (0.0f64, 0usize);
-        let mut fi = setup.gravity * p.mass[ia];
-        if let Some(e) = p.external_force.get(ia) {
-            fi += e;
-        }
-        let mut ti = Vector3::zeros();
-        for (s, c) in slots.iter_mut().enumerate() {
-            let ib = c.b as usize;
-            let g = if p.fixed[ia] && p.fixed[ib] {
-                None
-            } else {
-                contact_sphere_sphere(&p.position[ia], p.radius[ia], &p.position[ib], p.radius[ib])
-            };
-            let Some(g) = g else {
-                // Separated now (a slot that stays apart is left as it is).
-                if c.is_active() {
-                    *c = Contact::inactive(c.a, c.b);
-                    share(s, None);
-                }
-                continue;
-            };
-            let r = resolve_contact(
-                setup,
-                p,
-                self.suppress_damping,
-                c,
-                Partner::Particle(ib),
-                &g,
-            );
-            fi += r.force;
-            ti += r.torque_a;
-            share(s, Some((ib, -r.force, r.torque_b)));
-            max = max.max(r.force.norm_squared());
-            count += 1;
-        }
-        for c in wall_slots.iter_mut() {
-            let wall = self.walls.wall_of(c.b as usize);
-            let g = if self.enabled.get(wall).copied().unwrap_or(true) {
-                self.walls
-                    .contact(c.b as usize, &p.position[ia], p.radius[ia])
-            } else {
-                None
-            };
-            let Some(g) = g else {
-                if c.is_active() {
-                    *c = Contact::inactive(c.a, c.b);
-                }
-                continue;
-            };
-            let r = resolve_contact(setup, p, self.suppress_damping, c, Partner::Wall(wall), &g);
-            fi += r.force;
-            ti += r.torque_a;
-            max = max.max(r.force.norm_squared());
-            count += 1;
-        }
-        (fi, ti, max, count)
+    fn pair(&self, ia: usize, c: &mut Contact) -> Option<Pair> {
+        let p = self.p;
+        let ib = c.b as usize;
+        let g = if p.fixed[ia] && p.fixed[ib] {
+            None
+        } else {
+            contact_sphere_sphere(&p.position[ia], p.radius[ia], &p.position[ib], p.radius[ib])
+        };
+        let Some(g) = g else {
+            if c.is_active() {
+                *c = Contact::inactive(c.a, c.b);
+            }
+            return None;
+        };
+        let r = resolve_contact(
+            self.setup,
+            p,
+            self.suppress_damping,
+            c,
+            Partner::Particle(ib),
+            &g,
+        );
+        Some(Pair {
+            force_a: r.force,
+            torque_a: r.torque_a,
+            force_b: -r.force,
+            torque_b: r.torque_b,
+        })
     }
 }
 
