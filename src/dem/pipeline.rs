@@ -24,7 +24,7 @@
 //! indices holding about as many slots each, and each block runs that same loop on its
 //! own thread. A slot whose second particle lies in a later block ("crossing": few,
 //! along the cuts, since particles are numbered along a space-filling curve) is resolved
-//! first, on its own, and its results kept; each block then starts F_b of its particles
+//! first, on its own (these slots in parallel too), and its results kept; each block then starts F_b of its particles
 //! from the crossing shares (partners in earlier blocks, so first in partner order) and
 //! takes the kept result wherever its loop meets a crossing slot. Every force is thus
 //! the same sum in the same order as on one thread: the results are the same bits on 1
@@ -408,16 +408,15 @@ impl FirstBody<'_> {
         force: &mut [Vector3<f64>],
         torque: &mut [Vector3<f64>],
     ) -> (f64, usize) {
-        let (mut max, mut count) = (0.0f64, 0usize);
-        for (x, &s) in blocks.cross.iter().enumerate() {
-            let c = &mut slots[s as usize];
-            let r = self.pair(c.a as usize, c);
-            if let Some(r) = &r {
-                max = max.max(r.force_a.norm_squared());
-                count += 1;
-            }
-            blocks.result[x] = r;
-        }
+        let (max, count) = {
+            let Blocks {
+                threads,
+                cross,
+                result,
+                ..
+            } = &mut *blocks;
+            self.resolve_crossing(*threads, 0, cross, result, slots)
+        };
         let (m, c) = self.split(
             &*blocks,
             0,
@@ -428,6 +427,43 @@ impl FirstBody<'_> {
             torque,
         );
         (max.max(m), count + c)
+    }
+
+    /// The crossing slots `cross` (indices into `slots`, in slot order), their results
+    /// into `result`, in parallel: halved on the rayon pool `parts` times (a crossing
+    /// slot is resolved on its own, so any cut of the list gives the same results).
+    /// Returns the largest squared contact force and the number of touching ones.
+    fn resolve_crossing(
+        &self,
+        parts: usize,
+        first: usize,
+        cross: &[u32],
+        result: &mut [Option<Pair>],
+        slots: &mut [Contact],
+    ) -> (f64, usize) {
+        if parts > 1 && cross.len() > 64 {
+            let mid = cross.len() / 2;
+            // Slots of the first half lie before the first slot of the second.
+            let cut = cross[mid] as usize - first;
+            let (s0, s1) = slots.split_at_mut(cut);
+            let (r0, r1) = result.split_at_mut(mid);
+            let (c0, c1) = cross.split_at(mid);
+            let (x, y) = rayon::join(
+                || self.resolve_crossing(parts / 2, first, c0, r0, s0),
+                || self.resolve_crossing(parts - parts / 2, first + cut, c1, r1, s1),
+            );
+            return (x.0.max(y.0), x.1 + y.1);
+        }
+        let (mut max, mut count) = (0.0f64, 0usize);
+        for (r, &s) in result.iter_mut().zip(cross) {
+            let c = &mut slots[s as usize - first];
+            *r = self.pair(c.a as usize, c);
+            if let Some(r) = r {
+                max = max.max(r.force_a.norm_squared());
+                count += 1;
+            }
+        }
+        (max, count)
     }
 
     /// Blocks `k0..k1` of `blocks` (their slots and arrays given), halved on the rayon

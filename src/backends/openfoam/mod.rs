@@ -16,7 +16,8 @@
 //! its log instead of a hang. Every frame read and write has a deadline (the MESH frame
 //! [`OpenFoamBackend::STARTUP_TIMEOUT`], at least `run.stall_timeout`; an OUTPUT frame
 //! `max(run.stall_timeout, 50 × the slowest fluid step so far)`, measured from the INPUT
-//! frame's write to the OUTPUT frame's end; `backends::process` `stall.rs`): a solver that
+//! frame's write to the OUTPUT frame's end; a checkpoint's SNAP frame, the reply to SAVE,
+//! the same; `backends::process` `stall.rs`): a solver that
 //! misses it (stopped, looping) is reported with its state and the end of its log, and
 //! killed. Dropping a running backend first offers the solver an END
 //! frame (so the last time folder is written) and kills it if it does not exit promptly.
@@ -702,13 +703,17 @@ impl CfdBackend for OpenFoamBackend {
                 "{PROGRAM} has already finished"
             )));
         }
+        // SNAP is a reply like OUTPUT, with a reply's deadline: a solver that stalls while
+        // a checkpoint is taken is noticed as in a step (start-up's limit would leave the
+        // run waiting for minutes).
+        self.child.request_sent(1);
         if let Err(e) = self.send(|mut w| frames::write_save(&mut w)) {
             if e.kind() == io::ErrorKind::TimedOut {
                 return Err(self.stalled(Some("it to take the SAVE frame")));
             }
             return Err(self.child_failed(format!("sending the SAVE frame: {e}")));
         }
-        let deadline = self.child.begin_wait(Wait::Startup(Self::STARTUP_TIMEOUT));
+        let deadline = self.child.begin_wait(Wait::Reply);
         let snap = {
             let mut r = ChildPipeReader {
                 file: &mut self.from_solver,
