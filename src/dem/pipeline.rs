@@ -24,9 +24,10 @@
 //! indices holding about as many slots each, and each block runs that same loop on its
 //! own thread. A slot whose second particle lies in a later block ("crossing": few,
 //! along the cuts, since particles are numbered along a space-filling curve) is resolved
-//! first, on its own (these slots in parallel too), and its results kept; each block then starts F_b of its particles
-//! from the crossing shares (partners in earlier blocks, so first in partner order) and
-//! takes the kept result wherever its loop meets a crossing slot. Every force is thus
+//! first, on its own (the crossing slots in parallel too), and its results kept; each
+//! block then starts F_b of its particles from the crossing shares (partners in earlier
+//! blocks, so first in partner order) and takes the kept result wherever its loop meets
+//! a crossing slot. Every force is thus
 //! the same sum in the same order as on one thread: the results are the same bits on 1
 //! and on T threads.
 //!
