@@ -29,10 +29,8 @@ impl DemBackend for NativeDem {
         }
         // None given, or all zero: the state holds none (an empty list, no memory).
         let held = &mut self.state.particles.external_force;
-        if external_forces.iter().all(|f| *f == Vector3::zeros()) {
-            held.clear();
-        } else {
-            held.clear();
+        held.clear();
+        if external_forces.iter().any(|f| *f != Vector3::zeros()) {
             held.extend_from_slice(external_forces);
         }
         for _ in 0..steps {
