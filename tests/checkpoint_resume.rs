@@ -121,12 +121,31 @@ fn stop_when(
     (status.code(), stderr, finished)
 }
 
-/// The bytes of the files [`files`] compares (0 before the folder exists).
+/// The bytes of the files [`files`] compares (0 before the folder exists), read while the
+/// run writes: a file or folder that goes away between the listing and its reading (a
+/// file written under a temporary name and renamed) counts 0, not as an error.
 fn output_bytes(dir: &Path) -> u64 {
-    if !dir.exists() {
-        return 0;
+    fn walk(d: &Path) -> u64 {
+        let Ok(entries) = std::fs::read_dir(d) else {
+            return 0;
+        };
+        let mut sum = 0;
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let Ok(meta) = std::fs::metadata(e.path()) else {
+                continue;
+            };
+            if meta.is_dir() {
+                if !name.starts_with("openfoam-") {
+                    sum += walk(&e.path());
+                }
+            } else if ![".yadefoam.lock", "summary.json", "checkpoint.bin"].contains(&&*name) {
+                sum += meta.len();
+            }
+        }
+        sum
     }
-    files(dir).iter().map(|(_, b)| b.len() as u64).sum()
+    walk(dir)
 }
 
 /// Every file of a run folder but the lock, the summary and the checkpoint, with its bytes.

@@ -1,6 +1,7 @@
 //! Cross-validation of the backend combinations on the 1D column cases (upward seepage at
-//! u* = 0.005 and 0.010 m/s, consolidation): each combination against native/native,
-//! on displacement, bottom pressure, settlement and the profile RMS over the pressure scale,
+//! u* = 0.005 m/s on every combination and 0.010 m/s on YADE/OpenFOAM, consolidation):
+//! each combination against native/native, on displacement, bottom pressure, settlement
+//! and the profile RMS over the pressure scale,
 //! with the tolerances of `reference/<case>/reference.toml` (`yadefoam::verify::cross`); and
 //! each combination against the analytical references (`yadefoam::verify::column`).
 //!
@@ -92,11 +93,19 @@ fn seepage_0_005_all_combinations() {
     }
 }
 
+/// The second velocity on YADE/OpenFOAM only: each engine's own path is crossed at
+/// u* = 0.005 m/s above, and the velocity enters the coupling code every combination
+/// shares; YADE/OpenFOAM is the combination of both external paths (the three at 0.010
+/// took 150 s of CI's 2 cores).
 #[test]
-fn seepage_0_010_all_combinations() {
-    let combos = combos();
-    if !combos.is_empty() {
-        cross("upward_seepage", &seepage_sets(0.010), None, &combos);
+fn seepage_0_010_yade_openfoam() {
+    if common::openfoam() && common::yade() {
+        cross(
+            "upward_seepage",
+            &seepage_sets(0.010),
+            None,
+            &[("yade", "openfoam")],
+        );
     }
 }
 
