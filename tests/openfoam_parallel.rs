@@ -213,7 +213,13 @@ fn a_checkpoint_on_two_ranks_resumes_on_two_with_the_same_bytes_and_on_one() {
     }
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let sets = ["run.duration=0.03"];
+    // 10 ms of settling (not the ~0.13 s to R < 1e-7): what is checked is the resume, not
+    // the settled column; the loading stage starts from the state reached.
+    let sets = [
+        "run.duration=0.03",
+        "settle.max_time=0.01",
+        "settle.at_max_time=continue",
+    ];
     let whole1 = run("consolidation", &[], &sets, 1, &d.join("whole1"));
     let whole2 = run("consolidation", &[], &sets, 2, &d.join("whole2"));
     // SIGINT once the loading stage has written half of its series: the run stops at the
