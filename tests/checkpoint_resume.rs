@@ -121,6 +121,18 @@ fn stop_when(
     (status.code(), stderr, finished)
 }
 
+/// Whether the entry `name` of a run folder (a folder when `dir`) is among what [`files`]
+/// compares: every file but the lock, the summary and the checkpoint, and every folder
+/// but the fluid solver's case folders (its own: a resumed stage continues in a fresh
+/// one; its fields come back to the run through the compared files).
+fn compared(name: &str, dir: bool) -> bool {
+    if dir {
+        !name.starts_with("openfoam-")
+    } else {
+        ![".yadefoam.lock", "summary.json", "checkpoint.bin"].contains(&name)
+    }
+}
+
 /// The bytes of the files [`files`] compares (0 before the folder exists), read while the
 /// run writes: a file or folder that goes away between the listing and its reading (a
 /// file written under a temporary name and renamed) counts 0, not as an error.
@@ -135,20 +147,21 @@ fn output_bytes(dir: &Path) -> u64 {
             let Ok(meta) = std::fs::metadata(e.path()) else {
                 continue;
             };
-            if meta.is_dir() {
-                if !name.starts_with("openfoam-") {
-                    sum += walk(&e.path());
-                }
-            } else if ![".yadefoam.lock", "summary.json", "checkpoint.bin"].contains(&&*name) {
-                sum += meta.len();
+            if !compared(&name, meta.is_dir()) {
+                continue;
             }
+            sum += if meta.is_dir() {
+                walk(&e.path())
+            } else {
+                meta.len()
+            };
         }
         sum
     }
     walk(dir)
 }
 
-/// Every file of a run folder but the lock, the summary and the checkpoint, with its bytes.
+/// Every file of a run folder that [`compared`] keeps, with its bytes.
 fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     fn walk(root: &Path, d: &Path, out: &mut Vec<(PathBuf, Vec<u8>)>) {
         let mut entries: Vec<_> = std::fs::read_dir(d).unwrap().map(|e| e.unwrap()).collect();
@@ -156,14 +169,12 @@ fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
         for e in entries {
             let p = e.path();
             let name = e.file_name().to_string_lossy().into_owned();
-            // The fluid solver's case folders are its own (a resumed stage continues in a
-            // fresh one); its fields come back to the run through the compared files.
-            if p.is_dir() && name.starts_with("openfoam-") {
+            if !compared(&name, p.is_dir()) {
                 continue;
             }
             if p.is_dir() {
                 walk(root, &p, out);
-            } else if ![".yadefoam.lock", "summary.json", "checkpoint.bin"].contains(&&*name) {
+            } else {
                 out.push((
                     p.strip_prefix(root).unwrap().to_path_buf(),
                     std::fs::read(&p).unwrap(),
