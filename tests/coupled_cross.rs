@@ -1,5 +1,6 @@
 //! Cross-validation of the backend combinations on the 1D column cases (upward seepage at
-//! u* = 0.005 m/s on every combination and 0.010 m/s on YADE/OpenFOAM, consolidation):
+//! u* = 0.005 m/s on every combination and 0.010 m/s on YADE/OpenFOAM, consolidation on
+//! every combination; one test per combination):
 //! each combination against native/native, on displacement, bottom pressure, settlement
 //! and the profile RMS over the pressure scale,
 //! with the tolerances of `reference/<case>/reference.toml` (`yadefoam::verify::cross`); and
@@ -16,7 +17,7 @@ use yadefoam::verify::cases::{consolidation_ci_sets, load_reference, seepage_ci_
 use yadefoam::verify::column::{verify_consolidation, verify_seepage, SeepageReference};
 use yadefoam::verify::cross::compare_column_runs;
 
-fn cross(case: &str, sets: &[String], p0: Option<f64>, combos: &[(&str, &str)]) {
+fn cross(case: &str, sets: &[String], p0: Option<f64>, (dem, cfd): (&str, &str)) {
     let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
     let sets = &sets[..];
     let dir = tempfile::tempdir().unwrap();
@@ -27,38 +28,32 @@ fn cross(case: &str, sets: &[String], p0: Option<f64>, combos: &[(&str, &str)]) 
         sets,
         &dir.path().join("native-native"),
     );
-    let mut failed = vec![];
-    for (dem, cfd) in combos {
-        let out = common::run(
-            case,
-            dem,
-            cfd,
-            sets,
-            &dir.path().join(format!("{dem}-{cfd}")),
-        );
-        let report =
-            compare_column_runs(&native, &out, &format!("{case} {sets:?} {dem}/{cfd}"), p0)
-                .unwrap();
-        println!("{report}");
-        if !report.all_passed() {
-            failed.push(report.title.clone());
-        }
-        // Each combination also meets the analytical references with the native tolerances.
-        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-        let loaded = load_reference(case, &sets).unwrap();
-        let analytical = match p0 {
-            None => verify_seepage(&out, &loaded).unwrap(),
-            Some(_) => verify_consolidation(&out, &loaded).unwrap(),
-        };
-        println!("{analytical}");
-        if !analytical.all_passed() {
-            failed.push(format!("{dem}/{cfd}: {}", analytical.title));
-        }
-    }
-    assert!(
-        failed.is_empty(),
-        "combinations beyond tolerance: {failed:?}"
+    let out = common::run(
+        case,
+        dem,
+        cfd,
+        sets,
+        &dir.path().join(format!("{dem}-{cfd}")),
     );
+    let mut failed = vec![];
+    let report =
+        compare_column_runs(&native, &out, &format!("{case} {sets:?} {dem}/{cfd}"), p0).unwrap();
+    println!("{report}");
+    if !report.all_passed() {
+        failed.push(report.title.clone());
+    }
+    // The combination also meets the analytical references with the native tolerances.
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let loaded = load_reference(case, &sets).unwrap();
+    let analytical = match p0 {
+        None => verify_seepage(&out, &loaded).unwrap(),
+        Some(_) => verify_consolidation(&out, &loaded).unwrap(),
+    };
+    println!("{analytical}");
+    if !analytical.all_passed() {
+        failed.push(format!("{dem}/{cfd}: {}", analytical.title));
+    }
+    assert!(failed.is_empty(), "beyond tolerance: {failed:?}");
 }
 
 /// The CI seepage run at superficial velocity `u` [m/s].
@@ -69,28 +64,49 @@ fn seepage_sets(u: f64) -> Vec<String> {
     sets
 }
 
-/// Every combination other than native/native whose programs are available.
-fn combos() -> Vec<(&'static str, &'static str)> {
-    let (of, yade) = (common::openfoam(), common::yade());
-    let mut v = vec![];
-    if of {
-        v.push(("native", "openfoam"));
+/// Whether the programs of combination `dem`/`cfd` are available (a missing one skips
+/// loudly in `common`, and fails under CI=true).
+fn available(dem: &str, cfd: &str) -> bool {
+    match (dem, cfd) {
+        ("yade", "openfoam") => common::yade_and_openfoam(),
+        ("yade", _) => common::yade(),
+        (_, "openfoam") => common::openfoam(),
+        _ => true,
     }
-    if yade {
-        v.push(("yade", "native"));
+}
+
+/// One test per combination, each against its own native/native run (a few seconds), so
+/// the test runner spreads the combinations over the cores.
+fn seepage(u: f64, dem: &str, cfd: &str) {
+    if available(dem, cfd) {
+        cross("upward_seepage", &seepage_sets(u), None, (dem, cfd));
     }
-    if of && yade {
-        v.push(("yade", "openfoam"));
+}
+
+fn consolidation(dem: &str, cfd: &str) {
+    if available(dem, cfd) {
+        cross(
+            "consolidation",
+            &consolidation_ci_sets(),
+            Some(200.0),
+            (dem, cfd),
+        );
     }
-    v
 }
 
 #[test]
-fn seepage_0_005_all_combinations() {
-    let combos = combos();
-    if !combos.is_empty() {
-        cross("upward_seepage", &seepage_sets(0.005), None, &combos);
-    }
+fn seepage_0_005_native_openfoam() {
+    seepage(0.005, "native", "openfoam");
+}
+
+#[test]
+fn seepage_0_005_yade_native() {
+    seepage(0.005, "yade", "native");
+}
+
+#[test]
+fn seepage_0_005_yade_openfoam() {
+    seepage(0.005, "yade", "openfoam");
 }
 
 /// The second velocity on YADE/OpenFOAM only: each engine's own path is crossed at
@@ -99,27 +115,22 @@ fn seepage_0_005_all_combinations() {
 /// took 150 s of CI's 2 cores).
 #[test]
 fn seepage_0_010_yade_openfoam() {
-    if common::openfoam() && common::yade() {
-        cross(
-            "upward_seepage",
-            &seepage_sets(0.010),
-            None,
-            &[("yade", "openfoam")],
-        );
-    }
+    seepage(0.010, "yade", "openfoam");
 }
 
 #[test]
-fn consolidation_all_combinations() {
-    let combos = combos();
-    if !combos.is_empty() {
-        cross(
-            "consolidation",
-            &consolidation_ci_sets(),
-            Some(200.0),
-            &combos,
-        );
-    }
+fn consolidation_native_openfoam() {
+    consolidation("native", "openfoam");
+}
+
+#[test]
+fn consolidation_yade_native() {
+    consolidation("yade", "native");
+}
+
+#[test]
+fn consolidation_yade_openfoam() {
+    consolidation("yade", "openfoam");
 }
 
 #[test]
