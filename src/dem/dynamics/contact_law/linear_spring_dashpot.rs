@@ -32,7 +32,7 @@ pub struct LinearSpringDashpot {
 
 impl LinearSpringDashpot {
     /// Evaluate the law (see [`super::ContactLaw::force`]).
-    #[inline]
+    #[inline(always)]
     pub fn force(
         &self,
         normal: &Vector3<f64>,

@@ -44,7 +44,7 @@ impl ContactLaw {
     /// Force on `a`. `normal`: unit normal from `a` to `b`; `overlap` δ > 0 [m];
     /// `v_rel`: velocity of `b`'s contact point relative to `a`'s [m/s]; `shear_old`:
     /// stored shear force on `a` [N] (zero for a new contact); `dt` [s].
-    #[inline]
+    #[inline(always)]
     pub fn force(
         &self,
         normal: &Vector3<f64>,
