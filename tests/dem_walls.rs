@@ -205,8 +205,10 @@ fn lattice(first: Vector3<f64>, counts: [usize; 3], seed: u64) -> String {
 
 #[test]
 fn packings_settle_in_an_open_box_and_in_a_capped_cylinder() {
-    // Frictional (30°), damped; after 2.5 s every particle is at rest inside, none has
-    // crossed a face, the largest wall overlap is a small fraction of a radius.
+    // Frictional (30°), damped; after 4 s every particle is at rest inside, none has
+    // crossed a face, the largest wall overlap is a small fraction of a radius. (In the
+    // box a last sphere creeps at ~1.2e-3 m/s from 1 s to 2.5 s before it stops: 2.5 s,
+    // the earlier length, passed or failed the 1e-3 m/s by rounding.)
     let boxed = case(
         2e4,
         30.0,
@@ -241,7 +243,7 @@ cap_start = true
         let mut d = load(&text);
         let n = d.state.particles.len();
         let mut max_overlap: f64 = 0.0;
-        for _ in 0..50 {
+        for _ in 0..80 {
             steps(&mut d, 1000);
             for c in d.state.active_wall_contacts() {
                 let r = d.state.particles.radius[c.a as usize];
