@@ -206,9 +206,10 @@ fn lattice(first: Vector3<f64>, counts: [usize; 3], seed: u64) -> String {
 #[test]
 fn packings_settle_in_an_open_box_and_in_a_capped_cylinder() {
     // Frictional (30°), damped; after 4 s every particle is at rest inside, none has
-    // crossed a face, the largest wall overlap is a small fraction of a radius. (In the
-    // box a last sphere creeps at ~1.2e-3 m/s from 1 s to 2.5 s before it stops: 2.5 s,
-    // the earlier length, passed or failed the 1e-3 m/s by rounding.)
+    // crossed a face, the largest wall overlap is a small fraction of a radius. (With the
+    // contact arithmetic rounded differently, a last sphere in the box crept at ~1.2e-3
+    // m/s from 1 s to 2.5 s and stopped by 3 s: 2.5 s, the earlier length, passed or
+    // failed the 1e-3 m/s by rounding.)
     let boxed = case(
         2e4,
         30.0,

@@ -665,14 +665,15 @@ fn resolve_contact(
         // A new contact: no shear history (an inactive slot holds zeros).
         c.params = new_contact_law(setup, p, a, partner);
     }
-    // The contact points' velocities, v + ω × r with r = n·arm_a from a and −n·arm_b from
-    // b, as one cross product: v_rel = v_b − v_a − (arm_b ω_b + arm_a ω_a) × n.
-    let v_rel = match partner {
+    let arm_a = g.normal * g.arm_a;
+    let va = p.velocity[a] + p.angular_velocity[a].cross(&arm_a);
+    let (v_rel, arm_b) = match partner {
         Partner::Particle(b) => {
-            let spin = p.angular_velocity[b] * g.arm_b + p.angular_velocity[a] * g.arm_a;
-            p.velocity[b] - p.velocity[a] - spin.cross(&g.normal)
+            let arm_b = g.normal * -g.arm_b;
+            let vb = p.velocity[b] + p.angular_velocity[b].cross(&arm_b);
+            (vb - va, arm_b)
         }
-        Partner::Wall(_) => -p.velocity[a] - (p.angular_velocity[a] * g.arm_a).cross(&g.normal),
+        Partner::Wall(_) => (-va, Vector3::zeros()),
     };
     let f = if suppress_damping {
         c.params
@@ -684,16 +685,13 @@ fn resolve_contact(
     };
     c.shear = f.shear;
     c.normal_force = f.normal;
-    // Torques r × F on a (r = n·arm_a, force F) and on b (r = −n·arm_b, force −F): both
-    // arm·(n × F).
-    let nf = g.normal.cross(&f.force);
     let torque_b = match partner {
-        Partner::Particle(_) => nf * g.arm_b,
+        Partner::Particle(_) => arm_b.cross(&-f.force),
         Partner::Wall(_) => Vector3::zeros(),
     };
     Resolved {
         force: f.force,
-        torque_a: nf * g.arm_a,
+        torque_a: arm_a.cross(&f.force),
         torque_b,
     }
 }

@@ -41,10 +41,8 @@ pub fn contact_sphere_sphere(
     let dist = dist2.sqrt();
     let overlap = sum - dist;
     let arm_a = ra - 0.5 * overlap;
-    // One division, three products (the normal is a unit vector to within rounding).
-    let inv = 1.0 / dist;
     Some(ContactGeometry {
-        normal: d * inv,
+        normal: d / dist,
         overlap,
         arm_a,
         arm_b: dist - arm_a,
@@ -78,9 +76,7 @@ mod tests {
         let g = contact_sphere_sphere(&Vector3::zeros(), 0.1, &Vector3::new(0.0, 0.0, 0.18), 0.1)
             .unwrap();
         assert!((g.overlap - 0.02).abs() < 1e-15);
-        // Along z exactly, unit to within rounding (d times 1/|d|).
-        assert_eq!((g.normal.x, g.normal.y), (0.0, 0.0));
-        assert!((g.normal.z - 1.0).abs() <= f64::EPSILON);
+        assert_eq!(g.normal, Vector3::new(0.0, 0.0, 1.0));
         assert!((g.arm_a - 0.09).abs() < 1e-15);
         assert!(
             contact_sphere_sphere(&Vector3::zeros(), 0.1, &Vector3::new(0.0, 0.0, 0.2), 0.1)
