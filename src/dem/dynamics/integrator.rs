@@ -147,11 +147,16 @@ pub fn leap_frog(
                 let mut alpha_dot = t * (1.0 / inertia[i]);
                 damp(&mut a, &v[k], c.local_alpha, c.local_velocity, dt);
                 damp(&mut alpha_dot, &w[k], c.local_alpha, c.local_velocity, dt);
-                v[k] += a * kick;
+                // The new velocities from registers, not read back from memory just
+                // written (a load spanning two stores waits for both).
+                let vk = v[k] + a * kick;
+                v[k] = vk;
                 w[k] += alpha_dot * kick;
-                x[k] += v[k] * dt;
+                x[k] += vk * dt;
+                ke += 0.5 * mass[i] * vk.norm_squared();
+            } else {
+                ke += 0.5 * mass[i] * v[k].norm_squared();
             }
-            ke += 0.5 * mass[i] * v[k].norm_squared();
         }
         (unbalanced2, ke)
     };

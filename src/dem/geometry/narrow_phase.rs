@@ -6,6 +6,8 @@
 
 use nalgebra::Vector3;
 
+use crate::dem::lanes::{Real, V3};
+
 /// Geometry of one contact.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactGeometry {
@@ -34,19 +36,49 @@ pub fn contact_sphere_sphere(
 ) -> Option<ContactGeometry> {
     let d = xb - xa;
     let dist2 = d.norm_squared();
-    let sum = ra + rb;
-    if dist2 >= sum * sum || dist2 == 0.0 {
+    if !spheres_touch(dist2, ra, rb) {
         return None;
     }
+    let g = sphere_sphere(d.into(), dist2, ra, rb);
+    Some(ContactGeometry {
+        normal: g.normal.into(),
+        overlap: g.overlap,
+        arm_a: g.arm_a,
+        arm_b: g.arm_b,
+    })
+}
+
+/// Whether two spheres at squared distance `dist2` (x_b − x_a) overlap: δ > 0, and not
+/// at one centre (no normal).
+#[inline(always)]
+pub fn spheres_touch(dist2: f64, ra: f64, rb: f64) -> bool {
+    let sum = ra + rb;
+    !(dist2 >= sum * sum || dist2 == 0.0)
+}
+
+/// The geometry of two touching spheres ([`spheres_touch`]), one pair or four in lanes
+/// (`d` = x_b − x_a, `dist2` = |d|²): the one kernel of every sphere–sphere contact.
+#[inline(always)]
+pub fn sphere_sphere<T: Real>(d: V3<T>, dist2: T, ra: T, rb: T) -> LaneGeometry<T> {
+    let sum = ra + rb;
     let dist = dist2.sqrt();
     let overlap = sum - dist;
-    let arm_a = ra - 0.5 * overlap;
-    Some(ContactGeometry {
-        normal: d / dist,
+    let arm_a = ra - T::splat(0.5) * overlap;
+    LaneGeometry {
+        normal: d.over(dist),
         overlap,
         arm_a,
         arm_b: dist - arm_a,
-    })
+    }
+}
+
+/// [`ContactGeometry`] of one contact or of four in lanes.
+#[derive(Debug, Clone, Copy)]
+pub struct LaneGeometry<T> {
+    pub normal: V3<T>,
+    pub overlap: T,
+    pub arm_a: T,
+    pub arm_b: T,
 }
 
 /// The geometry of a sphere (centre `x`, radius `r`) touching a wall surface at its

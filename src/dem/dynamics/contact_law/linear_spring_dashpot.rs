@@ -12,6 +12,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use super::ContactForceOnA;
+use crate::dem::lanes::{Real, V3};
 
 /// Constants of one linear contact, resolved at its creation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -41,35 +42,91 @@ impl LinearSpringDashpot {
         shear_old: &Vector3<f64>,
         dt: f64,
     ) -> ContactForceOnA {
-        let p = self;
-        let vn = v_rel.dot(normal);
-        let mut fn_a = -p.kn * overlap + p.cn * vn;
-        if p.clamp_tension && fn_a > 0.0 {
-            fn_a = 0.0;
-        }
-        let mut force = normal * fn_a;
-        let mut shear = Vector3::zeros();
-        if p.ks > 0.0 {
-            // Rotate the stored force into the new tangent plane, keeping its magnitude.
-            let old2 = shear_old.norm_squared();
-            let mut s = shear_old - normal * shear_old.dot(normal);
-            let m2 = s.norm_squared();
-            if m2 > 0.0 {
-                s *= (old2 / m2).sqrt();
-            }
-            let vt = v_rel - normal * vn;
-            s += vt * (p.ks * dt);
-            let limit = p.friction * p.kn * overlap;
-            let mag2 = s.norm_squared();
-            if mag2 > limit * limit {
-                s *= if mag2 > 0.0 { limit / mag2.sqrt() } else { 0.0 };
-            }
-            shear = s;
-            force += s + vt * p.cs;
-        }
+        let f = self.lanes().force(
+            (*normal).into(),
+            overlap,
+            (*v_rel).into(),
+            (*shear_old).into(),
+            dt,
+        );
         ContactForceOnA {
-            force,
-            shear,
+            force: f.force.into(),
+            shear: f.shear.into(),
+            normal: f.normal,
+        }
+    }
+
+    /// The constants as the lane kernel takes them (one contact).
+    #[inline(always)]
+    pub fn lanes(&self) -> LinearLanes<f64> {
+        LinearLanes {
+            kn: self.kn,
+            ks: self.ks,
+            friction: self.friction,
+            cn: self.cn,
+            cs: self.cs,
+            clamp_tension: self.clamp_tension,
+        }
+    }
+}
+
+/// The constants of one contact, or of four in lanes ([`crate::dem::lanes`]).
+#[derive(Debug, Clone, Copy)]
+pub struct LinearLanes<T: Real> {
+    pub kn: T,
+    pub ks: T,
+    pub friction: T,
+    pub cn: T,
+    pub cs: T,
+    pub clamp_tension: T::Mask,
+}
+
+/// The law's result for one contact or four: the force on `a`, the new shear force and
+/// the signed normal force (as [`ContactForceOnA`]).
+#[derive(Debug, Clone, Copy)]
+pub struct LinearResult<T> {
+    pub force: V3<T>,
+    pub shear: V3<T>,
+    pub normal: T,
+}
+
+impl<T: Real> LinearLanes<T> {
+    /// The law, the one kernel of every contact (arguments as
+    /// [`super::ContactLaw::force`]); each branch of the law a selection of its two
+    /// results, so four contacts in lanes give the bits each gives alone.
+    #[inline(always)]
+    pub fn force(
+        &self,
+        normal: V3<T>,
+        overlap: T,
+        v_rel: V3<T>,
+        shear_old: V3<T>,
+        dt: T,
+    ) -> LinearResult<T> {
+        let p = self;
+        let zero = T::splat(0.0);
+        let vn = v_rel.dot(normal);
+        let fn_a = p.kn.neg() * overlap + p.cn * vn;
+        // The tension clamp: F_n ≤ 0.
+        let fn_a = T::select(T::and(p.clamp_tension, fn_a.gt(zero)), zero, fn_a);
+        let force = normal.scale(fn_a);
+        // Rotate the stored force into the new tangent plane, keeping its magnitude.
+        let old2 = shear_old.norm_squared();
+        let s = shear_old - normal.scale(shear_old.dot(normal));
+        let m2 = s.norm_squared();
+        let s = V3::select(m2.gt(zero), s.scale((old2 / m2).sqrt()), s);
+        let vt = v_rel - normal.scale(vn);
+        let s = s + vt.scale(p.ks * dt);
+        // The Coulomb limit tan φ · k_n δ.
+        let limit = p.friction * p.kn * overlap;
+        let mag2 = s.norm_squared();
+        let factor = T::select(mag2.gt(zero), limit / mag2.sqrt(), zero);
+        let s = V3::select(mag2.gt(limit * limit), s.scale(factor), s);
+        // No shear spring (k_s = 0): no shear force and no tangential dashpot.
+        let sheared = p.ks.gt(zero);
+        LinearResult {
+            force: V3::select(sheared, force + (s + vt.scale(p.cs)), force),
+            shear: V3::select(sheared, s, V3::zeros()),
             normal: fn_a,
         }
     }

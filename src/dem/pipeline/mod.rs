@@ -8,7 +8,7 @@
 //! step updates the slots in place; at a rebuild the touching contacts are carried to
 //! the new lists by a merge walk. Each particle i visits its slots as the first body, in
 //! the lists' order (particles k > i by index, then wall parts), and runs the one
-//! [`resolve_contact`] of each overlapping pair (its law, kept from when it first touched
+//! kernel of each overlapping pair (its law, kept from when it first touched
 //! or fixed now; the relative velocity at the contact point; the force and torques).
 //! The force on particle i is summed in two parts, in a fixed order:
 //!
@@ -31,22 +31,31 @@
 //! the same sum in the same order as on one thread: the results are the same bits on 1
 //! and on T threads.
 //!
+//! The walk takes the particle–particle results from a [`batch::Batch`] computed ahead:
+//! the next 32 slots, their touching pairs four to an instruction (the kernels are
+//! generic over [`crate::dem::lanes::Real`]); each pair gets the bits it gets alone and
+//! the walk adds them in its own order, so batching changes no bit either.
+//!
 //! [`DemPipeline`] owns only scratch buffers (the broad phases, the slot lists, the
 //! blocks and their crossing slots); everything that evolves lives in
 //! [`DemState`], passed by reference, so a checkpoint is a serialisation of the state
 //! alone. Once the sizes are stable a step allocates nothing.
 
+mod batch;
+
 use nalgebra::Vector3;
 
 use super::dynamics::contact_law::{ContactLaw, LinearSpringDashpot};
 use super::dynamics::integrator::{leap_frog, BlockedDofs, StepControl};
+use super::dynamics::pair_kernel::{resolve_pair, PairMotion};
 use super::geometry::broad_phase::BroadPhase;
-use super::geometry::narrow_phase::{contact_sphere_sphere, ContactGeometry};
+use super::geometry::narrow_phase::{sphere_sphere, spheres_touch, ContactGeometry};
 use super::geometry::wall_broad_phase::WallBroadPhase;
 use super::geometry::walls::WallSet;
 use super::setup::{DampingMass, DemSetup, FirstStepMode};
 use super::state::{Contact, DemState, ParticleState};
 use super::stats::{ContactForce, DemStats};
+use batch::Batch;
 
 /// The result of a touching particle–particle slot this step: the force and torque on
 /// its first particle and the share of its second.
@@ -541,15 +550,15 @@ impl FirstBody<'_> {
         let mut own = crossing.own.iter();
         let s_base = self.a_start[base] as usize;
         let w_base = self.wall_start[base] as usize;
+        let mut batch = Batch::new();
         for ia in base..end {
             let mut fi = self.setup.gravity * p.mass[ia];
             if let Some(e) = p.external_force.get(ia) {
                 fi += e;
             }
             let mut ti = Vector3::zeros();
-            let range = self.a_start[ia] as usize - s_base..self.a_start[ia + 1] as usize - s_base;
-            for c in &mut slots[range] {
-                let ib = c.b as usize;
+            for s in self.a_start[ia] as usize - s_base..self.a_start[ia + 1] as usize - s_base {
+                let ib = slots[s].b as usize;
                 let r = if ib >= end {
                     // Crossing: resolved before the blocks.
                     match own.next() {
@@ -557,7 +566,7 @@ impl FirstBody<'_> {
                         _ => continue,
                     }
                 } else {
-                    let Some(r) = self.pair(ia, c) else {
+                    let Some(r) = batch.result(self, end, slots, s) else {
                         continue;
                     };
                     force[ib - base] += r.force_b;
@@ -585,14 +594,7 @@ impl FirstBody<'_> {
                     }
                     continue;
                 };
-                let r = resolve_contact(
-                    self.setup,
-                    p,
-                    self.suppress_damping,
-                    c,
-                    Partner::Wall(wall),
-                    &g,
-                );
+                let r = resolve_wall(self.setup, p, self.suppress_damping, c, wall, &g);
                 fi += r.force;
                 ti += r.torque_a;
                 max = max.max(r.force.norm_squared());
@@ -605,94 +607,108 @@ impl FirstBody<'_> {
         (max, count)
     }
 
-    /// The particle–particle slot `c` of particle `ia` as the first body: its result if
-    /// the pair touches (the slot updated), `None` if not (a slot that has just
-    /// separated is emptied).
+    /// Whether the particle–particle slot `c` of particle `ia` (as the first body)
+    /// touches: then d = x_b − x_a, |d|² and its law (fixed now if the pair has just
+    /// touched; undamped in a PFC first step); if not, the slot is emptied.
     #[inline(always)]
-    fn pair(&self, ia: usize, c: &mut Contact) -> Option<Pair> {
+    fn touching(
+        &self,
+        ia: usize,
+        c: &mut Contact,
+    ) -> Option<(Vector3<f64>, f64, LinearSpringDashpot)> {
         let p = self.p;
         let ib = c.b as usize;
-        let g = if p.fixed[ia] && p.fixed[ib] {
-            None
-        } else {
-            contact_sphere_sphere(&p.position[ia], p.radius[ia], &p.position[ib], p.radius[ib])
-        };
-        let Some(g) = g else {
+        let d = p.position[ib] - p.position[ia];
+        let dist2 = d.norm_squared();
+        if (p.fixed[ia] && p.fixed[ib]) || !spheres_touch(dist2, p.radius[ia], p.radius[ib]) {
             if c.is_active() {
                 *c = Contact::inactive(c.a, c.b);
             }
             return None;
+        }
+        if !c.is_active() {
+            // A new contact: no shear history (an inactive slot holds zeros).
+            c.params = new_contact_law(self.setup, p, ia, Partner::Particle(ib));
+        }
+        let law = if self.suppress_damping {
+            c.params.undamped()
+        } else {
+            c.params
         };
-        let r = resolve_contact(
-            self.setup,
-            p,
-            self.suppress_damping,
-            c,
-            Partner::Particle(ib),
-            &g,
-        );
+        match law {
+            ContactLaw::LinearSpringDashpot(law) => Some((d, dist2, law)),
+            // Not after the line above.
+            ContactLaw::Apart => None,
+        }
+    }
+
+    /// The particle–particle slot `c` of particle `ia` as the first body, on its own
+    /// (the crossing slots; [`batch::Batch`] resolves the others, with the same bits):
+    /// its result if the pair touches (the slot updated), `None` if not (a slot that has
+    /// just separated is emptied).
+    fn pair(&self, ia: usize, c: &mut Contact) -> Option<Pair> {
+        let p = self.p;
+        let ib = c.b as usize;
+        let (d, dist2, law) = self.touching(ia, c)?;
+        let g = sphere_sphere(d.into(), dist2, p.radius[ia], p.radius[ib]);
+        let motion = PairMotion {
+            va: p.velocity[ia].into(),
+            wa: p.angular_velocity[ia].into(),
+            vb: p.velocity[ib].into(),
+            wb: p.angular_velocity[ib].into(),
+        };
+        let r = resolve_pair(&g, &motion, &law.lanes(), c.shear.into(), self.setup.dt);
+        c.shear = r.shear.into();
+        c.normal_force = r.normal;
+        let force_a: Vector3<f64> = r.force.into();
         Some(Pair {
-            force_a: r.force,
-            torque_a: r.torque_a,
-            force_b: -r.force,
-            torque_b: r.torque_b,
+            force_a,
+            torque_a: r.torque_a.into(),
+            force_b: -force_a,
+            torque_b: r.torque_b.into(),
         })
     }
 }
 
-/// A resolved contact: the force on the first body and the torques.
+/// A resolved particle–wall contact: the force and torque on the particle.
 struct Resolved {
     force: Vector3<f64>,
     torque_a: Vector3<f64>,
-    torque_b: Vector3<f64>,
 }
 
-/// Resolve the contact of slot `c` (particle `c.a` with `partner`, geometry `g`): its
-/// law (kept from when it first touched, or fixed now if the slot was apart), the
-/// relative velocity at the contact point, the new shear and normal force (written to
-/// the slot), the force and the torques on both bodies.
+/// Resolve the contact of wall slot `c` (particle `c.a` with wall `wall`, at rest;
+/// geometry `g`): its law (kept from when it first touched, or fixed now if the slot was
+/// apart), the velocity of the contact point, the new shear and normal force (written to
+/// the slot), the force and the torque on the particle.
 #[inline(always)]
-fn resolve_contact(
+fn resolve_wall(
     setup: &DemSetup,
     p: &ParticleState,
     suppress_damping: bool,
     c: &mut Contact,
-    partner: Partner,
+    wall: usize,
     g: &ContactGeometry,
 ) -> Resolved {
     let a = c.a as usize;
     if !c.is_active() {
         // A new contact: no shear history (an inactive slot holds zeros).
-        c.params = new_contact_law(setup, p, a, partner);
+        c.params = new_contact_law(setup, p, a, Partner::Wall(wall));
     }
     let arm_a = g.normal * g.arm_a;
     let va = p.velocity[a] + p.angular_velocity[a].cross(&arm_a);
-    let (v_rel, arm_b) = match partner {
-        Partner::Particle(b) => {
-            let arm_b = g.normal * -g.arm_b;
-            let vb = p.velocity[b] + p.angular_velocity[b].cross(&arm_b);
-            (vb - va, arm_b)
-        }
-        Partner::Wall(_) => (-va, Vector3::zeros()),
-    };
     let f = if suppress_damping {
         c.params
             .undamped()
-            .force(&g.normal, g.overlap, &v_rel, &c.shear, setup.dt)
+            .force(&g.normal, g.overlap, &-va, &c.shear, setup.dt)
     } else {
         c.params
-            .force(&g.normal, g.overlap, &v_rel, &c.shear, setup.dt)
+            .force(&g.normal, g.overlap, &-va, &c.shear, setup.dt)
     };
     c.shear = f.shear;
     c.normal_force = f.normal;
-    let torque_b = match partner {
-        Partner::Particle(_) => arm_b.cross(&-f.force),
-        Partner::Wall(_) => Vector3::zeros(),
-    };
     Resolved {
         force: f.force,
         torque_a: arm_a.cross(&f.force),
-        torque_b,
     }
 }
 

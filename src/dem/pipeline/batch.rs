@@ -1,0 +1,217 @@
+//! A batch of particle–particle slots, resolved four at a time.
+//!
+//! [`FirstBody::block`](super::FirstBody) walks its particles' slots in the lists' order
+//! and adds each result to the forces in that order; the results themselves depend on
+//! nothing the walk changes (positions and velocities are fixed during the pass, each
+//! slot holds its own history). So the walk takes them from a batch computed ahead: the
+//! next [`BATCH`] slots, their touching pairs packed into lanes, the geometry and the
+//! contact kernel ([`resolve_pair`]) run four pairs per instruction, each slot's history
+//! written back. Every pair gets the bits it gets alone ([`crate::dem::lanes`]), and the
+//! sums are made by the walk in the same order as before, so a step gives the same bits
+//! as resolving one slot at a time.
+//!
+//! The batch lives on the stack of the walk (a few kilobytes): nothing is allocated, and
+//! each thread's blocks have their own.
+
+use nalgebra::Vector3;
+use wide::f64x4;
+
+use super::{FirstBody, Pair};
+use crate::dem::dynamics::contact_law::linear_spring_dashpot::LinearLanes;
+use crate::dem::dynamics::pair_kernel::{resolve_pair, PairMotion};
+use crate::dem::geometry::narrow_phase::sphere_sphere;
+use crate::dem::lanes::{Real, BATCH, V3};
+use crate::dem::state::Contact;
+
+/// No lane: the slot does not touch, or is not resolved by the batch (crossing).
+const NONE: u8 = u8::MAX;
+
+type Lanes = [f64; BATCH];
+type Lanes3 = [[f64; BATCH]; 3];
+
+/// The slots `start..end` of a block (indices into its slot slice) and their results.
+pub(super) struct Batch {
+    start: usize,
+    end: usize,
+    /// Per slot of the batch, its lane, or [`NONE`].
+    lane: [u8; BATCH],
+    /// Per lane, its slot.
+    slot: [u32; BATCH],
+    // Inputs per lane.
+    d: Lanes3,
+    dist2: Lanes,
+    ra: Lanes,
+    rb: Lanes,
+    va: Lanes3,
+    wa: Lanes3,
+    vb: Lanes3,
+    wb: Lanes3,
+    shear_old: Lanes3,
+    kn: Lanes,
+    ks: Lanes,
+    friction: Lanes,
+    cn: Lanes,
+    cs: Lanes,
+    /// 1 where the law clamps tension, 0 where not.
+    clamp: Lanes,
+    // Results per lane.
+    force: Lanes3,
+    torque_a: Lanes3,
+    torque_b: Lanes3,
+    shear: Lanes3,
+    normal: Lanes,
+}
+
+#[inline(always)]
+fn put(c: &mut Lanes3, l: usize, v: &Vector3<f64>) {
+    c[0][l] = v.x;
+    c[1][l] = v.y;
+    c[2][l] = v.z;
+}
+
+#[inline(always)]
+fn get(c: &Lanes3, l: usize) -> Vector3<f64> {
+    Vector3::new(c[0][l], c[1][l], c[2][l])
+}
+
+#[inline(always)]
+fn lanes(a: &Lanes, k: usize) -> f64x4 {
+    f64x4::new([a[k], a[k + 1], a[k + 2], a[k + 3]])
+}
+
+impl Batch {
+    /// An empty batch (every slot asked for triggers a fill).
+    pub(super) fn new() -> Self {
+        let z = [0.0; BATCH];
+        let z3 = [z; 3];
+        Batch {
+            start: 0,
+            end: 0,
+            lane: [NONE; BATCH],
+            slot: [0; BATCH],
+            d: z3,
+            dist2: z,
+            ra: z,
+            rb: z,
+            va: z3,
+            wa: z3,
+            vb: z3,
+            wb: z3,
+            shear_old: z3,
+            kn: z,
+            ks: z,
+            friction: z,
+            cn: z,
+            cs: z,
+            clamp: z,
+            force: z3,
+            torque_a: z3,
+            torque_b: z3,
+            shear: z3,
+            normal: z,
+        }
+    }
+
+    /// The result of slot `s` of the block's `slots` (its first particles below `end`,
+    /// the block's end): resolved with the next slots if `s` is past the batch; `None`
+    /// if it does not touch. Not for crossing slots (second particle ≥ `end`).
+    #[inline(always)]
+    pub(super) fn result(
+        &mut self,
+        fb: &FirstBody<'_>,
+        end: usize,
+        slots: &mut [Contact],
+        s: usize,
+    ) -> Option<Pair> {
+        if s >= self.end || s < self.start {
+            self.fill(fb, end, slots, s);
+        }
+        let l = self.lane[s - self.start];
+        if l == NONE {
+            return None;
+        }
+        let l = l as usize;
+        let force_a = get(&self.force, l);
+        Some(Pair {
+            force_a,
+            torque_a: get(&self.torque_a, l),
+            force_b: -force_a,
+            torque_b: get(&self.torque_b, l),
+        })
+    }
+
+    /// Resolve slots `s..s + BATCH` (or to the end of `slots`).
+    // Called once per BATCH slots; kept out of the walk, whose loop then keeps its
+    // sums in registers.
+    #[inline(never)]
+    fn fill(&mut self, fb: &FirstBody<'_>, end: usize, slots: &mut [Contact], s: usize) {
+        let p = fb.p;
+        self.start = s;
+        self.end = (s + BATCH).min(slots.len());
+        let mut n = 0;
+        for (t, c) in (s..).zip(&mut slots[s..self.end]) {
+            let (ia, ib) = (c.a as usize, c.b as usize);
+            self.lane[t - s] = NONE;
+            if ib >= end {
+                continue;
+            }
+            let Some((d, dist2, law)) = fb.touching(ia, c) else {
+                continue;
+            };
+            self.lane[t - s] = n as u8;
+            self.slot[n] = t as u32;
+            put(&mut self.d, n, &d);
+            self.dist2[n] = dist2;
+            self.ra[n] = p.radius[ia];
+            self.rb[n] = p.radius[ib];
+            put(&mut self.va, n, &p.velocity[ia]);
+            put(&mut self.wa, n, &p.angular_velocity[ia]);
+            put(&mut self.vb, n, &p.velocity[ib]);
+            put(&mut self.wb, n, &p.angular_velocity[ib]);
+            put(&mut self.shear_old, n, &c.shear);
+            self.kn[n] = law.kn;
+            self.ks[n] = law.ks;
+            self.friction[n] = law.friction;
+            self.cn[n] = law.cn;
+            self.cs[n] = law.cs;
+            self.clamp[n] = if law.clamp_tension { 1.0 } else { 0.0 };
+            n += 1;
+        }
+        // Lanes past `n` in the last group of four hold the inputs of an earlier fill
+        // (or zeros): computed and never read.
+        let dt = f64x4::splat(fb.setup.dt);
+        for k in (0..n).step_by(4) {
+            let g = sphere_sphere(
+                V3::load(&self.d, k),
+                lanes(&self.dist2, k),
+                lanes(&self.ra, k),
+                lanes(&self.rb, k),
+            );
+            let motion = PairMotion {
+                va: V3::load(&self.va, k),
+                wa: V3::load(&self.wa, k),
+                vb: V3::load(&self.vb, k),
+                wb: V3::load(&self.wb, k),
+            };
+            let law = LinearLanes {
+                kn: lanes(&self.kn, k),
+                ks: lanes(&self.ks, k),
+                friction: lanes(&self.friction, k),
+                cn: lanes(&self.cn, k),
+                cs: lanes(&self.cs, k),
+                clamp_tension: lanes(&self.clamp, k).gt(f64x4::splat(0.0)),
+            };
+            let r = resolve_pair(&g, &motion, &law, V3::load(&self.shear_old, k), dt);
+            r.force.store(&mut self.force, k);
+            r.torque_a.store(&mut self.torque_a, k);
+            r.torque_b.store(&mut self.torque_b, k);
+            r.shear.store(&mut self.shear, k);
+            self.normal[k..k + 4].copy_from_slice(&r.normal.to_array());
+        }
+        for l in 0..n {
+            let c = &mut slots[self.slot[l] as usize];
+            c.shear = get(&self.shear, l);
+            c.normal_force = self.normal[l];
+        }
+    }
+}
