@@ -230,8 +230,8 @@ impl From<V3<f64>> for Vector3<f64> {
 impl V3<f64x4> {
     /// Lanes `k..k + 4` of three component arrays.
     #[inline(always)]
-    pub fn load(c: &[[f64; BATCH]; 3], k: usize) -> Self {
-        let lane = |a: &[f64; BATCH]| f64x4::new([a[k], a[k + 1], a[k + 2], a[k + 3]]);
+    pub fn load<const N: usize>(c: &[[f64; N]; 3], k: usize) -> Self {
+        let lane = |a: &[f64; N]| f64x4::new([a[k], a[k + 1], a[k + 2], a[k + 3]]);
         V3 {
             x: lane(&c[0]),
             y: lane(&c[1]),
@@ -241,7 +241,7 @@ impl V3<f64x4> {
 
     /// Store into lanes `k..k + 4` of three component arrays.
     #[inline(always)]
-    pub fn store(self, c: &mut [[f64; BATCH]; 3], k: usize) {
+    pub fn store<const N: usize>(self, c: &mut [[f64; N]; 3], k: usize) {
         c[0][k..k + 4].copy_from_slice(&self.x.to_array());
         c[1][k..k + 4].copy_from_slice(&self.y.to_array());
         c[2][k..k + 4].copy_from_slice(&self.z.to_array());

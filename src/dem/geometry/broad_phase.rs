@@ -45,17 +45,29 @@ impl BroadPhase {
     pub fn update(&mut self, position: &[Vector3<f64>], radius: &[f64], parallel: bool) -> bool {
         let n = position.len();
         let lim = 0.25 * self.skin * self.skin;
-        let moved = |(x, x0): (&Vector3<f64>, &Vector3<f64>)| (x - x0).norm_squared() > lim;
+        // By chunks of 256 particles, each tested whole (no branch per particle): the
+        // same answer as testing one particle after another.
+        let moved = |(xs, x0s): (&[Vector3<f64>], &[Vector3<f64>])| {
+            let mut any = false;
+            for (x, x0) in xs.iter().zip(x0s) {
+                any |= (x - x0).norm_squared() > lim;
+            }
+            any
+        };
+        const CHUNK: usize = 256;
         let need = self.reference.len() != n
             || if parallel {
                 use rayon::prelude::*;
                 position
-                    .par_iter()
-                    .zip(&self.reference)
-                    .with_min_len(4096)
+                    .par_chunks(CHUNK)
+                    .zip(self.reference.par_chunks(CHUNK))
+                    .with_min_len(16)
                     .any(moved)
             } else {
-                position.iter().zip(&self.reference).any(moved)
+                position
+                    .chunks(CHUNK)
+                    .zip(self.reference.chunks(CHUNK))
+                    .any(moved)
             };
         if need {
             self.build(position, radius);

@@ -23,17 +23,23 @@ use crate::dem::geometry::narrow_phase::sphere_sphere;
 use crate::dem::lanes::{Real, BATCH, V3};
 use crate::dem::state::Contact;
 
-/// No lane: the slot does not touch, or is not resolved by the batch (crossing).
-const NONE: u8 = u8::MAX;
+/// The lane of a slot that does not touch (or is not resolved by the batch: crossing):
+/// past the computed lanes, its results −0 in every component. Adding −0 leaves every
+/// value as it is (x + (−0) = x, also for x = ±0), so the walk adds a slot's results
+/// whether it touches or not, without a branch that the packing's random pattern of
+/// touching and apart slots would mispredict.
+const APART: u8 = BATCH as u8;
 
 type Lanes = [f64; BATCH];
 type Lanes3 = [[f64; BATCH]; 3];
+/// Results: the lanes and the one of [`APART`].
+type Out3 = [[f64; BATCH + 1]; 3];
 
 /// The slots `start..end` of a block (indices into its slot slice) and their results.
 pub(super) struct Batch {
     start: usize,
     end: usize,
-    /// Per slot of the batch, its lane, or [`NONE`].
+    /// Per slot of the batch, its lane, or [`APART`].
     lane: [u8; BATCH],
     /// Per lane, its slot.
     slot: [u32; BATCH],
@@ -54,10 +60,12 @@ pub(super) struct Batch {
     cs: Lanes,
     /// 1 where the law clamps tension, 0 where not.
     clamp: Lanes,
-    // Results per lane.
-    force: Lanes3,
-    torque_a: Lanes3,
-    torque_b: Lanes3,
+    // Results per lane (the force on b kept as computed, −force, so that the lane of
+    // `APART` holds −0 there too).
+    force: Out3,
+    force_b: Out3,
+    torque_a: Out3,
+    torque_b: Out3,
     shear: Lanes3,
     normal: Lanes,
 }
@@ -70,7 +78,7 @@ fn put(c: &mut Lanes3, l: usize, v: &Vector3<f64>) {
 }
 
 #[inline(always)]
-fn get(c: &Lanes3, l: usize) -> Vector3<f64> {
+fn get<const N: usize>(c: &[[f64; N]; 3], l: usize) -> Vector3<f64> {
     Vector3::new(c[0][l], c[1][l], c[2][l])
 }
 
@@ -87,7 +95,7 @@ impl Batch {
         Batch {
             start: 0,
             end: 0,
-            lane: [NONE; BATCH],
+            lane: [APART; BATCH],
             slot: [0; BATCH],
             d: z3,
             dist2: z,
@@ -104,17 +112,19 @@ impl Batch {
             cn: z,
             cs: z,
             clamp: z,
-            force: z3,
-            torque_a: z3,
-            torque_b: z3,
+            force: [[-0.0; BATCH + 1]; 3],
+            force_b: [[-0.0; BATCH + 1]; 3],
+            torque_a: [[-0.0; BATCH + 1]; 3],
+            torque_b: [[-0.0; BATCH + 1]; 3],
             shear: z3,
             normal: z,
         }
     }
 
     /// The result of slot `s` of the block's `slots` (its first particles below `end`,
-    /// the block's end): resolved with the next slots if `s` is past the batch; `None`
-    /// if it does not touch. Not for crossing slots (second particle ≥ `end`).
+    /// the block's end), resolved with the next slots if `s` is past the batch, and
+    /// whether the pair touches (if not, every component of the result is −0). Not for
+    /// crossing slots (second particle ≥ `end`).
     #[inline(always)]
     pub(super) fn result(
         &mut self,
@@ -122,22 +132,22 @@ impl Batch {
         end: usize,
         slots: &mut [Contact],
         s: usize,
-    ) -> Option<Pair> {
+    ) -> (Pair, bool) {
         if s >= self.end || s < self.start {
             self.fill(fb, end, slots, s);
         }
         let l = self.lane[s - self.start];
-        if l == NONE {
-            return None;
-        }
+        let touching = l != APART;
         let l = l as usize;
-        let force_a = get(&self.force, l);
-        Some(Pair {
-            force_a,
-            torque_a: get(&self.torque_a, l),
-            force_b: -force_a,
-            torque_b: get(&self.torque_b, l),
-        })
+        (
+            Pair {
+                force_a: get(&self.force, l),
+                torque_a: get(&self.torque_a, l),
+                force_b: get(&self.force_b, l),
+                torque_b: get(&self.torque_b, l),
+            },
+            touching,
+        )
     }
 
     /// Resolve slots `s..s + BATCH` (or to the end of `slots`).
@@ -151,7 +161,7 @@ impl Batch {
         let mut n = 0;
         for (t, c) in (s..).zip(&mut slots[s..self.end]) {
             let (ia, ib) = (c.a as usize, c.b as usize);
-            self.lane[t - s] = NONE;
+            self.lane[t - s] = APART;
             if ib >= end {
                 continue;
             }
@@ -203,6 +213,7 @@ impl Batch {
             };
             let r = resolve_pair(&g, &motion, &law, V3::load(&self.shear_old, k), dt);
             r.force.store(&mut self.force, k);
+            r.force.negated().store(&mut self.force_b, k);
             r.torque_a.store(&mut self.torque_a, k);
             r.torque_b.store(&mut self.torque_b, k);
             r.shear.store(&mut self.shear, k);

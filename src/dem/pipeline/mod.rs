@@ -566,13 +566,12 @@ impl FirstBody<'_> {
                         _ => continue,
                     }
                 } else {
-                    let Some(r) = batch.result(self, end, slots, s) else {
-                        continue;
-                    };
+                    // A slot apart adds −0 (see `batch`): no branch.
+                    let (r, touching) = batch.result(self, end, slots, s);
                     force[ib - base] += r.force_b;
                     torque[ib - base] += r.torque_b;
                     max = max.max(r.force_a.norm_squared());
-                    count += 1;
+                    count += usize::from(touching);
                     r
                 };
                 fi += r.force_a;
