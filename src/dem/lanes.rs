@@ -19,7 +19,7 @@
 use std::ops::{Add, Div, Mul, Sub};
 
 use nalgebra::Vector3;
-use wide::{f64x4, CmpGe, CmpGt};
+use wide::{f64x4, CmpGt};
 
 /// Contacts per batch of the DEM step (a multiple of the four lanes).
 pub const BATCH: usize = 32;
@@ -34,8 +34,6 @@ pub trait Real:
     fn sqrt(self) -> Self;
     /// self > o (false for NaN).
     fn gt(self, o: Self) -> Self::Mask;
-    /// self >= o (false for NaN).
-    fn ge(self, o: Self) -> Self::Mask;
     fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask;
     /// `t` where `m` holds, else `f`, lane by lane.
     fn select(m: Self::Mask, t: Self, f: Self) -> Self;
@@ -59,10 +57,6 @@ impl Real for f64 {
     #[inline(always)]
     fn gt(self, o: Self) -> bool {
         self > o
-    }
-    #[inline(always)]
-    fn ge(self, o: Self) -> bool {
-        self >= o
     }
     #[inline(always)]
     fn and(a: bool, b: bool) -> bool {
@@ -95,10 +89,6 @@ impl Real for f64x4 {
     #[inline(always)]
     fn gt(self, o: Self) -> f64x4 {
         self.cmp_gt(o)
-    }
-    #[inline(always)]
-    fn ge(self, o: Self) -> f64x4 {
-        self.cmp_ge(o)
     }
     #[inline(always)]
     fn and(a: f64x4, b: f64x4) -> f64x4 {

@@ -130,7 +130,9 @@ pub fn leap_frog(
         let (mut unbalanced2, mut ke) = (0.0f64, 0.0f64);
         for k in 0..x.len() {
             let i = base + k;
-            if !fixed[i] {
+            let vk = if fixed[i] {
+                v[k]
+            } else {
                 let mut f = force[i];
                 let mut t = torque[i];
                 for j in 0..3 {
@@ -153,10 +155,9 @@ pub fn leap_frog(
                 v[k] = vk;
                 w[k] += alpha_dot * kick;
                 x[k] += vk * dt;
-                ke += 0.5 * mass[i] * vk.norm_squared();
-            } else {
-                ke += 0.5 * mass[i] * v[k].norm_squared();
-            }
+                vk
+            };
+            ke += 0.5 * mass[i] * vk.norm_squared();
         }
         (unbalanced2, ke)
     };

@@ -133,7 +133,8 @@ impl Batch {
         slots: &mut [Contact],
         s: usize,
     ) -> (Pair, bool) {
-        if s >= self.end || s < self.start {
+        // The walk asks for its slots in increasing order.
+        if s >= self.end {
             self.fill(fb, end, slots, s);
         }
         let l = self.lane[s - self.start];
