@@ -18,8 +18,9 @@ use wide::f64x4;
 
 use super::{FirstBody, Pair};
 use crate::dem::dynamics::contact_law::linear_spring_dashpot::LinearLanes;
+use crate::dem::dynamics::contact_law::ContactLaw;
 use crate::dem::dynamics::pair_kernel::{resolve_pair, PairMotion};
-use crate::dem::geometry::narrow_phase::sphere_sphere;
+use crate::dem::geometry::narrow_phase::{sphere_sphere, spheres_touch};
 use crate::dem::lanes::{Real, BATCH, V3};
 use crate::dem::state::Contact;
 
@@ -152,6 +153,14 @@ impl Batch {
     }
 
     /// Resolve slots `s..s + BATCH` (or to the end of `slots`).
+    ///
+    /// In two passes. The first tests every slot and packs the touching ones into lanes
+    /// without a branch on the outcome (touching and apart slots come in a random
+    /// pattern that a branch would mispredict about half the time): each slot's
+    /// separation is written to the next free lane, and the lane is taken only if the
+    /// pair touches. A slot whose pair has just touched or just separated (rare) has
+    /// its law fixed or its history emptied there, as [`FirstBody::touching`] does. The
+    /// second pass gathers the rest of the inputs of the touching lanes.
     // Called once per BATCH slots; kept out of the walk, whose loop then keeps its
     // sums in registers.
     #[inline(never)]
@@ -162,31 +171,47 @@ impl Batch {
         let mut n = 0;
         for (t, c) in (s..).zip(&mut slots[s..self.end]) {
             let (ia, ib) = (c.a as usize, c.b as usize);
-            self.lane[t - s] = APART;
-            if ib >= end {
-                continue;
+            let d = p.position[ib] - p.position[ia];
+            let dist2 = d.norm_squared();
+            let (ra, rb) = (p.radius[ia], p.radius[ib]);
+            let meets = spheres_touch(dist2, ra, rb) & !(p.fixed[ia] & p.fixed[ib]);
+            // Crossing slots (second particle past the block) are not the batch's.
+            let own = ib < end;
+            if own & (meets != c.is_active()) {
+                fb.contact_changed(ia, c);
             }
-            let Some((d, dist2, law)) = fb.touching(ia, c) else {
-                continue;
-            };
-            self.lane[t - s] = n as u8;
-            self.slot[n] = t as u32;
+            let touching = own & meets;
             put(&mut self.d, n, &d);
             self.dist2[n] = dist2;
-            self.ra[n] = p.radius[ia];
-            self.rb[n] = p.radius[ib];
-            put(&mut self.va, n, &p.velocity[ia]);
-            put(&mut self.wa, n, &p.angular_velocity[ia]);
-            put(&mut self.vb, n, &p.velocity[ib]);
-            put(&mut self.wb, n, &p.angular_velocity[ib]);
-            put(&mut self.shear_old, n, &c.shear);
-            self.kn[n] = law.kn;
-            self.ks[n] = law.ks;
-            self.friction[n] = law.friction;
-            self.cn[n] = law.cn;
-            self.cs[n] = law.cs;
-            self.clamp[n] = if law.clamp_tension { 1.0 } else { 0.0 };
-            n += 1;
+            self.ra[n] = ra;
+            self.rb[n] = rb;
+            self.slot[n] = t as u32;
+            self.lane[t - s] = if touching { n as u8 } else { APART };
+            n += usize::from(touching);
+        }
+        for l in 0..n {
+            let c = &slots[self.slot[l] as usize];
+            let (ia, ib) = (c.a as usize, c.b as usize);
+            let law = match if fb.suppress_damping {
+                c.params.undamped()
+            } else {
+                c.params
+            } {
+                ContactLaw::LinearSpringDashpot(law) => law,
+                // Every touching slot has its law (set in the first pass).
+                ContactLaw::Apart => unreachable!("a touching slot without a law"),
+            };
+            put(&mut self.va, l, &p.velocity[ia]);
+            put(&mut self.wa, l, &p.angular_velocity[ia]);
+            put(&mut self.vb, l, &p.velocity[ib]);
+            put(&mut self.wb, l, &p.angular_velocity[ib]);
+            put(&mut self.shear_old, l, &c.shear);
+            self.kn[l] = law.kn;
+            self.ks[l] = law.ks;
+            self.friction[l] = law.friction;
+            self.cn[l] = law.cn;
+            self.cs[l] = law.cs;
+            self.clamp[l] = if law.clamp_tension { 1.0 } else { 0.0 };
         }
         // Lanes past `n` in the last group of four hold the inputs of an earlier fill
         // (or zeros): computed and never read.

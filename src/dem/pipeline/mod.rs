@@ -606,6 +606,19 @@ impl FirstBody<'_> {
         (max, count)
     }
 
+    /// The particle–particle slot `c` of particle `ia` (as the first body) whose pair has
+    /// just touched (its law fixed now) or just separated (its history emptied).
+    #[cold]
+    #[inline(never)]
+    fn contact_changed(&self, ia: usize, c: &mut Contact) {
+        if c.is_active() {
+            *c = Contact::inactive(c.a, c.b);
+        } else {
+            // A new contact: no shear history (an inactive slot holds zeros).
+            c.params = new_contact_law(self.setup, self.p, ia, Partner::Particle(c.b as usize));
+        }
+    }
+
     /// Whether the particle–particle slot `c` of particle `ia` (as the first body)
     /// touches: then d = x_b − x_a, |d|² and its law (fixed now if the pair has just
     /// touched; undamped in a PFC first step); if not, the slot is emptied.
