@@ -59,9 +59,35 @@ pub struct StepControl {
     pub first_step: FirstStepMode,
 }
 
+/// The factors of local damping, 1 − α sgn(a_j v_j) for sgn = 1, −1 and 0 (computed
+/// once per step: 1 − α·1 = 1 − α and 1 − α·(−1) = 1 + α exactly, so the same bits as
+/// the formula).
+#[derive(Debug, Clone, Copy)]
+struct DampingFactors {
+    alpha: f64,
+    shrink: f64,
+    grow: f64,
+}
+
+impl DampingFactors {
+    fn new(alpha: f64) -> Self {
+        DampingFactors {
+            alpha,
+            shrink: 1.0 - alpha,
+            grow: 1.0 + alpha,
+        }
+    }
+}
+
 #[inline]
-fn damp(a: &mut Vector3<f64>, v: &Vector3<f64>, alpha: f64, mode: LocalDampingVelocity, dt: f64) {
-    if alpha == 0.0 {
+fn damp(
+    a: &mut Vector3<f64>,
+    v: &Vector3<f64>,
+    f: DampingFactors,
+    mode: LocalDampingVelocity,
+    dt: f64,
+) {
+    if f.alpha == 0.0 {
         return;
     }
     for j in 0..3 {
@@ -69,16 +95,13 @@ fn damp(a: &mut Vector3<f64>, v: &Vector3<f64>, alpha: f64, mode: LocalDampingVe
             LocalDampingVelocity::Predicted => v[j] + 0.5 * dt * a[j],
             LocalDampingVelocity::Lagged => v[j],
         };
-        a[j] *= 1.0 - alpha * sign(a[j] * vj);
+        // sgn with sgn(0) = 0 (and 0 for NaN) (SPEC §3.5), as a selection: the signs
+        // of a packing's accelerations are random, and a branch on each would be
+        // mispredicted half the time.
+        let s = a[j] * vj;
+        let m = if s > 0.0 { f.shrink } else { 1.0 };
+        a[j] *= if s < 0.0 { f.grow } else { m };
     }
-}
-
-/// sgn with sgn(0) = 0 (and 0 for NaN) (SPEC §3.5). Without branches: the signs of a
-/// packing's accelerations are random, and a branch on each would be mispredicted half
-/// the time.
-#[inline]
-fn sign(x: f64) -> f64 {
-    f64::from(i8::from(x > 0.0) - i8::from(x < 0.0))
 }
 
 /// Particles per parallel task of [`leap_frog`].
@@ -122,6 +145,7 @@ pub fn leap_frog(
         ..
     } = p;
     let (mass, inertia, fixed, force, torque) = (&*mass, &*inertia, &*fixed, &*force, &*torque);
+    let factors = DampingFactors::new(c.local_alpha);
     let block = |base: usize,
                  x: &mut [Vector3<f64>],
                  v: &mut [Vector3<f64>],
@@ -147,8 +171,8 @@ pub fn leap_frog(
                 unbalanced2 = unbalanced2.max(f.norm_squared());
                 let mut a = f * (1.0 / mass[i]);
                 let mut alpha_dot = t * (1.0 / inertia[i]);
-                damp(&mut a, &v[k], c.local_alpha, c.local_velocity, dt);
-                damp(&mut alpha_dot, &w[k], c.local_alpha, c.local_velocity, dt);
+                damp(&mut a, &v[k], factors, c.local_velocity, dt);
+                damp(&mut alpha_dot, &w[k], factors, c.local_velocity, dt);
                 // The new velocities from registers, not read back from memory just
                 // written (a load spanning two stores waits for both).
                 let vk = v[k] + a * kick;
