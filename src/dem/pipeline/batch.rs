@@ -6,9 +6,13 @@
 //! slot holds its own history). So the walk takes them from a batch computed ahead: the
 //! next [`BATCH`] slots, their touching pairs packed into lanes, the geometry and the
 //! contact kernel ([`resolve_pair`]) run four pairs per instruction, each slot's history
-//! written back. Every pair gets the bits it gets alone ([`crate::dem::lanes`]), and the
-//! sums are made by the walk in the same order as before, so a step gives the same bits
-//! as resolving one slot at a time.
+//! written back. Every pair gets the bits it gets alone ([`crate::dem::lanes`]).
+//!
+//! The walk meets only the touching slots: the batch hands them out in slot order
+//! ([`Batch::next_below`], [`Batch::take`]). A slot apart would add zeros to the sums,
+//! which changes no value, so leaving it out keeps the sums' bits as well; it saves
+//! the walk the read-modify-write of a second particle's force for each slot apart
+//! (in a poured packing, most candidate pairs of the neighbour list do not touch).
 //!
 //! The batch lives on the stack of the walk (a few kilobytes): nothing is allocated, and
 //! each thread's blocks have their own.
@@ -24,26 +28,18 @@ use crate::dem::geometry::narrow_phase::{sphere_sphere, spheres_touch};
 use crate::dem::lanes::{Real, BATCH, V3};
 use crate::dem::state::Contact;
 
-/// The lane of a slot that does not touch (or is not resolved by the batch: crossing):
-/// past the computed lanes, its results −0 in every component. Adding −0 leaves every
-/// value as it is (x + (−0) = x, also for x = ±0), so the walk adds a slot's results
-/// whether it touches or not, without a branch that the packing's random pattern of
-/// touching and apart slots would mispredict.
-const APART: u8 = BATCH as u8;
-
 type Lanes = [f64; BATCH];
 type Lanes3 = [[f64; BATCH]; 3];
-/// Results: the lanes and the one of [`APART`].
-type Out3 = [[f64; BATCH + 1]; 3];
 
-/// The slots `start..end` of a block (indices into its slot slice) and their results.
+/// The slots `..end` of a block (indices into its slot slice) tested, the touching ones
+/// of the last `BATCH` in lanes `0..n` with their results, the walk at lane `next`.
 pub(super) struct Batch {
-    start: usize,
     end: usize,
-    /// Per slot of the batch, its lane, or [`APART`].
-    lane: [u8; BATCH],
-    /// Per lane, its slot.
+    n: usize,
+    next: usize,
+    /// Per lane, its slot and second particle.
     slot: [u32; BATCH],
+    b: [u32; BATCH],
     // Inputs per lane.
     d: Lanes3,
     dist2: Lanes,
@@ -61,12 +57,10 @@ pub(super) struct Batch {
     cs: Lanes,
     /// 1 where the law clamps tension, 0 where not.
     clamp: Lanes,
-    // Results per lane (the force on b kept as computed, −force, so that the lane of
-    // `APART` holds −0 there too).
-    force: Out3,
-    force_b: Out3,
-    torque_a: Out3,
-    torque_b: Out3,
+    // Results per lane.
+    force: Lanes3,
+    torque_a: Lanes3,
+    torque_b: Lanes3,
     shear: Lanes3,
     normal: Lanes,
 }
@@ -94,10 +88,11 @@ impl Batch {
         let z = [0.0; BATCH];
         let z3 = [z; 3];
         Batch {
-            start: 0,
             end: 0,
-            lane: [APART; BATCH],
+            n: 0,
+            next: 0,
             slot: [0; BATCH],
+            b: [0; BATCH],
             d: z3,
             dist2: z,
             ra: z,
@@ -113,42 +108,52 @@ impl Batch {
             cn: z,
             cs: z,
             clamp: z,
-            force: [[-0.0; BATCH + 1]; 3],
-            force_b: [[-0.0; BATCH + 1]; 3],
-            torque_a: [[-0.0; BATCH + 1]; 3],
-            torque_b: [[-0.0; BATCH + 1]; 3],
+            force: z3,
+            torque_a: z3,
+            torque_b: z3,
             shear: z3,
             normal: z,
         }
     }
 
-    /// The result of slot `s` of the block's `slots` (its first particles below `end`,
-    /// the block's end), resolved with the next slots if `s` is past the batch, and
-    /// whether the pair touches (if not, every component of the result is −0). Not for
-    /// crossing slots (second particle ≥ `end`).
+    /// The next touching slot of the block's `slots` (its first particles below `end`,
+    /// the block's end) not tested yet by the walk, if it lies below `limit`: the slots are
+    /// tested (and the touching ones resolved) a batch at a time as the walk needs them.
+    /// Crossing slots (second particle ≥ `end`) are not the batch's.
     #[inline(always)]
-    pub(super) fn result(
+    pub(super) fn next_below(
         &mut self,
         fb: &FirstBody<'_>,
         end: usize,
         slots: &mut [Contact],
-        s: usize,
-    ) -> (Pair, bool) {
-        // The walk asks for its slots in increasing order.
-        if s >= self.end {
-            self.fill(fb, end, slots, s);
+        limit: usize,
+    ) -> Option<usize> {
+        loop {
+            if self.next < self.n {
+                let t = self.slot[self.next] as usize;
+                return (t < limit).then_some(t);
+            }
+            if self.end >= limit {
+                return None;
+            }
+            self.fill(fb, end, slots, self.end);
         }
-        let l = self.lane[s - self.start];
-        let touching = l != APART;
-        let l = l as usize;
+    }
+
+    /// The slot [`Batch::next_below`] gave: its second particle and its result.
+    #[inline(always)]
+    pub(super) fn take(&mut self) -> (usize, Pair) {
+        let l = self.next;
+        self.next += 1;
+        let force_a = get(&self.force, l);
         (
+            self.b[l] as usize,
             Pair {
-                force_a: get(&self.force, l),
+                force_a,
                 torque_a: get(&self.torque_a, l),
-                force_b: get(&self.force_b, l),
+                force_b: -force_a,
                 torque_b: get(&self.torque_b, l),
             },
-            touching,
         )
     }
 
@@ -166,8 +171,8 @@ impl Batch {
     #[inline(never)]
     fn fill(&mut self, fb: &FirstBody<'_>, end: usize, slots: &mut [Contact], s: usize) {
         let p = fb.p;
-        self.start = s;
         self.end = (s + BATCH).min(slots.len());
+        self.next = 0;
         let mut n = 0;
         for (t, c) in (s..).zip(&mut slots[s..self.end]) {
             let (ia, ib) = (c.a as usize, c.b as usize);
@@ -186,9 +191,10 @@ impl Batch {
             self.ra[n] = ra;
             self.rb[n] = rb;
             self.slot[n] = t as u32;
-            self.lane[t - s] = if touching { n as u8 } else { APART };
+            self.b[n] = c.b;
             n += usize::from(touching);
         }
+        self.n = n;
         for l in 0..n {
             let c = &slots[self.slot[l] as usize];
             let (ia, ib) = (c.a as usize, c.b as usize);
@@ -239,7 +245,6 @@ impl Batch {
             };
             let r = resolve_pair(&g, &motion, &law, V3::load(&self.shear_old, k), dt);
             r.force.store(&mut self.force, k);
-            r.force.negated().store(&mut self.force_b, k);
             r.torque_a.store(&mut self.torque_a, k);
             r.torque_b.store(&mut self.torque_b, k);
             r.shear.store(&mut self.shear, k);

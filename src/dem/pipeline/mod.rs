@@ -380,6 +380,8 @@ impl DemPipeline {
 #[derive(Clone, Copy)]
 struct Crossing<'a> {
     own: &'a [Option<Pair>],
+    /// Their slots (indices into the step's whole slot list).
+    own_slots: &'a [u32],
     /// Its particles' lists (`second_start` indexed by particle, into `results`).
     second_start: &'a [u32],
     second: &'a [u32],
@@ -390,6 +392,7 @@ impl Crossing<'_> {
     /// A block without crossing slots (the whole scene on one thread).
     const NONE: Crossing<'static> = Crossing {
         own: &[],
+        own_slots: &[],
         second_start: &[],
         second: &[],
         results: &[],
@@ -491,9 +494,10 @@ impl FirstBody<'_> {
     ) -> (f64, usize) {
         let b = &blocks.bounds;
         if k1 - k0 == 1 {
-            let own = &blocks.result[blocks.cross_start[k0]..blocks.cross_start[k1]];
+            let mine = blocks.cross_start[k0]..blocks.cross_start[k1];
             let crossing = Crossing {
-                own,
+                own: &blocks.result[mine.clone()],
+                own_slots: &blocks.cross[mine],
                 second_start: &blocks.second_start,
                 second: &blocks.second,
                 results: &blocks.result,
@@ -547,7 +551,7 @@ impl FirstBody<'_> {
             *t = tb;
         }
         let (mut max, mut count) = (0.0f64, 0usize);
-        let mut own = crossing.own.iter();
+        let mut own = crossing.own.iter().zip(crossing.own_slots).peekable();
         let s_base = self.a_start[base] as usize;
         let w_base = self.wall_start[base] as usize;
         let mut batch = Batch::new();
@@ -557,22 +561,29 @@ impl FirstBody<'_> {
                 fi += e;
             }
             let mut ti = Vector3::zeros();
-            for s in self.a_start[ia] as usize - s_base..self.a_start[ia + 1] as usize - s_base {
-                let ib = slots[s].b as usize;
-                let r = if ib >= end {
-                    // Crossing: resolved before the blocks.
-                    match own.next() {
-                        Some(Some(r)) => *r,
-                        _ => continue,
+            // The touching slots of ia in slot order: the batch's and the crossing ones
+            // (resolved before the blocks) merged.
+            let limit = self.a_start[ia + 1] as usize - s_base;
+            loop {
+                let tb = batch.next_below(self, end, slots, limit);
+                let tc = own
+                    .peek()
+                    .map(|&(_, &g)| g as usize - s_base)
+                    .filter(|&t| t < limit);
+                let r = match (tb, tc) {
+                    (None, None) => break,
+                    (Some(b), c) if c.map_or(true, |c| b < c) => {
+                        let (ib, r) = batch.take();
+                        force[ib - base] += r.force_b;
+                        torque[ib - base] += r.torque_b;
+                        max = max.max(r.force_a.norm_squared());
+                        count += 1;
+                        r
                     }
-                } else {
-                    // A slot apart adds −0 (see `batch`): no branch.
-                    let (r, touching) = batch.result(self, end, slots, s);
-                    force[ib - base] += r.force_b;
-                    torque[ib - base] += r.torque_b;
-                    max = max.max(r.force_a.norm_squared());
-                    count += usize::from(touching);
-                    r
+                    _ => match own.next() {
+                        Some((Some(r), _)) => *r,
+                        _ => continue,
+                    },
                 };
                 fi += r.force_a;
                 ti += r.torque_a;
