@@ -229,6 +229,26 @@ impl V3<f64x4> {
         }
     }
 
+    /// Vectors `k..k + 4` of a slice, one per lane.
+    #[inline(always)]
+    pub fn gather(v: &[Vector3<f64>], k: usize) -> Self {
+        let v = &v[k..k + 4];
+        V3 {
+            x: f64x4::new([v[0].x, v[1].x, v[2].x, v[3].x]),
+            y: f64x4::new([v[0].y, v[1].y, v[2].y, v[3].y]),
+            z: f64x4::new([v[0].z, v[1].z, v[2].z, v[3].z]),
+        }
+    }
+
+    /// Each lane into vectors `k..k + 4` of a slice.
+    #[inline(always)]
+    pub fn scatter(self, v: &mut [Vector3<f64>], k: usize) {
+        let (x, y, z) = (self.x.to_array(), self.y.to_array(), self.z.to_array());
+        for (l, v) in v[k..k + 4].iter_mut().enumerate() {
+            *v = Vector3::new(x[l], y[l], z[l]);
+        }
+    }
+
     /// Store into lanes `k..k + 4` of three component arrays.
     #[inline(always)]
     pub fn store<const N: usize>(self, c: &mut [[f64; N]; 3], k: usize) {

@@ -17,6 +17,9 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
+use wide::f64x4;
+
+use crate::dem::lanes::{Real, V3};
 use crate::dem::setup::{FirstStepMode, LocalDampingVelocity};
 use crate::dem::state::ParticleState;
 
@@ -79,28 +82,100 @@ impl DampingFactors {
     }
 }
 
-#[inline]
-fn damp(
-    a: &mut Vector3<f64>,
-    v: &Vector3<f64>,
-    f: DampingFactors,
-    mode: LocalDampingVelocity,
+/// What the leap-frog of one particle needs besides the particle (SPEC §3.5, §3.6).
+#[derive(Debug, Clone, Copy)]
+struct Kick {
     dt: f64,
-) {
-    if f.alpha == 0.0 {
-        return;
+    /// The velocity's time step: Δt, or Δt/2 in a YADE first step.
+    kick: f64,
+    damping: DampingFactors,
+    velocity: LocalDampingVelocity,
+    blocked: BlockedDofs,
+}
+
+/// A particle after its leap-frog: position, velocity, angular velocity, the squared
+/// unbalanced force and the kinetic energy ½ m v².
+struct Kicked<T> {
+    x: V3<T>,
+    v: V3<T>,
+    w: V3<T>,
+    unbalanced2: T,
+    energy: T,
+}
+
+/// Local damping of the acceleration `a` of a body of velocity `v`: each component
+/// times 1 − α sgn(a_j v_j), sgn(0) = 0 (and 0 for NaN) (SPEC §3.5), as selections (the
+/// signs of a packing's accelerations are random, and a branch on each would be
+/// mispredicted half the time).
+#[inline(always)]
+fn damp<T: Real>(a: V3<T>, v: V3<T>, c: &Kick) -> V3<T> {
+    if c.damping.alpha == 0.0 {
+        return a;
     }
-    for j in 0..3 {
-        let vj = match mode {
-            LocalDampingVelocity::Predicted => v[j] + 0.5 * dt * a[j],
-            LocalDampingVelocity::Lagged => v[j],
+    let (zero, one) = (T::splat(0.0), T::splat(1.0));
+    let (shrink, grow) = (T::splat(c.damping.shrink), T::splat(c.damping.grow));
+    let half_dt = T::splat(0.5 * c.dt);
+    let component = |a: T, v: T| {
+        let vj = match c.velocity {
+            LocalDampingVelocity::Predicted => v + half_dt * a,
+            LocalDampingVelocity::Lagged => v,
         };
-        // sgn with sgn(0) = 0 (and 0 for NaN) (SPEC §3.5), as a selection: the signs
-        // of a packing's accelerations are random, and a branch on each would be
-        // mispredicted half the time.
-        let s = a[j] * vj;
-        let m = if s > 0.0 { f.shrink } else { 1.0 };
-        a[j] *= if s < 0.0 { f.grow } else { m };
+        let s = a * vj;
+        let m = T::select(s.gt(zero), shrink, one);
+        a * T::select(zero.gt(s), grow, m)
+    };
+    V3::new(
+        component(a.x, v.x),
+        component(a.y, v.y),
+        component(a.z, v.z),
+    )
+}
+
+/// The leap-frog of one particle, or of four in lanes with the same bits
+/// ([`crate::dem::lanes`]); a fixed one keeps its position and velocities (its
+/// `unbalanced2` is meaningless).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn leap<T: Real>(
+    c: &Kick,
+    f: V3<T>,
+    t: V3<T>,
+    x: V3<T>,
+    v: V3<T>,
+    w: V3<T>,
+    mass: T,
+    inertia: T,
+    fixed: T::Mask,
+) -> Kicked<T> {
+    let zero = T::splat(0.0);
+    let (mut f, mut t) = (f, t);
+    let b = &c.blocked;
+    let block = |on: bool, x: &mut T| {
+        if on {
+            *x = zero;
+        }
+    };
+    block(b.translation[0], &mut f.x);
+    block(b.translation[1], &mut f.y);
+    block(b.translation[2], &mut f.z);
+    block(b.rotation[0], &mut t.x);
+    block(b.rotation[1], &mut t.y);
+    block(b.rotation[2], &mut t.z);
+    // |F| with the blocked components left out, before damping.
+    let unbalanced2 = f.norm_squared();
+    let one = T::splat(1.0);
+    let a = damp(f.scale(one / mass), v, c);
+    let alpha_dot = damp(t.scale(one / inertia), w, c);
+    let kick = T::splat(c.kick);
+    let vk = V3::select(fixed, v, v + a.scale(kick));
+    let wk = V3::select(fixed, w, w + alpha_dot.scale(kick));
+    let xk = V3::select(fixed, x, x + vk.scale(T::splat(c.dt)));
+    Kicked {
+        x: xk,
+        v: vk,
+        w: wk,
+        unbalanced2,
+        energy: T::splat(0.5) * mass * vk.norm_squared(),
     }
 }
 
@@ -145,43 +220,72 @@ pub fn leap_frog(
         ..
     } = p;
     let (mass, inertia, fixed, force, torque) = (&*mass, &*inertia, &*fixed, &*force, &*torque);
-    let factors = DampingFactors::new(c.local_alpha);
+    let kc = Kick {
+        dt,
+        kick,
+        damping: DampingFactors::new(c.local_alpha),
+        velocity: c.local_velocity,
+        blocked: c.blocked,
+    };
+    // Four particles at a time in lanes, the rest one by one; the statistics gathered
+    // particle by particle in index order.
     let block = |base: usize,
                  x: &mut [Vector3<f64>],
                  v: &mut [Vector3<f64>],
                  w: &mut [Vector3<f64>]|
      -> (f64, f64) {
         let (mut unbalanced2, mut ke) = (0.0f64, 0.0f64);
-        for k in 0..x.len() {
+        let len = x.len();
+        let mut k = 0;
+        let four = |a: &[f64], i: usize| f64x4::new([a[i], a[i + 1], a[i + 2], a[i + 3]]);
+        while k + 4 <= len {
             let i = base + k;
-            let vk = if fixed[i] {
-                v[k]
-            } else {
-                let mut f = force[i];
-                let mut t = torque[i];
-                for j in 0..3 {
-                    if c.blocked.translation[j] {
-                        f[j] = 0.0;
-                    }
-                    if c.blocked.rotation[j] {
-                        t[j] = 0.0;
-                    }
+            let fx: [bool; 4] = [fixed[i], fixed[i + 1], fixed[i + 2], fixed[i + 3]];
+            let fixed_lanes =
+                f64x4::new(fx.map(|f| if f { 1.0 } else { 0.0 })).gt(f64x4::splat(0.0));
+            let r = leap(
+                &kc,
+                V3::gather(force, i),
+                V3::gather(torque, i),
+                V3::gather(x, k),
+                V3::gather(v, k),
+                V3::gather(w, k),
+                four(mass, i),
+                four(inertia, i),
+                fixed_lanes,
+            );
+            r.x.scatter(x, k);
+            r.v.scatter(v, k);
+            r.w.scatter(w, k);
+            let (u2, e) = (r.unbalanced2.to_array(), r.energy.to_array());
+            for l in 0..4 {
+                if !fx[l] {
+                    unbalanced2 = unbalanced2.max(u2[l]);
                 }
-                // |F| with the blocked components left out, before damping.
-                unbalanced2 = unbalanced2.max(f.norm_squared());
-                let mut a = f * (1.0 / mass[i]);
-                let mut alpha_dot = t * (1.0 / inertia[i]);
-                damp(&mut a, &v[k], factors, c.local_velocity, dt);
-                damp(&mut alpha_dot, &w[k], factors, c.local_velocity, dt);
-                // The new velocities from registers, not read back from memory just
-                // written (a load spanning two stores waits for both).
-                let vk = v[k] + a * kick;
-                v[k] = vk;
-                w[k] += alpha_dot * kick;
-                x[k] += vk * dt;
-                vk
-            };
-            ke += 0.5 * mass[i] * vk.norm_squared();
+                ke += e[l];
+            }
+            k += 4;
+        }
+        for k in k..len {
+            let i = base + k;
+            let r = leap::<f64>(
+                &kc,
+                force[i].into(),
+                torque[i].into(),
+                x[k].into(),
+                v[k].into(),
+                w[k].into(),
+                mass[i],
+                inertia[i],
+                fixed[i],
+            );
+            x[k] = r.x.into();
+            v[k] = r.v.into();
+            w[k] = r.w.into();
+            if !fixed[i] {
+                unbalanced2 = unbalanced2.max(r.unbalanced2);
+            }
+            ke += r.energy;
         }
         (unbalanced2, ke)
     };
@@ -210,5 +314,157 @@ pub fn leap_frog(
     Motion {
         max_unbalanced_force: unbalanced2.sqrt(),
         kinetic_energy: ke,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The leap-frog written plainly, one particle at a time, with sgn as the formula
+    /// states it (SPEC §3.5, §3.6): what [`leap_frog`] must give bit for bit.
+    fn plain(p: &mut ParticleState, c: &StepControl) -> (f64, f64) {
+        let sgn = |x: f64| {
+            if x > 0.0 {
+                1.0
+            } else if x < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }
+        };
+        let kick = if c.first && c.first_step == FirstStepMode::Yade {
+            0.5 * c.dt
+        } else {
+            c.dt
+        };
+        let damp = |a: &mut Vector3<f64>, v: &Vector3<f64>| {
+            if c.local_alpha == 0.0 {
+                return;
+            }
+            for j in 0..3 {
+                let vj = match c.local_velocity {
+                    LocalDampingVelocity::Predicted => v[j] + 0.5 * c.dt * a[j],
+                    LocalDampingVelocity::Lagged => v[j],
+                };
+                a[j] *= 1.0 - c.local_alpha * sgn(a[j] * vj);
+            }
+        };
+        // The energy summed by blocks of CHUNK particles, then the blocks in order.
+        let (mut u2, mut ke, mut block) = (0.0f64, 0.0f64, 0.0f64);
+        for i in 0..p.len() {
+            if i % CHUNK == 0 && i > 0 {
+                ke += block;
+                block = 0.0;
+            }
+            if !p.fixed[i] {
+                let (mut f, mut t) = (p.force[i], p.torque[i]);
+                for j in 0..3 {
+                    if c.blocked.translation[j] {
+                        f[j] = 0.0;
+                    }
+                    if c.blocked.rotation[j] {
+                        t[j] = 0.0;
+                    }
+                }
+                u2 = u2.max(f.norm_squared());
+                let mut a = f * (1.0 / p.mass[i]);
+                let mut alpha = t * (1.0 / p.inertia[i]);
+                damp(&mut a, &p.velocity[i]);
+                damp(&mut alpha, &p.angular_velocity[i]);
+                p.velocity[i] += a * kick;
+                p.angular_velocity[i] += alpha * kick;
+                let v = p.velocity[i];
+                p.position[i] += v * c.dt;
+            }
+            block += 0.5 * p.mass[i] * p.velocity[i].norm_squared();
+        }
+        (u2, ke + block)
+    }
+
+    /// Four particles in lanes and the rest one by one give the bits of the plain
+    /// leap-frog: fixed particles, blocked directions, both damping velocities, no
+    /// damping, both first steps, zero and opposite-signed forces, on one thread and on
+    /// a pool of two.
+    #[test]
+    fn lanes_give_the_bits_of_the_plain_leap_frog() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        for trial in 0..300 {
+            let n = rng.gen_range(1..1200);
+            let v3 = |rng: &mut rand_chacha::ChaCha8Rng, s: f64| {
+                if rng.gen_bool(0.1) {
+                    Vector3::zeros()
+                } else {
+                    Vector3::new(
+                        s * rng.gen_range(-1.0..1.0),
+                        s * rng.gen_range(-1.0..1.0),
+                        s * rng.gen_range(-1.0..1.0),
+                    )
+                }
+            };
+            let mut p = ParticleState::default();
+            for _ in 0..n {
+                let m = rng.gen_range(1e-6..1e-3);
+                p.position.push(v3(&mut rng, 0.1));
+                p.velocity.push(v3(&mut rng, 0.5));
+                p.angular_velocity.push(v3(&mut rng, 50.0));
+                p.radius.push(1e-3);
+                p.mass.push(m);
+                p.inertia.push(0.4 * m * 1e-6);
+                p.material.push(0);
+                p.fixed.push(rng.gen_bool(0.1));
+                p.force.push(v3(&mut rng, 1e-2));
+                p.torque.push(v3(&mut rng, 1e-5));
+            }
+            let letters = ["", "z", "yXZ", "xyzXYZ", "X"];
+            let c = StepControl {
+                dt: 1e-5,
+                local_alpha: [0.0, 0.2, 0.7][rng.gen_range(0..3)],
+                local_velocity: if rng.gen_bool(0.5) {
+                    LocalDampingVelocity::Lagged
+                } else {
+                    LocalDampingVelocity::Predicted
+                },
+                blocked: BlockedDofs::parse(letters[rng.gen_range(0..letters.len())]).unwrap(),
+                first: rng.gen_bool(0.3),
+                first_step: if rng.gen_bool(0.5) {
+                    FirstStepMode::Yade
+                } else {
+                    FirstStepMode::Pfc
+                },
+            };
+            let mut expected = p.clone();
+            let (u2, ke) = plain(&mut expected, &c);
+            let parallel = trial % 2 == 1;
+            let mut sums = Vec::new();
+            let motion = if parallel {
+                pool.install(|| leap_frog(&mut p, &c, true, &mut sums))
+            } else {
+                leap_frog(&mut p, &c, false, &mut sums)
+            };
+            let bits = |v: &[Vector3<f64>]| -> Vec<[u64; 3]> {
+                v.iter()
+                    .map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()])
+                    .collect()
+            };
+            assert_eq!(bits(&p.position), bits(&expected.position), "trial {trial}");
+            assert_eq!(bits(&p.velocity), bits(&expected.velocity), "trial {trial}");
+            assert_eq!(
+                bits(&p.angular_velocity),
+                bits(&expected.angular_velocity),
+                "trial {trial}"
+            );
+            assert_eq!(motion.max_unbalanced_force.to_bits(), u2.sqrt().to_bits());
+            assert_eq!(
+                motion.kinetic_energy.to_bits(),
+                ke.to_bits(),
+                "trial {trial}"
+            );
+        }
     }
 }
