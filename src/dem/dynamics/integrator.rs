@@ -5,7 +5,9 @@
 //! rotations analogous with ω̇ = M/I (spheres: orientation is not tracked). The first step
 //! follows [`FirstStepMode`]. Local damping multiplies each acceleration component by
 //! (1 − α sgn(a_j v_j)), v_j being the predicted v(t) (YADE 2023) or the lagged
-//! v(t − Δt/2).
+//! v(t − Δt/2). Four particles at a time go through one kernel in the lanes of
+//! [`crate::dem::lanes`] (the same bits as one by one; a test checks them against the
+//! plain formula).
 //!
 //! One scheme, no trait: leap-frog is the scheme of YADE and PFC that every engine
 //! combination is cross-checked against, and its variants (the first-step modes, the two

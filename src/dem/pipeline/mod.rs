@@ -34,7 +34,8 @@
 //! The walk takes the particle–particle results from a [`batch::Batch`] computed ahead:
 //! the next 32 slots, their touching pairs four to an instruction (the kernels are
 //! generic over [`crate::dem::lanes::Real`]); each pair gets the bits it gets alone and
-//! the walk adds them in its own order, so batching changes no bit either.
+//! the walk adds them in its own order, so batching changes no bit either. The walk
+//! meets only the touching slots (a slot apart would add zeros, which change no sum).
 //!
 //! [`DemPipeline`] owns only scratch buffers (the broad phases, the slot lists, the
 //! blocks and their crossing slots); everything that evolves lives in
