@@ -22,9 +22,8 @@ use wide::f64x4;
 
 use super::{FirstBody, Pair};
 use crate::dem::dynamics::contact_law::linear_spring_dashpot::LinearLanes;
-use crate::dem::dynamics::contact_law::ContactLaw;
 use crate::dem::dynamics::pair_kernel::{resolve_pair, PairMotion};
-use crate::dem::geometry::narrow_phase::{sphere_sphere, spheres_touch};
+use crate::dem::geometry::narrow_phase::sphere_sphere;
 use crate::dem::lanes::{Real, BATCH, V3};
 use crate::dem::state::Contact;
 
@@ -176,10 +175,8 @@ impl Batch {
         let mut n = 0;
         for (t, c) in (s..).zip(&mut slots[s..self.end]) {
             let (ia, ib) = (c.a as usize, c.b as usize);
-            let d = p.position[ib] - p.position[ia];
-            let dist2 = d.norm_squared();
             let (ra, rb) = (p.radius[ia], p.radius[ib]);
-            let meets = spheres_touch(dist2, ra, rb) & !(p.fixed[ia] & p.fixed[ib]);
+            let (d, dist2, meets) = fb.separation(ia, c);
             // Crossing slots (second particle past the block) are not the batch's.
             let own = ib < end;
             if own & (meets != c.is_active()) {
@@ -198,15 +195,8 @@ impl Batch {
         for l in 0..n {
             let c = &slots[self.slot[l] as usize];
             let (ia, ib) = (c.a as usize, c.b as usize);
-            let law = match if fb.suppress_damping {
-                c.params.undamped()
-            } else {
-                c.params
-            } {
-                ContactLaw::LinearSpringDashpot(law) => law,
-                // Every touching slot has its law (set in the first pass).
-                ContactLaw::Apart => unreachable!("a touching slot without a law"),
-            };
+            // Every touching slot has its law (set in the first pass).
+            let law = fb.law(c);
             put(&mut self.va, l, &p.velocity[ia]);
             put(&mut self.wa, l, &p.angular_velocity[ia]);
             put(&mut self.vb, l, &p.velocity[ib]);

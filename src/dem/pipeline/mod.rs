@@ -631,39 +631,46 @@ impl FirstBody<'_> {
         }
     }
 
-    /// Whether the particle–particle slot `c` of particle `ia` (as the first body)
-    /// touches: then d = x_b − x_a, |d|² and its law (fixed now if the pair has just
-    /// touched; undamped in a PFC first step); if not, the slot is emptied.
+    /// The separation of the pair of slot `c` of particle `ia` (as the first body):
+    /// d = x_b − x_a, |d|², and whether the spheres meet (and are not both fixed).
     #[inline(always)]
-    fn touching(
-        &self,
-        ia: usize,
-        c: &mut Contact,
-    ) -> Option<(Vector3<f64>, f64, LinearSpringDashpot)> {
+    fn separation(&self, ia: usize, c: &Contact) -> (Vector3<f64>, f64, bool) {
         let p = self.p;
         let ib = c.b as usize;
         let d = p.position[ib] - p.position[ia];
         let dist2 = d.norm_squared();
-        if (p.fixed[ia] && p.fixed[ib]) || !spheres_touch(dist2, p.radius[ia], p.radius[ib]) {
-            if c.is_active() {
-                *c = Contact::inactive(c.a, c.b);
-            }
-            return None;
-        }
-        if !c.is_active() {
-            // A new contact: no shear history (an inactive slot holds zeros).
-            c.params = new_contact_law(self.setup, p, ia, Partner::Particle(ib));
-        }
+        let meets = spheres_touch(dist2, p.radius[ia], p.radius[ib]) & !(p.fixed[ia] & p.fixed[ib]);
+        (d, dist2, meets)
+    }
+
+    /// The law a touching slot applies this step (undamped in a PFC first step).
+    #[inline(always)]
+    fn law(&self, c: &Contact) -> LinearSpringDashpot {
         let law = if self.suppress_damping {
             c.params.undamped()
         } else {
             c.params
         };
         match law {
-            ContactLaw::LinearSpringDashpot(law) => Some((d, dist2, law)),
-            // Not after the line above.
-            ContactLaw::Apart => None,
+            ContactLaw::LinearSpringDashpot(law) => law,
+            ContactLaw::Apart => unreachable!("a touching slot without a law"),
         }
+    }
+
+    /// Whether the particle–particle slot `c` of particle `ia` (as the first body)
+    /// touches: then d = x_b − x_a, |d|² and its law ([`FirstBody::law`]; fixed now if
+    /// the pair has just touched); if not, the slot is emptied.
+    #[inline(always)]
+    fn touching(
+        &self,
+        ia: usize,
+        c: &mut Contact,
+    ) -> Option<(Vector3<f64>, f64, LinearSpringDashpot)> {
+        let (d, dist2, meets) = self.separation(ia, c);
+        if meets != c.is_active() {
+            self.contact_changed(ia, c);
+        }
+        meets.then(|| (d, dist2, self.law(c)))
     }
 
     /// The particle–particle slot `c` of particle `ia` as the first body, on its own
